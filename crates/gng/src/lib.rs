@@ -1,0 +1,1 @@
+//! Growing Neural Gas (to be written).

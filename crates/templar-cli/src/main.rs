@@ -1,0 +1,2 @@
+//! The `templar` command-line tool.
+fn main() {}

@@ -1,0 +1,1 @@
+//! Controllers: the paper's agents and the baselines (to be written).

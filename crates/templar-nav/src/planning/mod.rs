@@ -1,0 +1,1 @@
+//! Planners on the static map and the stationary snapshot (to be written).
