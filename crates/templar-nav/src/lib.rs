@@ -15,4 +15,5 @@ pub mod obstacles;
 pub mod planning;
 pub mod sensors;
 pub mod spec;
+pub mod streams;
 pub mod world;

@@ -1,0 +1,51 @@
+//! The random streams of the navigation domain and the seed ranges of each kind of world.
+//!
+//! Every stream is `templar::seed::stream(world_seed, 0, PURPOSE)`: world geometry, obstacle
+//! motion, dynamics noise and each controller's own randomness are independent streams, so the
+//! obstacles of a world move the same whichever agent runs in it.
+
+use rand_chacha::ChaCha8Rng;
+use templar::seed::{mix, stream};
+
+/// Boundary polygon, obstacle placement, start and goal.
+pub const GEOMETRY: u64 = 1;
+/// The obstacles' random walk.
+pub const OBSTACLES: u64 = 2;
+/// The agent's hidden heading and step-length noise.
+pub const DYNAMICS: u64 = 3;
+/// A controller's own randomness (exploration, epsilon-greedy, sampling).
+pub const CONTROLLER: u64 = 4;
+/// Start positions of local training and robustness rollouts.
+pub const ROLLOUTS: u64 = 5;
+
+/// Which population a world belongs to; the index ranges are disjoint, so no test world is ever
+/// a training world, whatever the counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WorldKind {
+    /// Random exploration and policy learning.
+    Training,
+    /// Fresh worlds for the robustness estimates (eq. 4).
+    Robustness,
+    /// The evaluation (Fig. 5).
+    Test,
+}
+
+impl WorldKind {
+    fn base(self) -> u64 {
+        match self {
+            WorldKind::Training => 0,
+            WorldKind::Robustness => 1 << 40,
+            WorldKind::Test => 2 << 40,
+        }
+    }
+}
+
+/// The seed of world `index` of `kind` under the run's master `seed`.
+pub fn world_seed(seed: u64, kind: WorldKind, index: u64) -> u64 {
+    mix(seed, kind.base() + index)
+}
+
+/// The stream for `purpose` in the world with seed `world_seed`.
+pub fn world_stream(world_seed: u64, purpose: u64) -> ChaCha8Rng {
+    stream(world_seed, 0, purpose)
+}
