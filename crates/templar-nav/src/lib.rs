@@ -13,6 +13,7 @@ pub mod geojson;
 pub mod geometry;
 pub mod obstacles;
 pub mod planning;
+pub mod ring;
 pub mod sensors;
 pub mod spec;
 pub mod streams;

@@ -1,1 +1,6 @@
-//! Controllers: the paper's agents and the baselines (to be written).
+//! Controllers: the paper's agents and the baselines, each a [`crate::episode::Controller`].
+
+pub mod dwa;
+pub mod orca;
+pub mod potential_field;
+pub mod replan;
