@@ -1,1 +1,598 @@
-//! (to be written)
+//! Tabular policies over the fine states of one context, and the learners that produce them from
+//! experience (section 4: "value function learning over the reduced state space defined by chi").
+//!
+//! The domain supplies a [`LocalTask`]: an environment that starts rollouts inside a context and
+//! says when the capability's predicate became true. A [`PolicyLearner`] turns it into a
+//! [`TabularPolicy`]; nothing here knows what the states or actions mean.
+//!
+//! ```
+//! use rand::RngCore;
+//! use rand_chacha::ChaCha8Rng;
+//! use rand::SeedableRng;
+//! use templar::policy::{LocalTask, PolicyLearner, QLearning, Step};
+//!
+//! /// A corridor of 5 cells, start at 0, goal at 4; action 1 moves right, 0 moves left.
+//! struct Corridor(usize);
+//! impl LocalTask for Corridor {
+//!     fn states(&self) -> usize { 5 }
+//!     fn actions(&self) -> usize { 2 }
+//!     fn reset(&mut self, _rng: &mut dyn RngCore) -> Option<usize> { self.0 = 0; Some(0) }
+//!     fn step(&mut self, action: usize, _rng: &mut dyn RngCore) -> Step {
+//!         self.0 = if action == 1 { self.0 + 1 } else { self.0.saturating_sub(1) };
+//!         let success = self.0 == 4;
+//!         Step { state: self.0, reward: if success { 1.0 } else { -0.01 }, done: success, success }
+//!     }
+//! }
+//! let mut rng = ChaCha8Rng::seed_from_u64(1);
+//! let learned = QLearning::default().learn(&mut Corridor(0), &mut rng).unwrap();
+//! assert!((0..4).all(|s| learned.policy.greedy(s) == 1));
+//! ```
+
+use rand::{Rng, RngCore};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::robustness::Robustness;
+
+/// A state-action value table; the policy is greedy in it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawPolicy", into = "RawPolicy")]
+pub struct TabularPolicy {
+    states: usize,
+    actions: usize,
+    q: Vec<f32>,
+}
+
+/// The serialised form, checked on the way in so that a loaded policy always has a full table.
+#[derive(Serialize, Deserialize)]
+struct RawPolicy {
+    states: usize,
+    actions: usize,
+    q: Vec<f32>,
+}
+
+impl TryFrom<RawPolicy> for TabularPolicy {
+    type Error = PolicyError;
+    fn try_from(raw: RawPolicy) -> Result<Self, PolicyError> {
+        TabularPolicy::from_table(raw.states, raw.actions, raw.q)
+    }
+}
+
+impl From<TabularPolicy> for RawPolicy {
+    fn from(p: TabularPolicy) -> Self {
+        RawPolicy {
+            states: p.states,
+            actions: p.actions,
+            q: p.q,
+        }
+    }
+}
+
+/// Invalid tables and learner parameters.
+#[derive(Debug, Error, PartialEq)]
+pub enum PolicyError {
+    /// A policy needs at least one state.
+    #[error("a policy needs at least one state (got 0)")]
+    NoStates,
+    /// A policy needs at least one action.
+    #[error("a policy needs at least one action (got 0)")]
+    NoActions,
+    /// `q` must hold `states * actions` values.
+    #[error("q table has {found} values, expected states x actions = {expected}")]
+    TableSize {
+        /// Values given.
+        found: usize,
+        /// `states * actions`.
+        expected: usize,
+    },
+    /// A value in the table is NaN or infinite.
+    #[error("q table value at index {0} is not finite")]
+    NotFinite(usize),
+}
+
+impl TabularPolicy {
+    /// A table of `states x actions` values all equal to `initial` (optimistic if high).
+    pub fn new(states: usize, actions: usize, initial: f32) -> Result<Self, PolicyError> {
+        Self::from_table(
+            states,
+            actions,
+            vec![initial; states.saturating_mul(actions)],
+        )
+    }
+
+    /// A policy from a row-major table (`q[s * actions + a]`).
+    pub fn from_table(states: usize, actions: usize, q: Vec<f32>) -> Result<Self, PolicyError> {
+        if states == 0 {
+            return Err(PolicyError::NoStates);
+        }
+        if actions == 0 {
+            return Err(PolicyError::NoActions);
+        }
+        let expected = states.checked_mul(actions).ok_or(PolicyError::TableSize {
+            found: q.len(),
+            expected: usize::MAX,
+        })?;
+        if q.len() != expected {
+            return Err(PolicyError::TableSize {
+                found: q.len(),
+                expected,
+            });
+        }
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(PolicyError::NotFinite(i));
+        }
+        Ok(Self { states, actions, q })
+    }
+
+    /// Number of fine states.
+    pub fn states(&self) -> usize {
+        self.states
+    }
+
+    /// Number of actions.
+    pub fn actions(&self) -> usize {
+        self.actions
+    }
+
+    /// The whole row-major table.
+    pub fn table(&self) -> &[f32] {
+        &self.q
+    }
+
+    /// The value of action `a` in state `s`. Panics if out of range (a caller bug: the domain
+    /// owns both index spaces).
+    pub fn q(&self, s: usize, a: usize) -> f32 {
+        assert!(a < self.actions, "action {a} >= {}", self.actions);
+        self.values(s)[a]
+    }
+
+    /// The action values of state `s`. Panics if `s >= states`.
+    pub fn values(&self, s: usize) -> &[f32] {
+        assert!(s < self.states, "state {s} >= {}", self.states);
+        &self.q[s * self.actions..(s + 1) * self.actions]
+    }
+
+    /// The action values of state `s`, or `None` if out of range.
+    pub fn get(&self, s: usize) -> Option<&[f32]> {
+        (s < self.states).then(|| &self.q[s * self.actions..(s + 1) * self.actions])
+    }
+
+    /// The best action in `s`; ties go to the lowest index so that execution is deterministic.
+    /// Panics if `s >= states`.
+    pub fn greedy(&self, s: usize) -> usize {
+        argmax_lowest(self.values(s))
+    }
+
+    fn values_mut(&mut self, s: usize) -> &mut [f32] {
+        &mut self.q[s * self.actions..(s + 1) * self.actions]
+    }
+}
+
+fn argmax_lowest(values: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, &v) in values.iter().enumerate().skip(1) {
+        if v > values[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// An argmax with random tie-breaking: during learning, always taking the lowest of equal
+/// (e.g. still optimistic) actions would bias exploration toward low indices.
+fn argmax_random(values: &[f32], rng: &mut dyn RngCore) -> usize {
+    let best = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let ties = values.iter().filter(|&&v| v == best).count();
+    let mut pick = if ties > 1 {
+        rng.random_range(0..ties)
+    } else {
+        0
+    };
+    for (i, &v) in values.iter().enumerate() {
+        if v == best {
+            if pick == 0 {
+                return i;
+            }
+            pick -= 1;
+        }
+    }
+    0
+}
+
+/// The outcome of one action in a [`LocalTask`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Step {
+    /// The fine state reached.
+    pub state: usize,
+    /// The reward of the transition.
+    pub reward: f32,
+    /// The rollout is over (the predicate became true, or it can no longer become true).
+    pub done: bool,
+    /// The capability's predicate became true.
+    pub success: bool,
+}
+
+/// An environment for learning one capability, supplied by the domain: rollouts start inside
+/// one context and are judged by one predicate.
+pub trait LocalTask {
+    /// Number of fine states (indices `0..states()`).
+    fn states(&self) -> usize;
+    /// Number of actions (indices `0..actions()`).
+    fn actions(&self) -> usize;
+    /// Starts a rollout inside the context; `None` if no start could be found.
+    fn reset(&mut self, rng: &mut dyn RngCore) -> Option<usize>;
+    /// Executes `action` from the current state.
+    fn step(&mut self, action: usize, rng: &mut dyn RngCore) -> Step;
+}
+
+/// What learning produced, and how it went.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Learned {
+    /// The learned greedy policy.
+    pub policy: TabularPolicy,
+    /// Statistics of the training rollouts.
+    pub stats: TrainingStats,
+}
+
+/// Statistics of the training rollouts of one capability, kept in the library for the report.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TrainingStats {
+    /// Rollouts run.
+    pub episodes: u64,
+    /// Rollouts in which the predicate became true.
+    pub successes: u64,
+    /// Actions taken in all rollouts.
+    pub steps: u64,
+    /// Resets that found no start (those rollouts were skipped).
+    pub failed_resets: u64,
+    /// Success counts over the last quarter of the rollouts, where exploration is lowest: a
+    /// rough view of the learned policy's quality before a proper evaluation.
+    pub late: Robustness,
+}
+
+/// Errors of learning: bad parameters, or a task that breaks its own contract.
+#[derive(Debug, Error, PartialEq)]
+pub enum LearnError {
+    /// `episodes` must be at least 1.
+    #[error("episodes must be >= 1 (got 0)")]
+    Episodes,
+    /// `max_steps` must be at least 1.
+    #[error("max_steps must be >= 1 (got 0)")]
+    MaxSteps,
+    /// `alpha` must lie in (0, 1].
+    #[error("alpha must lie in (0, 1] (got {0})")]
+    Alpha(f32),
+    /// `gamma` must lie in [0, 1].
+    #[error("gamma must lie in [0, 1] (got {0})")]
+    Gamma(f32),
+    /// `epsilon_start` must lie in [0, 1].
+    #[error("epsilon_start must lie in [0, 1] (got {0})")]
+    EpsilonStart(f32),
+    /// `epsilon_end` must lie in [0, 1].
+    #[error("epsilon_end must lie in [0, 1] (got {0})")]
+    EpsilonEnd(f32),
+    /// `initial_q` must be finite.
+    #[error("initial_q must be finite (got {0})")]
+    InitialQ(f32),
+    /// The task reported no states or no actions.
+    #[error(transparent)]
+    Table(#[from] PolicyError),
+    /// The task returned a state outside `0..states()`.
+    #[error("the task returned state {state}, but has only {states} states")]
+    StateOutOfRange {
+        /// The state returned.
+        state: usize,
+        /// `task.states()`.
+        states: usize,
+    },
+    /// The task returned a NaN or infinite reward.
+    #[error("the task returned a non-finite reward {0}")]
+    Reward(f32),
+    /// No reset found a start: nothing could be learned.
+    #[error("no rollout could be started in {0} attempts")]
+    NoStart(u64),
+}
+
+/// Learns a policy for a [`LocalTask`]. Object-safe, so a domain can hold a `Box<dyn
+/// PolicyLearner>` chosen from its configuration.
+pub trait PolicyLearner {
+    /// Learns from rollouts of `task`, drawing every random choice from `rng`.
+    fn learn(&self, task: &mut dyn LocalTask, rng: &mut dyn RngCore)
+    -> Result<Learned, LearnError>;
+}
+
+/// Tabular epsilon-greedy Q-learning (Sutton & Barto 2018, section 6.5) with a linearly decaying
+/// exploration rate and optimistic initial values.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct QLearning {
+    /// Training rollouts.
+    pub episodes: u64,
+    /// Step cap of one rollout (a truncated rollout bootstraps: it is not a terminal state).
+    pub max_steps: u64,
+    /// Learning rate in (0, 1].
+    pub alpha: f32,
+    /// Discount in [0, 1].
+    pub gamma: f32,
+    /// Exploration rate of the first rollout.
+    pub epsilon_start: f32,
+    /// Exploration rate of the last rollout (linear decay in between).
+    pub epsilon_end: f32,
+    /// Initial value of every entry; above the best achievable return it drives systematic
+    /// exploration of untried actions.
+    pub initial_q: f32,
+}
+
+impl Default for QLearning {
+    fn default() -> Self {
+        Self {
+            episodes: 500,
+            max_steps: 100,
+            alpha: 0.2,
+            gamma: 0.95,
+            epsilon_start: 0.5,
+            epsilon_end: 0.02,
+            initial_q: 1.0,
+        }
+    }
+}
+
+impl QLearning {
+    /// Sets `episodes`.
+    pub fn episodes(mut self, episodes: u64) -> Self {
+        self.episodes = episodes;
+        self
+    }
+    /// Sets `max_steps`.
+    pub fn max_steps(mut self, max_steps: u64) -> Self {
+        self.max_steps = max_steps;
+        self
+    }
+    /// Sets `alpha`.
+    pub fn alpha(mut self, alpha: f32) -> Self {
+        self.alpha = alpha;
+        self
+    }
+    /// Sets `gamma`.
+    pub fn gamma(mut self, gamma: f32) -> Self {
+        self.gamma = gamma;
+        self
+    }
+    /// Sets the exploration schedule.
+    pub fn epsilon(mut self, start: f32, end: f32) -> Self {
+        self.epsilon_start = start;
+        self.epsilon_end = end;
+        self
+    }
+    /// Sets `initial_q`.
+    pub fn initial_q(mut self, initial_q: f32) -> Self {
+        self.initial_q = initial_q;
+        self
+    }
+
+    /// Checks every parameter, one error variant per field.
+    pub fn check(&self) -> Result<(), LearnError> {
+        if self.episodes == 0 {
+            return Err(LearnError::Episodes);
+        }
+        if self.max_steps == 0 {
+            return Err(LearnError::MaxSteps);
+        }
+        if !(self.alpha > 0.0 && self.alpha <= 1.0) {
+            return Err(LearnError::Alpha(self.alpha));
+        }
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return Err(LearnError::Gamma(self.gamma));
+        }
+        if !(0.0..=1.0).contains(&self.epsilon_start) {
+            return Err(LearnError::EpsilonStart(self.epsilon_start));
+        }
+        if !(0.0..=1.0).contains(&self.epsilon_end) {
+            return Err(LearnError::EpsilonEnd(self.epsilon_end));
+        }
+        if !self.initial_q.is_finite() {
+            return Err(LearnError::InitialQ(self.initial_q));
+        }
+        Ok(())
+    }
+
+    fn epsilon_at(&self, episode: u64) -> f32 {
+        if self.episodes <= 1 {
+            return self.epsilon_end;
+        }
+        let t = episode as f32 / (self.episodes - 1) as f32;
+        self.epsilon_start + (self.epsilon_end - self.epsilon_start) * t
+    }
+}
+
+fn checked_state(state: usize, states: usize) -> Result<usize, LearnError> {
+    if state < states {
+        Ok(state)
+    } else {
+        Err(LearnError::StateOutOfRange { state, states })
+    }
+}
+
+impl PolicyLearner for QLearning {
+    fn learn(
+        &self,
+        task: &mut dyn LocalTask,
+        rng: &mut dyn RngCore,
+    ) -> Result<Learned, LearnError> {
+        self.check()?;
+        let (states, actions) = (task.states(), task.actions());
+        let mut policy = TabularPolicy::new(states, actions, self.initial_q)?;
+        let mut stats = TrainingStats::default();
+        let late_from = self.episodes - self.episodes.div_ceil(4);
+        for episode in 0..self.episodes {
+            let Some(start) = task.reset(rng) else {
+                stats.failed_resets += 1;
+                continue;
+            };
+            let mut state = checked_state(start, states)?;
+            let epsilon = self.epsilon_at(episode);
+            let mut success = false;
+            for _ in 0..self.max_steps {
+                let action = if rng.random::<f32>() < epsilon {
+                    rng.random_range(0..actions)
+                } else {
+                    argmax_random(policy.values(state), rng)
+                };
+                let step = task.step(action, rng);
+                if !step.reward.is_finite() {
+                    return Err(LearnError::Reward(step.reward));
+                }
+                let next = checked_state(step.state, states)?;
+                stats.steps += 1;
+                let target = if step.done {
+                    step.reward
+                } else {
+                    let best = policy
+                        .values(next)
+                        .iter()
+                        .copied()
+                        .fold(f32::NEG_INFINITY, f32::max);
+                    step.reward + self.gamma * best
+                };
+                let entry = &mut policy.values_mut(state)[action];
+                *entry += self.alpha * (target - *entry);
+                state = next;
+                if step.done {
+                    success = step.success;
+                    break;
+                }
+            }
+            stats.episodes += 1;
+            if success {
+                stats.successes += 1;
+            }
+            if episode >= late_from {
+                stats.late.record(success);
+            }
+        }
+        if stats.episodes == 0 {
+            return Err(LearnError::NoStart(stats.failed_resets));
+        }
+        Ok(Learned { policy, stats })
+    }
+}
+
+/// Runs up to `trials` rollouts of `choose` (state, rng -> action) in `task` and counts how
+/// often the predicate became true within `max_steps`. Rollouts whose reset finds no start are
+/// not counted as trials. Used for robustness (eq. 4) and for comparing a learned policy with
+/// baselines in the same starts (same `rng` seed).
+pub fn evaluate(
+    task: &mut dyn LocalTask,
+    choose: &mut dyn FnMut(usize, &mut dyn RngCore) -> usize,
+    trials: u64,
+    max_steps: u64,
+    rng: &mut dyn RngCore,
+) -> Result<Robustness, LearnError> {
+    let states = task.states();
+    let mut robustness = Robustness::default();
+    for _ in 0..trials {
+        let Some(start) = task.reset(rng) else {
+            continue;
+        };
+        let mut state = checked_state(start, states)?;
+        let mut success = false;
+        for _ in 0..max_steps {
+            let step = task.step(choose(state, rng), rng);
+            state = checked_state(step.state, states)?;
+            if step.done {
+                success = step.success;
+                break;
+            }
+        }
+        robustness.record(success);
+    }
+    Ok(robustness)
+}
+
+/// [`evaluate`] with the greedy action of `policy`.
+pub fn evaluate_greedy(
+    policy: &TabularPolicy,
+    task: &mut dyn LocalTask,
+    trials: u64,
+    max_steps: u64,
+    rng: &mut dyn RngCore,
+) -> Result<Robustness, LearnError> {
+    evaluate(task, &mut |s, _| policy.greedy(s), trials, max_steps, rng)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn greedy_breaks_ties_toward_the_lowest_index() {
+        let p = TabularPolicy::from_table(2, 3, vec![1.0, 2.0, 2.0, 0.5, 0.5, 0.5]).unwrap();
+        assert_eq!(p.greedy(0), 1);
+        assert_eq!(p.greedy(1), 0);
+        assert_eq!(p.q(0, 2), 2.0);
+        assert_eq!(p.values(1), &[0.5, 0.5, 0.5]);
+        assert_eq!(p.get(2), None);
+    }
+
+    #[test]
+    fn invalid_tables_are_rejected_by_variant() {
+        assert_eq!(
+            TabularPolicy::from_table(0, 2, vec![]),
+            Err(PolicyError::NoStates)
+        );
+        assert_eq!(
+            TabularPolicy::from_table(2, 0, vec![]),
+            Err(PolicyError::NoActions)
+        );
+        assert_eq!(
+            TabularPolicy::from_table(2, 2, vec![0.0; 3]),
+            Err(PolicyError::TableSize {
+                found: 3,
+                expected: 4
+            })
+        );
+        assert_eq!(
+            TabularPolicy::from_table(1, 2, vec![0.0, f32::NAN]),
+            Err(PolicyError::NotFinite(1))
+        );
+    }
+
+    #[test]
+    fn serde_round_trip_and_rejects_short_table() {
+        let p = TabularPolicy::from_table(1, 2, vec![0.25, -1.5]).unwrap();
+        let json = serde_json::to_string(&p).unwrap();
+        assert_eq!(json, r#"{"states":1,"actions":2,"q":[0.25,-1.5]}"#);
+        assert_eq!(serde_json::from_str::<TabularPolicy>(&json).unwrap(), p);
+        let bad = r#"{"states":2,"actions":2,"q":[0.0]}"#;
+        assert!(serde_json::from_str::<TabularPolicy>(bad).is_err());
+    }
+
+    #[test]
+    fn learner_parameters_are_checked_by_variant() {
+        let q = QLearning::default();
+        assert_eq!(q.episodes(0).check(), Err(LearnError::Episodes));
+        assert_eq!(q.max_steps(0).check(), Err(LearnError::MaxSteps));
+        assert_eq!(q.alpha(0.0).check(), Err(LearnError::Alpha(0.0)));
+        assert_eq!(q.gamma(1.5).check(), Err(LearnError::Gamma(1.5)));
+        assert_eq!(
+            q.epsilon(-0.1, 0.0).check(),
+            Err(LearnError::EpsilonStart(-0.1))
+        );
+        assert_eq!(
+            q.epsilon(0.1, 2.0).check(),
+            Err(LearnError::EpsilonEnd(2.0))
+        );
+        assert!(matches!(
+            q.initial_q(f32::INFINITY).check(),
+            Err(LearnError::InitialQ(_))
+        ));
+        assert_eq!(q.check(), Ok(()));
+    }
+
+    #[test]
+    fn epsilon_decays_linearly_from_start_to_end() {
+        let q = QLearning::default().episodes(11).epsilon(0.5, 0.0);
+        assert!((q.epsilon_at(0) - 0.5).abs() < 1e-6);
+        assert!((q.epsilon_at(5) - 0.25).abs() < 1e-6);
+        assert!(q.epsilon_at(10).abs() < 1e-6);
+    }
+}
