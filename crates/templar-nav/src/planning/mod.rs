@@ -1,1 +1,305 @@
-//! Planners on the static map and the stationary snapshot (to be written).
+//! Exact planners on the stationary snapshot and on the static map.
+//!
+//! # `L*`: the optimal reference
+//!
+//! The paper compares the online agent with "an optimal A* shortest path, run on stationary
+//! snapshots of the world": the obstacles are frozen where they are at `t = 0`, and `L*` is the
+//! length of the shortest collision-free path of the agent's *disc* from the start to the goal
+//! ([`optimal_path`]). It is computed any-angle and exactly (up to the polygonal approximation
+//! below) with Polyanya on a constrained Delaunay navmesh (`polyanya` crate), not on a grid.
+//!
+//! # Guidance
+//!
+//! In a robot navigation stack a *global* planner plans on the static map (the walls, known in
+//! advance) and hands the *local* planner a direction to follow; the local planner deals with
+//! what moves. [`Guidance`] is that global planner: for any position it gives the unit direction
+//! of the first leg of the shortest path to the goal on the walls-only map, and that path's
+//! length. It is cheap (a few microseconds) because everything expensive is done once per world:
+//! the shortest distance from the goal to every vertex of the walls' configuration-space
+//! obstacles is computed by Dijkstra on the visibility graph; a query is then
+//! `min over vertices v visible from p (and the goal if visible) of |p - v| + dist(v)`, tried in
+//! increasing order of that value so that the first visible candidate is the answer.
+//!
+//! # Inflation (the agent is a disc, planning is for its centre)
+//!
+//! Planning is done for the agent's centre in configuration space, with geometry inflated by
+//! hand ([`shapes`]) rather than by polyanya's `set_agent_radius` (which approximates arcs by
+//! *inscribed* chords, i.e. lets paths cut slightly into the forbidden region, and only offsets
+//! the outer boundary in a mode that keeps one component of the offset polygon):
+//! - each wall edge becomes a band of half-width `a` (the agent radius) around it, and each
+//!   boundary vertex a disc of radius `a`; their union is exactly the set of centres whose disc
+//!   touches the wall, whichever side, so narrow passages close correctly;
+//! - each obstacle disc of radius `r` becomes a disc of radius `r + a`;
+//! - every disc is replaced by the regular [`CIRCLE_SIDES`]-gon that circumscribes it.
+//!
+//! These convex pieces are handed to polyanya as overlapping obstacles inside the original
+//! boundary; the triangulation splits crossing constraints and keeps the faces inside the
+//! boundary and outside every piece, so overlaps merge by construction.
+//!
+//! # Approximation bound
+//!
+//! The circumscribed pieces contain the true ones, so planned paths are collision-free and
+//! `L*` is never shorter than the true optimum. A taut path follows straight legs (exact) and
+//! arcs around discs; around the circumscribed `k`-gon an arc is lengthened by at most the
+//! factor `(k / pi) tan(pi / k)`, so `L*` exceeds the true optimum by less than
+//! [`shapes::circumscribed_excess`]`(32)` = 0.32%. The test `tests/planning_cross_check.rs` checks
+//! `L*` against an independent 8-connected grid A*.
+
+mod guidance;
+pub mod shapes;
+
+pub use guidance::Guidance;
+pub use shapes::CIRCLE_SIDES;
+
+use glam::Vec2;
+use polyanya::{Mesh, Triangulation};
+use thiserror::Error;
+
+use crate::world::{Disc, World};
+use shapes::{ConvexShape, counter_clockwise, polygon_contains, wall_shapes};
+
+/// Why a plan could not be computed (as opposed to "no path exists", which is `None`).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlanError {
+    /// The boundary needs at least three vertices.
+    #[error("boundary has {0} vertices, at least 3 are needed")]
+    BoundaryTooSmall(usize),
+    /// A boundary vertex is NaN or infinite.
+    #[error("boundary vertex {0} is not finite")]
+    BoundaryNotFinite(usize),
+    /// The agent radius must be finite and > 0.
+    #[error("agent radius {0} must be finite and > 0")]
+    AgentRadius(f32),
+    /// An obstacle has a non-finite centre or a negative or non-finite radius.
+    #[error("obstacle {0} has a non-finite centre or a radius that is not finite and >= 0")]
+    Obstacle(usize),
+    /// The start is not a free position of the agent's centre (in a wall, outside, or in an
+    /// obstacle), so no navmesh polygon contains it.
+    #[error("start {0} is not a free position for the agent")]
+    StartBlocked(Vec2),
+    /// The goal is not a free position of the agent's centre.
+    #[error("goal {0} is not a free position for the agent")]
+    GoalBlocked(Vec2),
+}
+
+/// A polyline from start to goal (both included) and its length.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Path {
+    /// The corners of the path, from the start to the goal.
+    pub points: Vec<Vec2>,
+    /// Its length.
+    pub length: f32,
+}
+
+/// The boundary, checked and made counter-clockwise.
+pub(crate) fn checked_boundary(world: &World, agent_radius: f32) -> Result<Vec<Vec2>, PlanError> {
+    if !(agent_radius.is_finite() && agent_radius > 0.0) {
+        return Err(PlanError::AgentRadius(agent_radius));
+    }
+    if world.boundary.len() < 3 {
+        return Err(PlanError::BoundaryTooSmall(world.boundary.len()));
+    }
+    if let Some(i) = world.boundary.iter().position(|v| !v.is_finite()) {
+        return Err(PlanError::BoundaryNotFinite(i));
+    }
+    Ok(counter_clockwise(&world.boundary))
+}
+
+/// The configuration-space shapes of the obstacles, checked.
+pub(crate) fn obstacle_shapes(
+    obstacles: &[Disc],
+    agent_radius: f32,
+) -> Result<Vec<ConvexShape>, PlanError> {
+    obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, disc)| {
+            if disc.center.is_finite() && disc.radius.is_finite() && disc.radius >= 0.0 {
+                Ok(ConvexShape::circumscribing(
+                    disc.center,
+                    disc.radius + agent_radius,
+                ))
+            } else {
+                Err(PlanError::Obstacle(i))
+            }
+        })
+        .collect()
+}
+
+/// Whether the agent's centre at `point` is free: inside the boundary and outside every shape.
+pub(crate) fn is_free(boundary: &[Vec2], shapes: &[ConvexShape], point: Vec2) -> bool {
+    point.is_finite()
+        && polygon_contains(boundary, point)
+        && !shapes.iter().any(|s| s.contains(point, 0.0))
+}
+
+/// The walls-only triangulation (bands and vertex discs as obstacles), ready to take more.
+pub(crate) fn walls_triangulation(boundary: &[Vec2], agent_radius: f32) -> Triangulation {
+    let mut triangulation = Triangulation::from_outer_edges(boundary);
+    triangulation.add_obstacles(
+        wall_shapes(boundary, agent_radius)
+            .into_iter()
+            .map(|s| s.vertices),
+    );
+    triangulation
+}
+
+/// A baked navmesh from a triangulation.
+pub(crate) fn bake(triangulation: &Triangulation) -> Mesh {
+    let mut mesh = triangulation.as_navmesh();
+    mesh.merge_polygons();
+    mesh.bake();
+    mesh
+}
+
+/// The shortest path on `mesh`, start and goal included.
+pub(crate) fn mesh_path(mesh: &Mesh, from: Vec2, to: Vec2) -> Option<Path> {
+    let found = mesh.path(from, to)?;
+    let mut points = Vec::with_capacity(found.path.len() + 1);
+    points.push(from);
+    points.extend(found.path);
+    Some(Path {
+        points,
+        length: found.length,
+    })
+}
+
+/// `L*`: the exact shortest collision-free path of the agent's disc from `world.start` to
+/// `world.goal` in the stationary snapshot (walls and the obstacles frozen at t = 0).
+///
+/// `Ok(None)` means start and goal are not connected. Errors mean the question itself is
+/// invalid (bad geometry, or a start or goal the agent cannot occupy).
+pub fn optimal_path(world: &World, agent_radius: f32) -> Result<Option<Path>, PlanError> {
+    let boundary = checked_boundary(world, agent_radius)?;
+    let mut shapes = wall_shapes(&boundary, agent_radius);
+    shapes.extend(obstacle_shapes(&world.obstacles, agent_radius)?);
+    if !is_free(&boundary, &shapes, world.start) {
+        return Err(PlanError::StartBlocked(world.start));
+    }
+    if !is_free(&boundary, &shapes, world.goal) {
+        return Err(PlanError::GoalBlocked(world.goal));
+    }
+    let mut triangulation = Triangulation::from_outer_edges(&boundary);
+    triangulation.add_obstacles(shapes.into_iter().map(|s| s.vertices));
+    let mesh = bake(&triangulation);
+    if !mesh.point_in_mesh(world.start) {
+        return Err(PlanError::StartBlocked(world.start));
+    }
+    if !mesh.point_in_mesh(world.goal) {
+        return Err(PlanError::GoalBlocked(world.goal));
+    }
+    Ok(mesh_path(&mesh, world.start, world.goal))
+}
+
+/// The shortest path on the walls-only map (no obstacles) with polyanya: the reference the
+/// [`Guidance`] distances are checked against.
+pub fn static_path(world: &World, agent_radius: f32) -> Result<Option<Path>, PlanError> {
+    let boundary = checked_boundary(world, agent_radius)?;
+    let shapes = wall_shapes(&boundary, agent_radius);
+    if !is_free(&boundary, &shapes, world.start) {
+        return Err(PlanError::StartBlocked(world.start));
+    }
+    if !is_free(&boundary, &shapes, world.goal) {
+        return Err(PlanError::GoalBlocked(world.goal));
+    }
+    let mesh = bake(&walls_triangulation(&boundary, agent_radius));
+    Ok(mesh_path(&mesh, world.start, world.goal))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square_world(obstacles: Vec<Disc>, start: Vec2, goal: Vec2) -> World {
+        World {
+            seed: 0,
+            boundary: vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(10.0, 0.0),
+                Vec2::new(10.0, 10.0),
+                Vec2::new(0.0, 10.0),
+            ],
+            obstacles,
+            start,
+            goal,
+        }
+    }
+
+    #[test]
+    fn straight_line_in_empty_square() {
+        let world = square_world(vec![], Vec2::new(1.0, 5.0), Vec2::new(9.0, 5.0));
+        let path = optimal_path(&world, 0.2).unwrap().unwrap();
+        assert!((path.length - 8.0).abs() < 1e-3, "{}", path.length);
+        assert_eq!(path.points.first(), Some(&world.start));
+        assert_eq!(path.points.last(), Some(&world.goal));
+    }
+
+    #[test]
+    fn detour_around_one_disc_matches_the_analytic_length() {
+        // Tangent-arc-tangent around a disc of radius R = 1 + 0.2 centred between start and
+        // goal at distance d = 4 each: 2 sqrt(d^2 - R^2) + R (pi - 2 acos(R / d)).
+        let disc = Disc {
+            center: Vec2::new(5.0, 5.0),
+            radius: 1.0,
+        };
+        let world = square_world(vec![disc], Vec2::new(1.0, 5.0), Vec2::new(9.0, 5.0));
+        let path = optimal_path(&world, 0.2).unwrap().unwrap();
+        let (r, d) = (1.2f32, 4.0f32);
+        let exact =
+            2.0 * (d * d - r * r).sqrt() + r * (std::f32::consts::PI - 2.0 * (r / d).acos());
+        assert!(path.length >= exact - 1e-3, "{} < {exact}", path.length);
+        let bound = exact * (1.0 + shapes::circumscribed_excess(CIRCLE_SIDES));
+        assert!(path.length <= bound, "{} > {bound}", path.length);
+    }
+
+    #[test]
+    fn wall_of_discs_disconnects() {
+        let obstacles = (0..6)
+            .map(|i| Disc {
+                center: Vec2::new(5.0, 1.0 + 2.0 * i as f32),
+                radius: 0.9,
+            })
+            .collect();
+        let world = square_world(obstacles, Vec2::new(1.0, 5.0), Vec2::new(9.0, 5.0));
+        assert_eq!(optimal_path(&world, 0.2).unwrap(), None);
+    }
+
+    #[test]
+    fn start_in_obstacle_or_wall_is_an_error() {
+        let disc = Disc {
+            center: Vec2::new(2.0, 5.0),
+            radius: 1.0,
+        };
+        let world = square_world(vec![disc], Vec2::new(2.0, 5.0), Vec2::new(9.0, 5.0));
+        assert_eq!(
+            optimal_path(&world, 0.2),
+            Err(PlanError::StartBlocked(world.start))
+        );
+        let world = square_world(vec![], Vec2::new(1.0, 5.0), Vec2::new(9.9, 5.0));
+        assert_eq!(
+            optimal_path(&world, 0.2),
+            Err(PlanError::GoalBlocked(world.goal))
+        );
+        let world = square_world(vec![], Vec2::new(1.0, 5.0), Vec2::new(12.0, 5.0));
+        assert_eq!(
+            optimal_path(&world, 0.2),
+            Err(PlanError::GoalBlocked(world.goal))
+        );
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        let mut world = square_world(vec![], Vec2::new(1.0, 5.0), Vec2::new(9.0, 5.0));
+        assert_eq!(optimal_path(&world, 0.0), Err(PlanError::AgentRadius(0.0)));
+        world.obstacles.push(Disc {
+            center: Vec2::new(f32::NAN, 0.0),
+            radius: 1.0,
+        });
+        assert_eq!(optimal_path(&world, 0.2), Err(PlanError::Obstacle(0)));
+        world.boundary.truncate(2);
+        assert_eq!(
+            optimal_path(&world, 0.2),
+            Err(PlanError::BoundaryTooSmall(2))
+        );
+    }
+}

@@ -1,0 +1,237 @@
+//! The configuration-space obstacles of the agent's centre, as convex polygons.
+//!
+//! The agent's disc of radius `a` collides with a wall edge exactly when its centre is within
+//! `a` of the segment, i.e. inside the union of the edge's rectangle (half-width `a`, either
+//! side) and the discs of radius `a` around its two end vertices. It collides with an obstacle
+//! disc of radius `r` exactly when its centre is inside the disc of radius `r + a`. Every disc is
+//! replaced by the regular polygon of [`CIRCLE_SIDES`] sides that *circumscribes* it, so the
+//! free space used for planning is a subset of the true one (plans never touch anything).
+
+use glam::Vec2;
+
+/// Sides of the regular polygon that circumscribes every disc.
+///
+/// A taut path wraps the obstacles along arcs; wrapping the circumscribed `k`-gon instead costs
+/// at most the factor `(k / pi) tan(pi / k)` on the wrapped part, 1.0032 for `k = 32`, so the
+/// path-length error is below 0.33% (the straight legs between obstacles are exact).
+pub const CIRCLE_SIDES: usize = 32;
+
+/// The relative perimeter excess of the circumscribed polygon: `(k / pi) tan(pi / k) - 1`.
+pub fn circumscribed_excess(sides: usize) -> f32 {
+    let k = sides as f64;
+    ((k / std::f64::consts::PI) * (std::f64::consts::PI / k).tan() - 1.0) as f32
+}
+
+/// A convex polygon, counter-clockwise, with its bounding circle for quick rejection.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConvexShape {
+    /// Counter-clockwise vertices.
+    pub vertices: Vec<Vec2>,
+    /// Centre of the bounding circle.
+    pub center: Vec2,
+    /// Radius of the bounding circle.
+    pub radius: f32,
+}
+
+impl ConvexShape {
+    fn from_vertices(vertices: Vec<Vec2>) -> Self {
+        let n = vertices.len().max(1) as f32;
+        let center = vertices.iter().copied().sum::<Vec2>() / n;
+        let radius = vertices
+            .iter()
+            .map(|v| v.distance(center))
+            .fold(0.0, f32::max);
+        Self {
+            vertices,
+            center,
+            radius,
+        }
+    }
+
+    /// The regular polygon of [`CIRCLE_SIDES`] sides circumscribing the disc `(center, radius)`.
+    pub fn circumscribing(center: Vec2, radius: f32) -> Self {
+        let k = CIRCLE_SIDES;
+        let step = std::f32::consts::TAU / k as f32;
+        let corner = radius / (step * 0.5).cos();
+        // Rotate by half a step so that the polygon's edges (not corners) face the axes.
+        let vertices = (0..k)
+            .map(|i| {
+                let angle = (i as f32 + 0.5) * step;
+                center + corner * Vec2::new(angle.cos(), angle.sin())
+            })
+            .collect();
+        Self::from_vertices(vertices)
+    }
+
+    /// The rectangle of points within `half_width` of segment `a b` whose projection falls on it.
+    pub fn edge_band(a: Vec2, b: Vec2, half_width: f32) -> Option<Self> {
+        let along = b - a;
+        let length = along.length();
+        if length <= f32::EPSILON {
+            return None;
+        }
+        let normal = along.perp() / length * half_width;
+        Some(Self::from_vertices(vec![
+            a - normal,
+            b - normal,
+            b + normal,
+            a + normal,
+        ]))
+    }
+
+    /// Whether `point` is inside by more than `margin` (negative margin: a looser test).
+    pub fn contains(&self, point: Vec2, margin: f32) -> bool {
+        if point.distance_squared(self.center) > (self.radius + margin.abs()).powi(2) {
+            return false;
+        }
+        let n = self.vertices.len();
+        (0..n).all(|i| {
+            let a = self.vertices[i];
+            let b = self.vertices[(i + 1) % n];
+            let edge = b - a;
+            edge.perp_dot(point - a) > margin * edge.length()
+        })
+    }
+
+    /// Whether the segment `p q` passes through the interior shrunk by `margin`: grazing an
+    /// edge or touching a vertex does not block.
+    pub fn blocks(&self, p: Vec2, q: Vec2, margin: f32) -> bool {
+        let d = q - p;
+        // Quick rejection: the segment stays outside the bounding circle.
+        let length_squared = d.length_squared();
+        let t = if length_squared > 0.0 {
+            ((self.center - p).dot(d) / length_squared).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        if (p + d * t).distance_squared(self.center) >= self.radius * self.radius {
+            return false;
+        }
+        // Cyrus-Beck clipping against the shrunk half-planes.
+        let (mut enter, mut leave) = (0.0f32, 1.0f32);
+        let n = self.vertices.len();
+        for i in 0..n {
+            let a = self.vertices[i];
+            let b = self.vertices[(i + 1) % n];
+            let edge = b - a;
+            let edge_length = edge.length();
+            // Signed inside-distance times the edge length: positive inside.
+            let start = edge.perp_dot(p - a) - margin * edge_length;
+            let rate = edge.perp_dot(d);
+            if rate.abs() <= f32::EPSILON * edge_length * d.length().max(1.0) {
+                if start <= 0.0 {
+                    return false;
+                }
+            } else {
+                let t = -start / rate;
+                if rate > 0.0 {
+                    enter = enter.max(t);
+                } else {
+                    leave = leave.min(t);
+                }
+                if enter >= leave {
+                    return false;
+                }
+            }
+        }
+        (leave - enter) * d.length() > margin
+    }
+}
+
+/// The boundary made counter-clockwise (the world contract says it is, but a reversed polygon
+/// costs nothing to accept).
+pub fn counter_clockwise(boundary: &[Vec2]) -> Vec<Vec2> {
+    let n = boundary.len();
+    let twice_area: f32 = (0..n)
+        .map(|i| boundary[i].perp_dot(boundary[(i + 1) % n]))
+        .sum();
+    let mut out = boundary.to_vec();
+    if twice_area < 0.0 {
+        out.reverse();
+    }
+    out
+}
+
+/// The configuration-space obstacles of the walls for an agent of `agent_radius`: one band per
+/// edge and one circumscribed disc per vertex.
+pub fn wall_shapes(boundary: &[Vec2], agent_radius: f32) -> Vec<ConvexShape> {
+    let n = boundary.len();
+    let mut shapes = Vec::with_capacity(2 * n);
+    for i in 0..n {
+        let a = boundary[i];
+        let b = boundary[(i + 1) % n];
+        shapes.extend(ConvexShape::edge_band(a, b, agent_radius));
+        shapes.push(ConvexShape::circumscribing(a, agent_radius));
+    }
+    shapes
+}
+
+/// Whether `point` is strictly inside the polygon (even-odd rule).
+pub fn polygon_contains(polygon: &[Vec2], point: Vec2) -> bool {
+    let n = polygon.len();
+    let mut inside = false;
+    let mut j = n.wrapping_sub(1);
+    for i in 0..n {
+        let (a, b) = (polygon[i], polygon[j]);
+        if (a.y > point.y) != (b.y > point.y) {
+            let x = a.x + (point.y - a.y) / (b.y - a.y) * (b.x - a.x);
+            if point.x < x {
+                inside = !inside;
+            }
+        }
+        j = i;
+    }
+    inside
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn circumscribed_polygon_contains_its_disc_and_is_tight() {
+        let shape = ConvexShape::circumscribing(Vec2::new(1.0, 2.0), 0.5);
+        for i in 0..360 {
+            let angle = (i as f32).to_radians();
+            let on_circle = Vec2::new(1.0, 2.0) + 0.499 * Vec2::new(angle.cos(), angle.sin());
+            assert!(shape.contains(on_circle, 0.0), "{on_circle}");
+            let outside = Vec2::new(1.0, 2.0) + 0.505 * Vec2::new(angle.cos(), angle.sin());
+            assert!(!shape.contains(outside, 0.0), "{outside}");
+        }
+    }
+
+    #[test]
+    fn excess_bound_is_below_half_a_percent() {
+        assert!(circumscribed_excess(CIRCLE_SIDES) < 0.005);
+        assert!(circumscribed_excess(CIRCLE_SIDES) > 0.003);
+        assert!(circumscribed_excess(16) > 0.01);
+    }
+
+    #[test]
+    fn segment_through_square_blocks_grazing_does_not() {
+        let square = ConvexShape::edge_band(Vec2::new(0.0, 0.0), Vec2::new(2.0, 0.0), 1.0).unwrap();
+        assert!(square.blocks(Vec2::new(-1.0, 0.0), Vec2::new(3.0, 0.0), 1e-4));
+        // Along the top edge.
+        assert!(!square.blocks(Vec2::new(-1.0, 1.0), Vec2::new(3.0, 1.0), 1e-4));
+        // Ending at a corner, from outside.
+        assert!(!square.blocks(Vec2::new(-1.0, 2.0), Vec2::new(0.0, 1.0), 1e-4));
+        // Missing entirely.
+        assert!(!square.blocks(Vec2::new(-1.0, 3.0), Vec2::new(3.0, 3.0), 1e-4));
+        // Starting inside.
+        assert!(square.blocks(Vec2::new(1.0, 0.0), Vec2::new(5.0, 5.0), 1e-4));
+    }
+
+    #[test]
+    fn clockwise_boundary_is_reversed() {
+        let cw = [
+            Vec2::ZERO,
+            Vec2::new(0.0, 1.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(1.0, 0.0),
+        ];
+        let ccw = counter_clockwise(&cw);
+        assert_eq!(ccw[0], Vec2::new(1.0, 0.0));
+        assert!(polygon_contains(&ccw, Vec2::new(0.5, 0.5)));
+        assert!(!polygon_contains(&ccw, Vec2::new(1.5, 0.5)));
+    }
+}
