@@ -1,1 +1,505 @@
-//! (to be written)
+//! The Dynamic Window Approach baseline (Fox, Burgard & Thrun 1997), after PythonRobotics'
+//! `dynamic_window_approach.py`, on the same information as the capability agent: the 32 range
+//! readings and the static-map guidance. It never reads obstacle positions.
+//!
+//! The controller keeps an internal unicycle state (heading, speed, yaw rate) with acceleration
+//! and yaw-rate limits; each step it samples `(v, omega)` inside the dynamic window reachable in
+//! one step, rolls each pair out for `predict_time` steps against the obstacle points
+//! reconstructed from the range readings, rejects rollouts that come closer than the agent's
+//! radius plus a margin, and keeps the cheapest by the PythonRobotics score
+//! `to_goal_cost_gain * heading error + speed_cost_gain * speed deficit + obstacle_cost_gain /
+//! clearance`. Our agent is holonomic, so the chosen internal heading and speed are sent as the
+//! action directly.
+//!
+//! ## Mapping of PythonRobotics' values to our agent
+//!
+//! PythonRobotics' robot has radius 1 m and top speed 1 m/s, and decides every 0.1 s. Ours moves
+//! one radius (`step_length`) per step at full speed, so one of our steps is one PythonRobotics
+//! second: speeds are fractions of `step_length` per step, accelerations fractions of it per
+//! step, angles per step, lengths in agent radii. Hence `max_yaw_rate` 40 deg/step,
+//! `max_accel` 0.2 top speed/step, `max_delta_yaw_rate` 40 deg/step, `predict_time` 3 steps
+//! with 10 sub-steps each (their `dt` 0.1 s), gains 0.15 / 1.0 / 1.0, clearance cost
+//! `radius / distance`. Their 0.01 m/s and 0.1 deg/s sampling resolutions are replaced by fixed
+//! sample counts over the window, a cost bounded per step.
+//!
+//! ## Adaptations (documented departures)
+//!
+//! - The trajectory's initial state is not collision-checked and the collision threshold never
+//!   exceeds the current clearance, so an agent pushed close to an obstacle by noise or by a
+//!   moving disc can still move away instead of freezing.
+//! - The desired speed falls linearly to zero inside `slow_distance` of the goal (PythonRobotics
+//!   stops at the goal by a separate check), so the speed cost does not make it orbit the goal.
+//! - If every sample collides the agent stops and rotates in place (PythonRobotics' stuck rule).
+
+use std::f32::consts::PI;
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::episode::{Action, Controller, Percept, Privileged};
+use crate::spec::NavSpec;
+use crate::world::World;
+
+/// The DWA tunables, in units of our agent (see the module doc for the mapping).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DwaParams {
+    /// Slowest speed as a fraction of the top speed; negative = reversing (PythonRobotics: -0.5).
+    pub min_speed: f32,
+    /// Largest yaw rate, radians per step (PythonRobotics: 40 deg/s).
+    pub max_yaw_rate: f32,
+    /// Largest change of speed per step, as a fraction of the top speed (PythonRobotics: 0.2).
+    pub max_accel: f32,
+    /// Largest change of yaw rate per step, radians per step (PythonRobotics: 40 deg/s^2).
+    pub max_delta_yaw_rate: f32,
+    /// Number of speed samples across the window (at least 2).
+    pub speed_samples: usize,
+    /// Number of yaw-rate samples across the window (at least 2).
+    pub yaw_rate_samples: usize,
+    /// Rollout horizon in steps (PythonRobotics: 3 s).
+    pub predict_time: f32,
+    /// Integration sub-steps per step (PythonRobotics: dt = 0.1 s, so 10).
+    pub sub_steps: usize,
+    /// Weight of the heading error toward the guidance target (PythonRobotics: 0.15).
+    pub to_goal_cost_gain: f32,
+    /// Weight of the speed deficit, as a fraction of top speed (PythonRobotics: 1.0).
+    pub speed_cost_gain: f32,
+    /// Weight of the clearance cost `radius / distance` (PythonRobotics: 1.0).
+    pub obstacle_cost_gain: f32,
+    /// Extra clearance beyond the agent's radius, as a fraction of the radius.
+    pub safety_margin: f32,
+    /// Distance of the guidance target along the guidance direction, in sensor ranges.
+    pub lookahead: f32,
+    /// Distance to the goal, in agent radii, inside which the desired speed falls to zero.
+    pub slow_distance: f32,
+    /// Below this speed and commanded speed (fraction of top speed) the agent counts as stuck
+    /// and rotates (PythonRobotics: 0.001).
+    pub stuck_threshold: f32,
+}
+
+impl Default for DwaParams {
+    fn default() -> Self {
+        Self {
+            min_speed: -0.5,
+            max_yaw_rate: 40f32.to_radians(),
+            max_accel: 0.2,
+            max_delta_yaw_rate: 40f32.to_radians(),
+            speed_samples: 7,
+            yaw_rate_samples: 21,
+            predict_time: 3.0,
+            sub_steps: 10,
+            to_goal_cost_gain: 0.15,
+            speed_cost_gain: 1.0,
+            obstacle_cost_gain: 1.0,
+            safety_margin: 0.2,
+            lookahead: 1.0,
+            slow_distance: 4.0,
+            stuck_threshold: 0.001,
+        }
+    }
+}
+
+/// An invalid DWA parameter: one variant per field.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DwaParamsError {
+    /// `min_speed` must be in [-1, 1).
+    #[error("dwa.min_speed must be in [-1, 1), got {0}")]
+    MinSpeed(f32),
+    /// `max_yaw_rate` must be in (0, pi].
+    #[error("dwa.max_yaw_rate must be in (0, pi], got {0}")]
+    MaxYawRate(f32),
+    /// `max_accel` must be in (0, 2].
+    #[error("dwa.max_accel must be in (0, 2], got {0}")]
+    MaxAccel(f32),
+    /// `max_delta_yaw_rate` must be in (0, 2 pi].
+    #[error("dwa.max_delta_yaw_rate must be in (0, 2 pi], got {0}")]
+    MaxDeltaYawRate(f32),
+    /// `speed_samples` must be in 2..=100.
+    #[error("dwa.speed_samples must be in 2..=100, got {0}")]
+    SpeedSamples(usize),
+    /// `yaw_rate_samples` must be in 2..=200.
+    #[error("dwa.yaw_rate_samples must be in 2..=200, got {0}")]
+    YawRateSamples(usize),
+    /// `predict_time` must be in (0, 50].
+    #[error("dwa.predict_time must be in (0, 50], got {0}")]
+    PredictTime(f32),
+    /// `sub_steps` must be in 1..=100.
+    #[error("dwa.sub_steps must be in 1..=100, got {0}")]
+    SubSteps(usize),
+    /// `to_goal_cost_gain` must be finite and >= 0.
+    #[error("dwa.to_goal_cost_gain must be finite and >= 0, got {0}")]
+    ToGoalCostGain(f32),
+    /// `speed_cost_gain` must be finite and >= 0.
+    #[error("dwa.speed_cost_gain must be finite and >= 0, got {0}")]
+    SpeedCostGain(f32),
+    /// `obstacle_cost_gain` must be finite and >= 0.
+    #[error("dwa.obstacle_cost_gain must be finite and >= 0, got {0}")]
+    ObstacleCostGain(f32),
+    /// `safety_margin` must be in [0, 10].
+    #[error("dwa.safety_margin must be in [0, 10], got {0}")]
+    SafetyMargin(f32),
+    /// `lookahead` must be in (0, 100].
+    #[error("dwa.lookahead must be in (0, 100], got {0}")]
+    Lookahead(f32),
+    /// `slow_distance` must be in [0, 100].
+    #[error("dwa.slow_distance must be in [0, 100], got {0}")]
+    SlowDistance(f32),
+    /// `stuck_threshold` must be in [0, 1).
+    #[error("dwa.stuck_threshold must be in [0, 1), got {0}")]
+    StuckThreshold(f32),
+}
+
+fn in_range(x: f32, low: f32, high: f32) -> bool {
+    x >= low && x <= high
+}
+
+impl DwaParams {
+    /// Checks every field; the first invalid one is reported.
+    pub fn check(&self) -> Result<(), DwaParamsError> {
+        use DwaParamsError as E;
+        let p = self;
+        if !(in_range(p.min_speed, -1.0, 1.0) && p.min_speed < 1.0) {
+            return Err(E::MinSpeed(p.min_speed));
+        }
+        if !(p.max_yaw_rate > 0.0 && p.max_yaw_rate <= PI) {
+            return Err(E::MaxYawRate(p.max_yaw_rate));
+        }
+        if !(p.max_accel > 0.0 && p.max_accel <= 2.0) {
+            return Err(E::MaxAccel(p.max_accel));
+        }
+        if !(p.max_delta_yaw_rate > 0.0 && p.max_delta_yaw_rate <= 2.0 * PI) {
+            return Err(E::MaxDeltaYawRate(p.max_delta_yaw_rate));
+        }
+        if !(2..=100).contains(&p.speed_samples) {
+            return Err(E::SpeedSamples(p.speed_samples));
+        }
+        if !(2..=200).contains(&p.yaw_rate_samples) {
+            return Err(E::YawRateSamples(p.yaw_rate_samples));
+        }
+        if !(p.predict_time > 0.0 && p.predict_time <= 50.0) {
+            return Err(E::PredictTime(p.predict_time));
+        }
+        if !(1..=100).contains(&p.sub_steps) {
+            return Err(E::SubSteps(p.sub_steps));
+        }
+        if !(p.to_goal_cost_gain.is_finite() && p.to_goal_cost_gain >= 0.0) {
+            return Err(E::ToGoalCostGain(p.to_goal_cost_gain));
+        }
+        if !(p.speed_cost_gain.is_finite() && p.speed_cost_gain >= 0.0) {
+            return Err(E::SpeedCostGain(p.speed_cost_gain));
+        }
+        if !(p.obstacle_cost_gain.is_finite() && p.obstacle_cost_gain >= 0.0) {
+            return Err(E::ObstacleCostGain(p.obstacle_cost_gain));
+        }
+        if !in_range(p.safety_margin, 0.0, 10.0) {
+            return Err(E::SafetyMargin(p.safety_margin));
+        }
+        if !(p.lookahead > 0.0 && p.lookahead <= 100.0) {
+            return Err(E::Lookahead(p.lookahead));
+        }
+        if !in_range(p.slow_distance, 0.0, 100.0) {
+            return Err(E::SlowDistance(p.slow_distance));
+        }
+        if !(p.stuck_threshold >= 0.0 && p.stuck_threshold < 1.0) {
+            return Err(E::StuckThreshold(p.stuck_threshold));
+        }
+        Ok(())
+    }
+}
+
+/// Unit vectors of the sensor rays, ray `i` at `2 pi i / n` counter-clockwise from East.
+pub(crate) fn ray_directions(rays: usize) -> Vec<Vec2> {
+    (0..rays)
+        .map(|i| Vec2::from_angle(2.0 * PI * i as f32 / rays.max(1) as f32))
+        .collect()
+}
+
+/// The direction to follow: the static-map guidance, or straight at the goal when there is none
+/// (no static path, or already at the goal's corner).
+pub(crate) fn guidance_direction(percept: &Percept<'_>) -> Vec2 {
+    let g = percept.guidance;
+    if g.is_finite() && g.length_squared() > 0.25 {
+        g.normalize()
+    } else {
+        (percept.goal - percept.position).normalize_or_zero()
+    }
+}
+
+/// The length left to the goal: the static path length, or the straight line without one.
+pub(crate) fn distance_to_goal(percept: &Percept<'_>) -> f32 {
+    if percept.static_distance.is_finite() {
+        percept.static_distance
+    } else {
+        percept.position.distance(percept.goal)
+    }
+}
+
+/// The point the local planner steers at: along the guidance direction at
+/// `min(static distance, lookahead)`.
+pub(crate) fn guidance_target(percept: &Percept<'_>, lookahead: f32) -> Vec2 {
+    percept.position + guidance_direction(percept) * distance_to_goal(percept).min(lookahead)
+}
+
+/// Fills `points` with the world-frame ray hits closer than the maximum range.
+pub(crate) fn hit_points(
+    percept: &Percept<'_>,
+    directions: &[Vec2],
+    max_range: f32,
+    points: &mut Vec<Vec2>,
+) {
+    points.clear();
+    for (&r, &d) in percept.ranges.iter().zip(directions) {
+        if r.is_finite() && r < 0.999 {
+            points.push(percept.position + d * (r.max(0.0) * max_range));
+        }
+    }
+}
+
+fn wrap_angle(a: f32) -> f32 {
+    let s = a.sin();
+    let c = a.cos();
+    s.atan2(c)
+}
+
+/// The Dynamic Window Approach controller (`dwa`), non-privileged.
+#[derive(Debug, Clone)]
+pub struct Dwa {
+    params: DwaParams,
+    radius: f32,
+    max_speed: f32,
+    max_range: f32,
+    directions: Vec<Vec2>,
+    points: Vec<Vec2>,
+    yaw: f32,
+    speed: f32,
+    yaw_rate: f32,
+}
+
+impl Dwa {
+    /// A DWA controller scaled to the agent and sensors of `spec`.
+    pub fn new(spec: &NavSpec, params: DwaParams) -> Result<Self, DwaParamsError> {
+        params.check()?;
+        Ok(Self {
+            params,
+            radius: spec.agent.radius,
+            max_speed: spec.agent.step_length,
+            max_range: spec.sensors.max_range,
+            directions: ray_directions(spec.sensors.rays),
+            points: Vec::with_capacity(spec.sensors.rays),
+            yaw: 0.0,
+            speed: 0.0,
+            yaw_rate: 0.0,
+        })
+    }
+
+    /// The parameters in use (written into result files).
+    pub fn params(&self) -> &DwaParams {
+        &self.params
+    }
+
+    /// Rolls `(v, omega)` out from `start`; returns the cost, or `None` if it collides.
+    fn evaluate(
+        &self,
+        start: Vec2,
+        target: Vec2,
+        v: f32,
+        omega: f32,
+        desired_speed: f32,
+        collision_distance: f32,
+    ) -> Option<f32> {
+        let p = &self.params;
+        let dt = 1.0 / p.sub_steps as f32;
+        let n = (p.predict_time * p.sub_steps as f32).ceil().max(1.0) as usize;
+        let mut pos = start;
+        let mut yaw = self.yaw;
+        let mut min_sq = f32::INFINITY;
+        let collision_sq = collision_distance * collision_distance;
+        for _ in 0..n {
+            yaw += omega * dt;
+            pos += Vec2::from_angle(yaw) * (v * dt);
+            for &q in &self.points {
+                let d = pos.distance_squared(q);
+                if d < collision_sq {
+                    return None;
+                }
+                min_sq = min_sq.min(d);
+            }
+        }
+        let to_target = target - pos;
+        let heading_error = if to_target.length_squared() > 1e-12 {
+            wrap_angle(to_target.y.atan2(to_target.x) - yaw).abs()
+        } else {
+            0.0
+        };
+        let speed_deficit = (desired_speed - v).abs() / self.max_speed;
+        let clearance = if min_sq.is_finite() {
+            self.radius / min_sq.sqrt().max(1e-6)
+        } else {
+            0.0
+        };
+        Some(
+            p.to_goal_cost_gain * heading_error
+                + p.speed_cost_gain * speed_deficit
+                + p.obstacle_cost_gain * clearance,
+        )
+    }
+}
+
+impl Controller for Dwa {
+    fn name(&self) -> &str {
+        "dwa"
+    }
+
+    fn reset(&mut self, world: &World, _seed: u64) {
+        let d = world.goal - world.start;
+        self.yaw = if d.length_squared() > 0.0 {
+            d.y.atan2(d.x)
+        } else {
+            0.0
+        };
+        self.speed = 0.0;
+        self.yaw_rate = 0.0;
+    }
+
+    fn act(&mut self, percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
+        let p = self.params.clone();
+        let mut points = std::mem::take(&mut self.points);
+        hit_points(percept, &self.directions, self.max_range, &mut points);
+        self.points = points;
+
+        let start = percept.position;
+        let target = guidance_target(percept, p.lookahead * self.max_range);
+        let remaining = distance_to_goal(percept);
+        let slow = p.slow_distance * self.radius;
+        let desired_speed = if slow > 0.0 {
+            self.max_speed * (remaining / slow).min(1.0)
+        } else {
+            self.max_speed
+        };
+        let current_clearance = self
+            .points
+            .iter()
+            .map(|q| start.distance(*q))
+            .fold(f32::INFINITY, f32::min);
+        let collision_distance =
+            (self.radius * (1.0 + p.safety_margin)).min(current_clearance * 0.999);
+
+        // The dynamic window: what the limits let us reach in one step.
+        let v_min = (self.speed - p.max_accel * self.max_speed).max(p.min_speed * self.max_speed);
+        let v_max = (self.speed + p.max_accel * self.max_speed).min(self.max_speed);
+        let w_min = (self.yaw_rate - p.max_delta_yaw_rate).max(-p.max_yaw_rate);
+        let w_max = (self.yaw_rate + p.max_delta_yaw_rate).min(p.max_yaw_rate);
+
+        let mut best: Option<(f32, f32, f32)> = None;
+        for i in 0..p.speed_samples {
+            let v = v_min + (v_max - v_min) * i as f32 / (p.speed_samples - 1) as f32;
+            for j in 0..p.yaw_rate_samples {
+                let w = w_min + (w_max - w_min) * j as f32 / (p.yaw_rate_samples - 1) as f32;
+                if let Some(cost) =
+                    self.evaluate(start, target, v, w, desired_speed, collision_distance)
+                    && best.is_none_or(|(c, _, _)| cost < c)
+                {
+                    best = Some((cost, v, w));
+                }
+            }
+        }
+        let (v, mut w) = match best {
+            Some((_, v, w)) => (v, w),
+            None => (0.0, -p.max_delta_yaw_rate),
+        };
+        let stuck = p.stuck_threshold * self.max_speed;
+        if best.is_some() && v.abs() < stuck && self.speed.abs() < stuck && remaining > slow {
+            w = -p.max_delta_yaw_rate;
+        }
+        self.speed = v;
+        self.yaw_rate = w;
+        self.yaw = wrap_angle(self.yaw + w);
+        let heading = if v < 0.0 {
+            wrap_angle(self.yaw + PI)
+        } else {
+            self.yaw
+        };
+        Action {
+            heading,
+            speed: (v.abs() / self.max_speed).clamp(0.0, 1.0),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn percept<'a>(ranges: &'a [f32], guidance: Vec2) -> Percept<'a> {
+        Percept {
+            step: 0,
+            ranges,
+            position: Vec2::ZERO,
+            goal: Vec2::new(10.0, 0.0),
+            guidance,
+            static_distance: 10.0,
+        }
+    }
+
+    #[test]
+    fn invalid_parameters_are_named() {
+        let spec = NavSpec::default();
+        let bad = DwaParams {
+            speed_samples: 1,
+            ..DwaParams::default()
+        };
+        assert!(matches!(
+            Dwa::new(&spec, bad),
+            Err(DwaParamsError::SpeedSamples(1))
+        ));
+        let bad = DwaParams {
+            max_accel: f32::NAN,
+            ..DwaParams::default()
+        };
+        assert!(matches!(
+            Dwa::new(&spec, bad),
+            Err(DwaParamsError::MaxAccel(_))
+        ));
+        assert!(DwaParams::default().check().is_ok());
+    }
+
+    #[test]
+    fn accelerates_along_guidance_in_open_space() {
+        let spec = NavSpec::default();
+        let mut dwa = Dwa::new(&spec, DwaParams::default()).unwrap();
+        let ranges = vec![1.0; 32];
+        let mut last = Action {
+            heading: 0.0,
+            speed: 0.0,
+        };
+        for _ in 0..8 {
+            last = dwa.act(&percept(&ranges, Vec2::X), None);
+        }
+        // Starts at yaw 0 (reset not called), so it should drive East and speed up to the top.
+        assert!(last.speed > 0.99, "speed {}", last.speed);
+        assert!(
+            wrap_angle(last.heading).abs() < 0.2,
+            "heading {}",
+            last.heading
+        );
+    }
+
+    #[test]
+    fn does_not_drive_into_a_close_obstacle_ahead() {
+        let spec = NavSpec::default();
+        let mut dwa = Dwa::new(&spec, DwaParams::default()).unwrap();
+        dwa.speed = spec.agent.step_length;
+        // A wall 0.3 m East: rays within +-30 deg of East report it.
+        let mut ranges = vec![1.0; 32];
+        for i in [30, 31, 0, 1, 2] {
+            ranges[i] = 0.3 / spec.sensors.max_range;
+        }
+        let a = dwa.act(&percept(&ranges, Vec2::X), None);
+        let step = Vec2::from_angle(a.heading) * a.speed * spec.agent.step_length;
+        assert!(
+            step.x < 0.3 - spec.agent.radius,
+            "moved {step:?} toward the wall"
+        );
+    }
+}
