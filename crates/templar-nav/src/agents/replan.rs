@@ -1,1 +1,227 @@
-//! (to be written)
+//! `replan`: the privileged any-angle replanning baseline.
+//!
+//! Every step it plans the exact shortest path of its disc from where it is to the goal with
+//! every obstacle *where it is now* (frozen), and walks the first leg at full speed, slowing
+//! down only to stop on the goal. It knows the obstacles' positions but not their future, so it
+//! is the "plan on the current snapshot, replan as it changes" robot, the natural upper
+//! reference for what a reactive agent with perfect perception could do.
+//!
+//! Cost: the walls' part of the constrained Delaunay triangulation (bands and corner discs, see
+//! [`crate::planning`]) is built once in `reset` and kept as polyanya's *prebuilt* part; each
+//! step only inserts the current obstacles' circumscribed polygons, bakes and queries (see
+//! `benches/planning.rs` for the measured cost per step).
+//!
+//! When no path exists now (an obstacle sits on the only passage, or on the goal) it follows
+//! the static guidance if that step does not run into an obstacle, and waits otherwise.
+
+use glam::Vec2;
+use polyanya::Triangulation;
+
+use crate::episode::{Action, Controller, Percept, Privileged};
+use crate::planning::{
+    Path, bake, checked_boundary, mesh_path, obstacle_shapes, walls_triangulation,
+};
+use crate::spec::AgentSpec;
+use crate::world::{Disc, World};
+
+/// The replanning baseline (privileged: it reads every obstacle's current position).
+#[derive(Debug, Clone)]
+pub struct Replan {
+    agent_radius: f32,
+    step_length: f32,
+    walls: Option<Triangulation>,
+    last_path: Option<Path>,
+}
+
+impl Replan {
+    /// A replanner for an agent of this body and speed.
+    pub fn new(agent: &AgentSpec) -> Self {
+        Self {
+            agent_radius: agent.radius,
+            step_length: agent.step_length,
+            walls: None,
+            last_path: None,
+        }
+    }
+
+    /// The path planned at the last step (`None` if none was found then).
+    pub fn last_path(&self) -> Option<&Path> {
+        self.last_path.as_ref()
+    }
+
+    /// The shortest path from `position` to `goal` with `obstacles` frozen where they are, on
+    /// the walls triangulation prepared by `reset`; `None` before `reset` or if disconnected.
+    pub fn plan(&self, position: Vec2, goal: Vec2, obstacles: &[Disc]) -> Option<Path> {
+        let walls = self.walls.as_ref()?;
+        let shapes = obstacle_shapes(obstacles, self.agent_radius).ok()?;
+        let mut triangulation = walls.clone();
+        triangulation.add_obstacles(shapes.into_iter().map(|s| s.vertices));
+        let mesh = bake(&triangulation);
+        // The circumscribed shapes are slightly larger than the true forbidden region and the
+        // dynamics are noisy, so the agent may stand just outside the mesh: plan from the
+        // closest mesh point then (the first leg still starts at `position`).
+        let from = if mesh.point_in_mesh(position) {
+            position
+        } else {
+            mesh.get_closest_point(position)?.position()
+        };
+        let mut path = mesh_path(&mesh, from, goal)?;
+        if from != position {
+            path.length += from.distance(position);
+            path.points.insert(0, position);
+        }
+        Some(path)
+    }
+
+    fn heading_toward(&self, position: Vec2, target: Vec2, goal: Vec2) -> Action {
+        let leg = target - position;
+        let speed = (position.distance(goal) / self.step_length).min(1.0);
+        Action {
+            heading: leg.y.atan2(leg.x),
+            speed,
+        }
+    }
+}
+
+impl Controller for Replan {
+    fn name(&self) -> &str {
+        "replan"
+    }
+
+    fn privileged(&self) -> bool {
+        true
+    }
+
+    fn reset(&mut self, world: &World, _seed: u64) {
+        self.last_path = None;
+        self.walls = checked_boundary(world, self.agent_radius)
+            .ok()
+            .map(|boundary| {
+                let mut walls = walls_triangulation(&boundary, self.agent_radius);
+                walls.prebuild();
+                walls
+            });
+    }
+
+    fn act(&mut self, percept: &Percept<'_>, privileged: Option<&Privileged<'_>>) -> Action {
+        let position = percept.position;
+        let obstacles = privileged.map_or(&[][..], |p| p.obstacles);
+        self.last_path = self.plan(position, percept.goal, obstacles);
+        if let Some(path) = &self.last_path {
+            // The first corner that is not where the agent already stands.
+            if let Some(target) = path.points.iter().find(|p| p.distance(position) > 1e-6) {
+                return self.heading_toward(position, *target, percept.goal);
+            }
+            return Action {
+                heading: 0.0,
+                speed: 0.0,
+            };
+        }
+        let wait = Action {
+            heading: 0.0,
+            speed: 0.0,
+        };
+        if percept.guidance == Vec2::ZERO {
+            return wait;
+        }
+        let next = position + percept.guidance * self.step_length;
+        let clear = obstacles.iter().all(|disc| {
+            disc.center.distance(next) > disc.radius + self.agent_radius + self.step_length
+        });
+        if clear {
+            self.heading_toward(position, position + percept.guidance, percept.goal)
+        } else {
+            wait
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn world() -> World {
+        World {
+            seed: 0,
+            boundary: vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(10.0, 0.0),
+                Vec2::new(10.0, 10.0),
+                Vec2::new(0.0, 10.0),
+            ],
+            obstacles: vec![],
+            start: Vec2::new(1.0, 5.0),
+            goal: Vec2::new(9.0, 5.0),
+        }
+    }
+
+    fn percept(position: Vec2, goal: Vec2) -> Percept<'static> {
+        Percept {
+            step: 0,
+            ranges: &[],
+            position,
+            goal,
+            guidance: (goal - position).normalize_or_zero(),
+            static_distance: position.distance(goal),
+        }
+    }
+
+    #[test]
+    fn goes_straight_when_clear_and_detours_around_a_current_obstacle() {
+        let world = world();
+        let mut replan = Replan::new(&AgentSpec::default());
+        replan.reset(&world, 0);
+        let action = replan.act(&percept(world.start, world.goal), None);
+        assert!(
+            action.heading.abs() < 1e-4 && action.speed == 1.0,
+            "{action:?}"
+        );
+        let obstacles = [Disc {
+            center: Vec2::new(5.0, 5.0),
+            radius: 1.0,
+        }];
+        let velocities = [Vec2::ZERO];
+        let privileged = Privileged {
+            obstacles: &obstacles,
+            velocities: &velocities,
+        };
+        let action = replan.act(&percept(world.start, world.goal), Some(&privileged));
+        // Tangent to the disc of radius 1.15 at distance 4: asin(1.15 / 4) off the straight line.
+        let expected = (1.15f32 / 4.0).asin();
+        assert!(
+            (action.heading.abs() - expected).abs() < 0.01,
+            "{action:?} vs {expected}"
+        );
+        assert!(replan.last_path().unwrap().length > 8.0);
+    }
+
+    #[test]
+    fn slows_down_at_the_goal() {
+        let world = world();
+        let mut replan = Replan::new(&AgentSpec::default());
+        replan.reset(&world, 0);
+        let position = world.goal - Vec2::new(0.075, 0.0);
+        let action = replan.act(&percept(position, world.goal), None);
+        assert!((action.speed - 0.5).abs() < 1e-4, "{action:?}");
+    }
+
+    #[test]
+    fn waits_when_the_goal_is_covered_and_the_guidance_runs_into_it() {
+        let world = world();
+        let mut replan = Replan::new(&AgentSpec::default());
+        replan.reset(&world, 0);
+        let obstacles = [Disc {
+            center: Vec2::new(8.5, 5.0),
+            radius: 0.6,
+        }];
+        let velocities = [Vec2::ZERO];
+        let privileged = Privileged {
+            obstacles: &obstacles,
+            velocities: &velocities,
+        };
+        let position = Vec2::new(7.5, 5.0);
+        let action = replan.act(&percept(position, world.goal), Some(&privileged));
+        assert_eq!(action.speed, 0.0);
+        assert!(replan.last_path().is_none());
+    }
+}
