@@ -1,1 +1,331 @@
-//! (to be written)
+//! Plane geometry on `glam::Vec2` polygons and segments, exact enough for generated worlds.
+//!
+//! Orientation tests and areas are computed in `f64` so that near-collinear vertices of a
+//! generated polygon do not flip a predicate; inputs and outputs stay `f32` like the rest of
+//! the domain. Polygons are vertex lists, not closed (the last vertex connects to the first).
+
+use glam::{DVec2, Vec2};
+
+fn d(p: Vec2) -> DVec2 {
+    p.as_dvec2()
+}
+
+/// Twice the signed area of the triangle `a, b, c` (> 0 counter-clockwise), in `f64`.
+pub fn orient(a: Vec2, b: Vec2, c: Vec2) -> f64 {
+    (d(b) - d(a)).perp_dot(d(c) - d(a))
+}
+
+/// Signed area of a polygon: positive when its vertices go counter-clockwise.
+pub fn signed_area(polygon: &[Vec2]) -> f64 {
+    let n = polygon.len();
+    (0..n)
+        .map(|i| d(polygon[i]).perp_dot(d(polygon[(i + 1) % n])))
+        .sum::<f64>()
+        / 2.0
+}
+
+/// Whether the polygon's vertices go counter-clockwise (positive signed area).
+pub fn is_counter_clockwise(polygon: &[Vec2]) -> bool {
+    signed_area(polygon) > 0.0
+}
+
+/// The polygon's edges as `(start, end)` pairs, the last one closing the ring.
+pub fn edges(polygon: &[Vec2]) -> impl Iterator<Item = (Vec2, Vec2)> + '_ {
+    let n = polygon.len();
+    (0..n).map(move |i| (polygon[i], polygon[(i + 1) % n]))
+}
+
+fn on_segment(a: Vec2, b: Vec2, p: Vec2) -> bool {
+    let (a, b, p) = (d(a), d(b), d(p));
+    p.x >= a.x.min(b.x) && p.x <= a.x.max(b.x) && p.y >= a.y.min(b.y) && p.y <= a.y.max(b.y)
+}
+
+/// Whether the closed segments `a0-a1` and `b0-b1` share at least one point (touching counts).
+pub fn segments_intersect(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> bool {
+    let o1 = orient(a0, a1, b0);
+    let o2 = orient(a0, a1, b1);
+    let o3 = orient(b0, b1, a0);
+    let o4 = orient(b0, b1, a1);
+    if ((o1 > 0.0 && o2 < 0.0) || (o1 < 0.0 && o2 > 0.0))
+        && ((o3 > 0.0 && o4 < 0.0) || (o3 < 0.0 && o4 > 0.0))
+    {
+        return true;
+    }
+    (o1 == 0.0 && on_segment(a0, a1, b0))
+        || (o2 == 0.0 && on_segment(a0, a1, b1))
+        || (o3 == 0.0 && on_segment(b0, b1, a0))
+        || (o4 == 0.0 && on_segment(b0, b1, a1))
+}
+
+/// The first pair of edges `(i, j)` (edge `i` runs from vertex `i` to `i + 1`) that intersect
+/// although they are not neighbours, or neighbours that overlap beyond their shared vertex.
+pub fn first_self_intersection(polygon: &[Vec2]) -> Option<(usize, usize)> {
+    let n = polygon.len();
+    if n < 3 {
+        return None;
+    }
+    for i in 0..n {
+        let (a0, a1) = (polygon[i], polygon[(i + 1) % n]);
+        if a0 == a1 {
+            return Some((i, i));
+        }
+        for j in i + 1..n {
+            let (b0, b1) = (polygon[j], polygon[(j + 1) % n]);
+            let adjacent_after = j == i + 1;
+            let adjacent_before = i == 0 && j == n - 1;
+            if adjacent_after || adjacent_before {
+                // Neighbours share one vertex; they are only bad if they fold back onto each
+                // other (collinear and overlapping).
+                let (shared, p, q) = if adjacent_after {
+                    (a1, a0, b1)
+                } else {
+                    (a0, a1, b0)
+                };
+                if orient(shared, p, q) == 0.0 && (d(p) - d(shared)).dot(d(q) - d(shared)) > 0.0 {
+                    return Some((i, j));
+                }
+                continue;
+            }
+            if segments_intersect(a0, a1, b0, b1) {
+                return Some((i, j));
+            }
+        }
+    }
+    None
+}
+
+/// Whether the polygon has at least 3 vertices, non-zero area and no edges that cross or touch
+/// other than neighbours at their shared vertex.
+pub fn is_simple(polygon: &[Vec2]) -> bool {
+    polygon.len() >= 3
+        && signed_area(polygon).abs() > 1e-9
+        && first_self_intersection(polygon).is_none()
+}
+
+/// Whether a (simple) polygon is convex: every turn goes the same way.
+pub fn polygon_is_convex(polygon: &[Vec2]) -> bool {
+    let n = polygon.len();
+    if n < 3 {
+        return false;
+    }
+    let mut sign = 0.0f64;
+    for i in 0..n {
+        let o = orient(polygon[i], polygon[(i + 1) % n], polygon[(i + 2) % n]);
+        if o != 0.0 {
+            if sign == 0.0 {
+                sign = o.signum();
+            } else if o.signum() != sign {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Whether `p` is strictly inside the polygon (even-odd rule; boundary points may go either way).
+pub fn point_in_polygon(p: Vec2, polygon: &[Vec2]) -> bool {
+    let (px, py) = (p.x as f64, p.y as f64);
+    let mut inside = false;
+    for (a, b) in edges(polygon) {
+        let (a, b) = (d(a), d(b));
+        if (a.y > py) != (b.y > py) {
+            let x = a.x + (py - a.y) / (b.y - a.y) * (b.x - a.x);
+            if px < x {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
+
+/// The point of segment `a-b` closest to `p`.
+pub fn closest_point_on_segment(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    if len2 <= 0.0 {
+        return a;
+    }
+    let t = ((p - a).dot(ab) / len2).clamp(0.0, 1.0);
+    a + ab * t
+}
+
+/// Distance from `p` to segment `a-b`.
+pub fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    p.distance(closest_point_on_segment(p, a, b))
+}
+
+/// Distance from `p` to the polygon's boundary (inside or outside alike).
+pub fn distance_to_boundary(p: Vec2, polygon: &[Vec2]) -> f32 {
+    edges(polygon)
+        .map(|(a, b)| distance_to_segment(p, a, b))
+        .fold(f32::INFINITY, f32::min)
+}
+
+/// Whether the disc (`center`, `radius`) lies inside the polygon, clear of every wall by `margin`.
+pub fn disc_inside_polygon(center: Vec2, radius: f32, polygon: &[Vec2], margin: f32) -> bool {
+    point_in_polygon(center, polygon) && distance_to_boundary(center, polygon) >= radius + margin
+}
+
+/// Whether the segment `a-b` passes within `radius` of `center` (touching counts).
+pub fn segment_intersects_circle(a: Vec2, b: Vec2, center: Vec2, radius: f32) -> bool {
+    distance_to_segment(center, a, b) <= radius
+}
+
+/// The smallest `t >= 0` with `|origin + t dir - center| = radius` when the ray starts outside the
+/// circle; `Some(0)` when it starts inside. `dir` need not be unit length (then `t` is in units of
+/// `|dir|`). `None` for a miss.
+pub fn ray_circle(origin: Vec2, dir: Vec2, center: Vec2, radius: f32) -> Option<f32> {
+    let m = origin - center;
+    let c = m.length_squared() - radius * radius;
+    if c <= 0.0 {
+        return Some(0.0);
+    }
+    let a = dir.length_squared();
+    let b = m.dot(dir);
+    if b >= 0.0 || a <= 0.0 {
+        return None;
+    }
+    let disc = b * b - a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    Some((-b - disc.sqrt()) / a)
+}
+
+/// The `t >= 0` at which the ray `origin + t dir` crosses segment `a-b`, if it does.
+pub fn ray_segment(origin: Vec2, dir: Vec2, a: Vec2, b: Vec2) -> Option<f32> {
+    let (o, r, a, b) = (d(origin), d(dir), d(a), d(b));
+    let s = b - a;
+    let denom = r.perp_dot(s);
+    if denom == 0.0 {
+        return None;
+    }
+    let ao = a - o;
+    let t = ao.perp_dot(s) / denom;
+    let u = ao.perp_dot(r) / denom;
+    if t >= 0.0 && (0.0..=1.0).contains(&u) {
+        Some(t as f32)
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(x: f32, y: f32) -> Vec2 {
+        Vec2::new(x, y)
+    }
+
+    fn square() -> Vec<Vec2> {
+        vec![v(0.0, 0.0), v(2.0, 0.0), v(2.0, 2.0), v(0.0, 2.0)]
+    }
+
+    #[test]
+    fn square_area_orientation_convexity() {
+        let s = square();
+        assert_eq!(signed_area(&s), 4.0);
+        assert!(is_counter_clockwise(&s));
+        assert!(polygon_is_convex(&s));
+        assert!(is_simple(&s));
+        let mut r = s.clone();
+        r.reverse();
+        assert_eq!(signed_area(&r), -4.0);
+    }
+
+    #[test]
+    fn bow_tie_is_not_simple() {
+        let bow = vec![v(0.0, 0.0), v(2.0, 2.0), v(2.0, 0.0), v(0.0, 2.0)];
+        assert!(!is_simple(&bow));
+        assert_eq!(first_self_intersection(&bow), Some((0, 2)));
+    }
+
+    #[test]
+    fn folded_back_neighbours_are_not_simple() {
+        let spike = vec![v(0.0, 0.0), v(2.0, 0.0), v(1.0, 0.0), v(1.0, 2.0)];
+        assert!(!is_simple(&spike));
+    }
+
+    #[test]
+    fn l_shape_is_simple_not_convex() {
+        let l = vec![
+            v(0.0, 0.0),
+            v(2.0, 0.0),
+            v(2.0, 1.0),
+            v(1.0, 1.0),
+            v(1.0, 2.0),
+            v(0.0, 2.0),
+        ];
+        assert!(is_simple(&l));
+        assert!(!polygon_is_convex(&l));
+        assert!(point_in_polygon(v(0.5, 1.5), &l));
+        assert!(!point_in_polygon(v(1.5, 1.5), &l));
+        assert!((distance_to_boundary(v(0.5, 0.5), &l) - 0.5).abs() < 1e-6);
+        assert!(disc_inside_polygon(v(0.5, 0.5), 0.4, &l, 0.05));
+        assert!(!disc_inside_polygon(v(0.5, 0.5), 0.5, &l, 0.05));
+    }
+
+    #[test]
+    fn segments() {
+        assert!(segments_intersect(
+            v(0.0, 0.0),
+            v(2.0, 2.0),
+            v(0.0, 2.0),
+            v(2.0, 0.0)
+        ));
+        assert!(!segments_intersect(
+            v(0.0, 0.0),
+            v(1.0, 0.0),
+            v(0.0, 1.0),
+            v(1.0, 1.0)
+        ));
+        // Touching at an end point counts.
+        assert!(segments_intersect(
+            v(0.0, 0.0),
+            v(1.0, 0.0),
+            v(1.0, 0.0),
+            v(1.0, 1.0)
+        ));
+        // Collinear, disjoint.
+        assert!(!segments_intersect(
+            v(0.0, 0.0),
+            v(1.0, 0.0),
+            v(2.0, 0.0),
+            v(3.0, 0.0)
+        ));
+        assert!(segment_intersects_circle(
+            v(-1.0, 0.5),
+            v(1.0, 0.5),
+            v(0.0, 0.0),
+            0.6
+        ));
+        assert!(!segment_intersects_circle(
+            v(-1.0, 0.5),
+            v(1.0, 0.5),
+            v(0.0, 0.0),
+            0.4
+        ));
+    }
+
+    #[test]
+    fn rays() {
+        let t = ray_circle(v(0.0, 0.0), v(1.0, 0.0), v(3.0, 0.0), 1.0).unwrap();
+        assert!((t - 2.0).abs() < 1e-6);
+        assert_eq!(
+            ray_circle(v(0.0, 0.0), v(-1.0, 0.0), v(3.0, 0.0), 1.0),
+            None
+        );
+        assert_eq!(ray_circle(v(0.0, 0.0), v(0.0, 1.0), v(3.0, 0.0), 1.0), None);
+        assert_eq!(
+            ray_circle(v(3.0, 0.5), v(0.0, 1.0), v(3.0, 0.0), 1.0),
+            Some(0.0)
+        );
+        let t = ray_segment(v(0.0, 0.0), v(1.0, 0.0), v(2.0, -1.0), v(2.0, 1.0)).unwrap();
+        assert!((t - 2.0).abs() < 1e-6);
+        assert_eq!(
+            ray_segment(v(0.0, 0.0), v(1.0, 0.0), v(2.0, 1.0), v(2.0, 3.0)),
+            None
+        );
+    }
+}

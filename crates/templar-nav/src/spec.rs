@@ -82,7 +82,12 @@ pub struct AgentSpec {
 
 impl Default for AgentSpec {
     fn default() -> Self {
-        Self { radius: 0.15, step_length: 0.15, heading_noise: 0.1, step_noise: 0.1 }
+        Self {
+            radius: 0.15,
+            step_length: 0.15,
+            heading_noise: 0.1,
+            step_noise: 0.1,
+        }
     }
 }
 
@@ -99,7 +104,10 @@ pub struct SensorSpec {
 
 impl Default for SensorSpec {
     fn default() -> Self {
-        Self { rays: 32, max_range: 2.0 }
+        Self {
+            rays: 32,
+            max_range: 2.0,
+        }
     }
 }
 
@@ -117,6 +125,287 @@ pub struct EpisodeSpec {
 
 impl Default for EpisodeSpec {
     fn default() -> Self {
-        Self { goal_radius: 0.2, cap_factor: 4.0, cap_extra: 200 }
+        Self {
+            goal_radius: 0.2,
+            cap_factor: 4.0,
+            cap_extra: 200,
+        }
+    }
+}
+
+/// A spec value outside its accepted range, or a config file that does not parse.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SpecError {
+    /// One field is outside its accepted range; `field` is the TOML path (`world.sides_min`).
+    #[error("invalid value {value} for `{field}`: accepted {accepted}")]
+    Field {
+        /// The TOML path of the field.
+        field: &'static str,
+        /// The rejected value, printed.
+        value: String,
+        /// The accepted range, in words or Rust range notation.
+        accepted: &'static str,
+    },
+    /// The TOML text does not parse or names an unknown field (the message names it).
+    #[error("invalid navigation spec TOML: {0}")]
+    Toml(String),
+}
+
+fn field_error(
+    field: &'static str,
+    value: impl std::fmt::Display,
+    accepted: &'static str,
+) -> SpecError {
+    SpecError::Field {
+        field,
+        value: value.to_string(),
+        accepted,
+    }
+}
+
+fn check(
+    ok: bool,
+    field: &'static str,
+    value: impl std::fmt::Display,
+    accepted: &'static str,
+) -> Result<(), SpecError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(field_error(field, value, accepted))
+    }
+}
+
+fn positive(field: &'static str, value: f32) -> Result<(), SpecError> {
+    check(
+        value.is_finite() && value > 0.0,
+        field,
+        value,
+        "finite and > 0",
+    )
+}
+
+fn non_negative(field: &'static str, value: f32) -> Result<(), SpecError> {
+    check(
+        value.is_finite() && value >= 0.0,
+        field,
+        value,
+        "finite and >= 0",
+    )
+}
+
+impl NavSpec {
+    /// Checks every field; the first bad one is reported with its TOML path and accepted range.
+    ///
+    /// ```
+    /// let mut spec = templar_nav::spec::NavSpec::default();
+    /// assert!(spec.validate().is_ok());
+    /// spec.sensors.rays = 30;
+    /// assert!(spec.validate().unwrap_err().to_string().contains("sensors.rays"));
+    /// ```
+    pub fn validate(&self) -> Result<(), SpecError> {
+        let w = &self.world;
+        check(
+            (4..=12).contains(&w.sides_min),
+            "world.sides_min",
+            w.sides_min,
+            "4..=12",
+        )?;
+        check(
+            (4..=12).contains(&w.sides_max),
+            "world.sides_max",
+            w.sides_max,
+            "4..=12",
+        )?;
+        check(
+            w.sides_min <= w.sides_max,
+            "world.sides_min",
+            w.sides_min,
+            "<= world.sides_max",
+        )?;
+        positive("world.scale_min", w.scale_min)?;
+        positive("world.scale_max", w.scale_max)?;
+        check(
+            w.scale_min <= w.scale_max,
+            "world.scale_min",
+            w.scale_min,
+            "<= world.scale_max",
+        )?;
+        check(
+            w.obstacles_max <= 64,
+            "world.obstacles_max",
+            w.obstacles_max,
+            "0..=64",
+        )?;
+        check(
+            w.obstacles_min <= w.obstacles_max,
+            "world.obstacles_min",
+            w.obstacles_min,
+            "<= world.obstacles_max",
+        )?;
+        positive("world.obstacle_radius_min", w.obstacle_radius_min)?;
+        positive("world.obstacle_radius_max", w.obstacle_radius_max)?;
+        check(
+            w.obstacle_radius_min <= w.obstacle_radius_max,
+            "world.obstacle_radius_min",
+            w.obstacle_radius_min,
+            "<= world.obstacle_radius_max",
+        )?;
+        check(
+            w.obstacle_radius_max < w.scale_min / 2.0,
+            "world.obstacle_radius_max",
+            w.obstacle_radius_max,
+            "< world.scale_min / 2",
+        )?;
+        check(
+            w.obstacle_speed_ratio.is_finite()
+                && w.obstacle_speed_ratio > 0.0
+                && w.obstacle_speed_ratio <= 1.0,
+            "world.obstacle_speed_ratio",
+            w.obstacle_speed_ratio,
+            "(0, 1]",
+        )?;
+        non_negative("world.obstacle_turn_sigma", w.obstacle_turn_sigma)?;
+        non_negative("world.start_goal_min_distance", w.start_goal_min_distance)?;
+        check(
+            w.start_goal_min_distance < 2.0 * w.scale_max,
+            "world.start_goal_min_distance",
+            w.start_goal_min_distance,
+            "< 2 * world.scale_max",
+        )?;
+        let a = &self.agent;
+        positive("agent.radius", a.radius)?;
+        check(
+            a.radius < w.scale_min / 2.0,
+            "agent.radius",
+            a.radius,
+            "< world.scale_min / 2",
+        )?;
+        positive("agent.step_length", a.step_length)?;
+        non_negative("agent.heading_noise", a.heading_noise)?;
+        non_negative("agent.step_noise", a.step_noise)?;
+        let s = &self.sensors;
+        check(
+            s.rays > 0 && s.rays % 8 == 0 && s.rays <= 4096,
+            "sensors.rays",
+            s.rays,
+            "a positive multiple of 8, <= 4096",
+        )?;
+        positive("sensors.max_range", s.max_range)?;
+        let e = &self.episode;
+        positive("episode.goal_radius", e.goal_radius)?;
+        check(
+            e.cap_factor.is_finite() && e.cap_factor >= 1.0,
+            "episode.cap_factor",
+            e.cap_factor,
+            "finite and >= 1",
+        )?;
+        check(
+            e.cap_extra <= 10_000_000,
+            "episode.cap_extra",
+            e.cap_extra,
+            "0..=10000000",
+        )?;
+        Ok(())
+    }
+
+    /// Parses a TOML config (missing fields take the paper's defaults) and validates it.
+    pub fn from_toml_str(text: &str) -> Result<NavSpec, SpecError> {
+        let spec: NavSpec = toml::from_str(text).map_err(|e| SpecError::Toml(e.to_string()))?;
+        spec.validate()?;
+        Ok(spec)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field_of(spec: &NavSpec) -> &'static str {
+        match spec.validate() {
+            Err(SpecError::Field { field, .. }) => field,
+            other => panic!("expected a field error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn defaults_are_valid() {
+        assert_eq!(NavSpec::default().validate(), Ok(()));
+    }
+
+    #[test]
+    fn each_bad_field_is_named() {
+        let mut s = NavSpec::default();
+        s.world.sides_min = 3;
+        assert_eq!(field_of(&s), "world.sides_min");
+        let mut s = NavSpec::default();
+        s.world.sides_max = 13;
+        assert_eq!(field_of(&s), "world.sides_max");
+        let mut s = NavSpec::default();
+        s.world.sides_min = 9;
+        s.world.sides_max = 8;
+        assert_eq!(field_of(&s), "world.sides_min");
+        let mut s = NavSpec::default();
+        s.world.scale_max = -1.0;
+        assert_eq!(field_of(&s), "world.scale_max");
+        let mut s = NavSpec::default();
+        s.world.obstacle_speed_ratio = 1.5;
+        assert_eq!(field_of(&s), "world.obstacle_speed_ratio");
+        let mut s = NavSpec::default();
+        s.world.obstacle_speed_ratio = 0.0;
+        assert_eq!(field_of(&s), "world.obstacle_speed_ratio");
+        let mut s = NavSpec::default();
+        s.agent.heading_noise = -0.1;
+        assert_eq!(field_of(&s), "agent.heading_noise");
+        let mut s = NavSpec::default();
+        s.agent.step_length = f32::NAN;
+        assert_eq!(field_of(&s), "agent.step_length");
+        let mut s = NavSpec::default();
+        s.sensors.rays = 12;
+        assert_eq!(field_of(&s), "sensors.rays");
+        let mut s = NavSpec::default();
+        s.sensors.rays = 0;
+        assert_eq!(field_of(&s), "sensors.rays");
+        let mut s = NavSpec::default();
+        s.episode.goal_radius = 0.0;
+        assert_eq!(field_of(&s), "episode.goal_radius");
+    }
+
+    #[test]
+    fn message_names_field_and_range() {
+        let mut s = NavSpec::default();
+        s.world.obstacle_speed_ratio = 2.0;
+        let msg = s.validate().unwrap_err().to_string();
+        assert!(
+            msg.contains("world.obstacle_speed_ratio") && msg.contains("(0, 1]"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn toml_partial_and_unknown_fields() {
+        let s = NavSpec::from_toml_str("[sensors]\nrays = 16\n").unwrap();
+        assert_eq!(s.sensors.rays, 16);
+        assert_eq!(s.world, WorldSpec::default());
+        let err = NavSpec::from_toml_str("[world]\nsidez_min = 4\n").unwrap_err();
+        assert!(
+            matches!(&err, SpecError::Toml(m) if m.contains("sidez_min")),
+            "{err}"
+        );
+        let err = NavSpec::from_toml_str("[sensors]\nrays = 20\n").unwrap_err();
+        assert!(matches!(
+            err,
+            SpecError::Field {
+                field: "sensors.rays",
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn toml_round_trip() {
+        let s = NavSpec::default();
+        let text = toml::to_string(&s).unwrap();
+        assert_eq!(NavSpec::from_toml_str(&text).unwrap(), s);
     }
 }
