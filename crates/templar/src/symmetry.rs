@@ -555,3 +555,238 @@ impl SymmetryGroup {
         self.elements.get(g)?.predicate.map(p)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The square's group on a ring of `n` entries, 4 actions and 4 predicates, from two
+    /// generators written out by hand: a quarter turn and the mirror `i -> -i`.
+    fn dihedral(n: usize) -> SymmetryGroup {
+        let turn = |m: usize| Permutation::new((0..m).map(|i| (i + m / 4) % m).collect()).unwrap();
+        let flip = |m: usize| Permutation::new((0..m).map(|i| (m - i) % m).collect()).unwrap();
+        let generators = vec![
+            GroupElement::new("rot90", turn(n), turn(4), turn(4)),
+            GroupElement::new("mirror", flip(n), flip(4), flip(4)),
+        ];
+        SymmetryGroup::from_generators(generators, 64).unwrap()
+    }
+
+    fn act(group: &SymmetryGroup, g: usize, o: &[f32]) -> Vec<f32> {
+        let mut out = vec![0.0; o.len()];
+        group.act_observation(g, o, &mut out).unwrap();
+        out
+    }
+
+    #[test]
+    fn generators_close_into_eight_elements_identity_first() {
+        let group = dihedral(32);
+        assert_eq!(group.len(), 8);
+        assert!(group.elements()[0].is_identity());
+        assert_eq!(group.name(0), Some("identity"));
+        assert!(group.elements()[1..].iter().all(|e| !e.is_identity()));
+    }
+
+    #[test]
+    fn permutation_rejects_non_bijections() {
+        assert!(matches!(
+            Permutation::new(vec![0, 0]),
+            Err(SymmetryError::NotBijection { image: 0 })
+        ));
+        assert!(matches!(
+            Permutation::new(vec![0, 2]),
+            Err(SymmetryError::ImageOutOfRange {
+                len: 2,
+                index: 1,
+                image: 2
+            })
+        ));
+        let json = "[1, 1, 0]";
+        assert!(serde_json::from_str::<Permutation>(json).is_err());
+        let p: Permutation = serde_json::from_str("[2, 0, 1]").unwrap();
+        assert_eq!(p.map(0), Some(2));
+        assert_eq!(p.map(3), None);
+    }
+
+    #[test]
+    fn permutation_inverse_and_compose() {
+        let p = Permutation::new(vec![2, 0, 1]).unwrap();
+        let q = Permutation::new(vec![1, 0, 2]).unwrap();
+        assert!(p.compose(&p.inverse()).unwrap().is_identity());
+        // (p∘q)(0) = p(q(0)) = p(1) = 0.
+        assert_eq!(p.compose(&q).unwrap().images(), &[0, 2, 1]);
+        assert!(matches!(
+            p.compose(&Permutation::identity(2)),
+            Err(SymmetryError::LengthMismatch {
+                expected: 3,
+                found: 2
+            })
+        ));
+        let mut out = [0.0; 3];
+        p.apply(&[1.0, 2.0, 3.0], &mut out).unwrap();
+        assert_eq!(out, [2.0, 3.0, 1.0]);
+        assert!(p.apply(&[1.0, 2.0], &mut out).is_err());
+    }
+
+    #[test]
+    fn dimension_mismatches_are_rejected() {
+        let e = |o: usize, a: usize, p: usize| {
+            GroupElement::new(
+                "e",
+                Permutation::identity(o),
+                Permutation::identity(a),
+                Permutation::identity(p),
+            )
+        };
+        let swap = |o: usize| Permutation::new((0..o).rev().collect()).unwrap();
+        let other = |o: usize, a: usize, p: usize| GroupElement {
+            name: "s".into(),
+            observation: swap(o),
+            ..e(o, a, p)
+        };
+        assert!(matches!(
+            SymmetryGroup::from_elements(vec![e(4, 2, 2), other(3, 2, 2)]),
+            Err(SymmetryError::ObservationDimension {
+                element: 1,
+                expected: 4,
+                found: 3,
+                ..
+            })
+        ));
+        assert!(matches!(
+            SymmetryGroup::from_elements(vec![e(4, 2, 2), other(4, 3, 2)]),
+            Err(SymmetryError::ActionCount { element: 1, .. })
+        ));
+        assert!(matches!(
+            SymmetryGroup::from_elements(vec![e(4, 2, 2), other(4, 2, 1)]),
+            Err(SymmetryError::PredicateCount { element: 1, .. })
+        ));
+        assert!(matches!(
+            SymmetryGroup::from_elements(vec![]),
+            Err(SymmetryError::Empty)
+        ));
+    }
+
+    #[test]
+    fn a_non_closed_set_is_rejected() {
+        let group = dihedral(8);
+        // Drop rot270: rot90∘rot180 is no longer in the set.
+        let rot270 = group
+            .elements()
+            .iter()
+            .position(|e| e.observation.images() == [6, 7, 0, 1, 2, 3, 4, 5])
+            .unwrap();
+        let mut elements = group.elements().to_vec();
+        elements.remove(rot270);
+        assert!(matches!(
+            SymmetryGroup::from_elements(elements),
+            Err(SymmetryError::NotClosed { .. })
+        ));
+        let mut no_identity = group.elements().to_vec();
+        no_identity.remove(0);
+        assert!(matches!(
+            SymmetryGroup::from_elements(no_identity),
+            Err(SymmetryError::NoIdentity)
+        ));
+        let mut twice = group.elements().to_vec();
+        twice.push(twice[3].clone());
+        assert!(matches!(
+            SymmetryGroup::from_elements(twice),
+            Err(SymmetryError::DuplicateElement {
+                first: 3,
+                second: 8
+            })
+        ));
+    }
+
+    #[test]
+    fn closure_beyond_the_cap_is_rejected() {
+        let group = dihedral(8);
+        let generators = group.elements()[1..].to_vec();
+        assert!(matches!(
+            SymmetryGroup::from_generators(generators.clone(), 7),
+            Err(SymmetryError::TooLarge { cap: 7 })
+        ));
+        assert_eq!(
+            SymmetryGroup::from_generators(generators, 8).unwrap().len(),
+            8
+        );
+    }
+
+    #[test]
+    fn identity_moves_to_index_zero() {
+        let group = dihedral(8);
+        let mut elements = group.elements().to_vec();
+        elements.rotate_left(3);
+        let reordered = SymmetryGroup::from_elements(elements).unwrap();
+        assert!(reordered.elements()[0].is_identity());
+        for g in 0..8 {
+            assert_eq!(reordered.compose(g, 0), Some(g));
+            assert_eq!(reordered.compose(0, g), Some(g));
+        }
+    }
+
+    #[test]
+    fn trivial_group_has_one_element() {
+        let group = SymmetryGroup::trivial(32, 17, 4);
+        assert_eq!(group.len(), 1);
+        assert_eq!(
+            (group.observation_dim(), group.actions(), group.predicates()),
+            (32, 17, 4)
+        );
+        assert_eq!(group.act_action(0, 5), Some(5));
+        assert_eq!(group.act_action(1, 5), None);
+        assert_eq!(group.act_predicate(0, 4), None);
+    }
+
+    #[test]
+    fn serde_round_trip_and_rejects_a_corrupt_group() {
+        let group = dihedral(8);
+        let json = serde_json::to_string(&group).unwrap();
+        let back: SymmetryGroup = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, group);
+        let mut value: serde_json::Value = serde_json::from_str(&json).unwrap();
+        value["elements"].as_array_mut().unwrap().remove(2);
+        assert!(serde_json::from_value::<SymmetryGroup>(value).is_err());
+    }
+
+    proptest! {
+        #[test]
+        fn group_laws_hold_on_observations(o in prop::collection::vec(0.0f32..1.0, 16)) {
+            let group = dihedral(16);
+            let n = group.len();
+            for g in 0..n {
+                prop_assert_eq!(act(&group, 0, &o), o.clone());
+                let inv = group.inverse(g).unwrap();
+                prop_assert_eq!(group.compose(g, inv), Some(0));
+                prop_assert_eq!(group.compose(inv, g), Some(0));
+                prop_assert_eq!(act(&group, inv, &act(&group, g, &o)), o.clone());
+                for h in 0..n {
+                    let gh = group.compose(g, h).unwrap();
+                    // Homomorphism: g.(h.o) == (g∘h).o.
+                    prop_assert_eq!(act(&group, g, &act(&group, h, &o)), act(&group, gh, &o));
+                    for k in 0..n {
+                        let left = group.compose(group.compose(g, h).unwrap(), k);
+                        let right = group.compose(g, group.compose(h, k).unwrap());
+                        prop_assert_eq!(left, right);
+                    }
+                }
+            }
+        }
+
+        #[test]
+        fn actions_and_predicates_are_homomorphic_too(a in 0usize..4, p in 0usize..4) {
+            let group = dihedral(16);
+            for g in 0..group.len() {
+                for h in 0..group.len() {
+                    let gh = group.compose(g, h).unwrap();
+                    let ha = group.act_action(h, a).unwrap();
+                    prop_assert_eq!(group.act_action(g, ha), group.act_action(gh, a));
+                    let hp = group.act_predicate(h, p).unwrap();
+                    prop_assert_eq!(group.act_predicate(g, hp), group.act_predicate(gh, p));
+                }
+            }
+        }
+    }
+}
