@@ -1,0 +1,38 @@
+//! One module per subcommand; each exposes `XxxArgs` (clap) and `run(&Env, &XxxArgs)`.
+
+use std::path::Path;
+
+use anyhow::Result;
+
+use crate::cli::GlobalArgs;
+use crate::config::ValidSpec;
+use crate::figures::{png, svg::Svg};
+use crate::output::{Overwrite, write_atomic};
+
+pub mod episode;
+pub mod world;
+
+/// What every subcommand gets: the global options and the validated spec.
+#[derive(Debug, Clone)]
+pub struct Env {
+    /// `--quiet`, `--json`, `--config`, `--seed`.
+    pub global: GlobalArgs,
+    /// The spec loaded from `--config` (or the paper's defaults).
+    pub spec: ValidSpec,
+}
+
+/// Pixels per SVG unit in PNG figures: twice the SVG size reads well on high-density screens.
+pub const PNG_SCALE: f32 = 2.0;
+
+/// Writes a figure as SVG and/or PNG where asked; figures are always replaced.
+pub fn write_figure(figure: &Svg, svg: Option<&Path>, png_path: Option<&Path>) -> Result<()> {
+    let document = figure.finish();
+    if let Some(path) = svg {
+        write_atomic(path, document.as_bytes(), Overwrite::Allow)?;
+    }
+    if let Some(path) = png_path {
+        let bytes = png::to_png(&document, PNG_SCALE)?;
+        write_atomic(path, &bytes, Overwrite::Allow)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,5 @@
+//! Figures as SVG (a small builder) and PNG (resvg with an embedded font).
+
+pub mod png;
+pub mod svg;
+pub mod world;

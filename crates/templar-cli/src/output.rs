@@ -1,0 +1,98 @@
+//! Writing results: atomic file writes and progress bars that stay out of scripts' way.
+
+use std::io::{IsTerminal as _, Write as _};
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// Whether an existing file may be replaced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Overwrite {
+    /// Replace it (figures, exports: regenerated at will).
+    Allow,
+    /// Refuse with an error that names the file (valuable outputs, unless `--force`).
+    Refuse,
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same directory, then a rename,
+/// so a reader never sees a half-written file and a crash leaves the old one intact.
+pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: Overwrite) -> Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if overwrite == Overwrite::Refuse && path.exists() {
+        bail!(
+            "{} exists already; not overwriting it (pass --force to replace it)",
+            path.display()
+        );
+    }
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)
+        .with_context(|| format!("cannot create a file in {}", dir.display()))?;
+    tmp.write_all(bytes)
+        .and_then(|()| tmp.as_file().sync_all())
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    match overwrite {
+        Overwrite::Allow => tmp.persist(path).map(drop),
+        // No-clobber rename: another process creating the file meanwhile is not overwritten.
+        Overwrite::Refuse => tmp.persist_noclobber(path).map(drop),
+    }
+    .map_err(|e| e.error)
+    .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// A progress bar on stderr, hidden with `--quiet` or when stderr is not a terminal (so logs
+/// and pipes get no control characters).
+pub fn progress(len: u64, message: &str, quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+    if let Ok(style) =
+        ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(message.to_owned());
+    bar
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn writes_then_replaces_when_allowed() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.txt");
+        write_atomic(&path, b"one", Overwrite::Allow).unwrap();
+        write_atomic(&path, b"two", Overwrite::Allow).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"two");
+        // No temporary file is left behind.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn refuses_to_overwrite_and_keeps_the_old_content() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("library.json");
+        write_atomic(&path, b"old", Overwrite::Refuse).unwrap();
+        let err = write_atomic(&path, b"new", Overwrite::Refuse).unwrap_err();
+        assert!(format!("{err:#}").contains("library.json"));
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+    }
+
+    #[test]
+    fn missing_directory_is_an_error_naming_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("no/such/dir/x.svg");
+        let err = write_atomic(&path, b"x", Overwrite::Allow).unwrap_err();
+        assert!(format!("{err:#}").contains("no/such/dir"));
+    }
+
+    #[test]
+    fn quiet_progress_is_hidden() {
+        assert!(progress(10, "test", true).is_hidden());
+    }
+}
