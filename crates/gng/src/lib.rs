@@ -4,9 +4,11 @@
 mod algorithm;
 pub mod errors;
 pub mod hyperparams;
+pub mod landmarks;
 pub mod metrics;
 pub mod model;
 pub mod samples;
+pub mod skeleton;
 
 pub use errors::{GngError, GngParamsError, ModelError, SamplesError};
 pub use hyperparams::{GngParams, GngValidParams};
