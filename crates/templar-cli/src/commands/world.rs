@@ -6,6 +6,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use glam::Vec2;
 use serde::Serialize;
+use templar_nav::obstacles::ObstacleSim;
 use templar_nav::spec::NavSpec;
 use templar_nav::world::World;
 
@@ -73,8 +74,7 @@ pub fn is_convex(polygon: &[Vec2]) -> bool {
 
 /// Generates the world with `seed` under `spec`.
 pub fn generate(spec: &NavSpec, seed: u64) -> Result<World> {
-    let _ = (spec, seed);
-    anyhow::bail!("world generation is not available yet")
+    World::generate(spec, seed).with_context(|| format!("cannot generate world {seed}"))
 }
 
 /// `L*` of `world`, `None` when start and goal are not connected.
@@ -86,8 +86,24 @@ pub fn optimal_length(spec: &NavSpec, world: &World) -> Result<Option<f32>> {
 
 /// The obstacles' positions over `steps` steps from t = 0 (one sequence per obstacle).
 pub fn obstacle_traces(spec: &NavSpec, world: &World, steps: usize) -> Vec<Vec<Vec2>> {
-    let _ = (spec, steps);
-    world.obstacles.iter().map(|d| vec![d.center]).collect()
+    // The same stream as in every episode of this world: the traces show what any agent meets.
+    let mut sim = ObstacleSim::new(world, spec);
+    let mut traces: Vec<Vec<Vec2>> = world
+        .obstacles
+        .iter()
+        .map(|d| {
+            let mut trace = Vec::with_capacity(steps + 1);
+            trace.push(d.center);
+            trace
+        })
+        .collect();
+    for _ in 0..steps {
+        sim.step();
+        for (trace, disc) in traces.iter_mut().zip(sim.discs()) {
+            trace.push(disc.center);
+        }
+    }
+    traces
 }
 
 /// Summarises `world`.
