@@ -6,6 +6,12 @@
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
+use crate::dynamics::Dynamics;
+use crate::obstacles::ObstacleSim;
+use crate::planning::{self, Guidance, Path, PlanError};
+use crate::sensors::RangeSensor;
+use crate::spec::NavSpec;
+use crate::streams;
 use crate::world::{Disc, World};
 
 /// What every controller sees at one step.
@@ -58,4 +64,204 @@ pub trait Controller {
     fn reset(&mut self, world: &World, seed: u64);
     /// Choose the next action.
     fn act(&mut self, percept: &Percept<'_>, privileged: Option<&Privileged<'_>>) -> Action;
+    /// Per-episode counters the controller wants in the record (capability agents report how
+    /// often the context was unfamiliar); the default reports nothing.
+    fn stats(&self) -> ControllerStats {
+        ControllerStats::default()
+    }
+}
+
+/// Counters a controller reports about its episode, copied into the [`EpisodeRecord`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct ControllerStats {
+    /// Steps whose observation matched no context (`min d >= tau`).
+    pub unfamiliar_steps: u64,
+    /// Decisions taken (capability choices, replans...), as the controller counts them.
+    pub decisions: u64,
+}
+
+/// What to record beyond the summary numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct EpisodeOptions {
+    /// Keep the agent's position at every step (for figures).
+    pub record_trajectory: bool,
+    /// Keep every obstacle's centre at every step (for figures).
+    pub record_obstacles: bool,
+    /// Replace the spec's step cap.
+    pub max_steps_override: Option<usize>,
+}
+
+/// The outcome of one episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// The world's seed.
+    pub world_seed: u64,
+    /// The controller's name.
+    pub agent: String,
+    /// Whether the agent's centre came within `goal_radius` of the goal before the cap.
+    pub success: bool,
+    /// Steps taken.
+    pub steps: usize,
+    /// The step cap of this episode.
+    pub step_cap: usize,
+    /// `L`: the distance actually travelled.
+    pub path_length: f32,
+    /// `L*`: the shortest path in the stationary snapshot; `None` if start and goal are not
+    /// connected in it (never for generated worlds).
+    pub optimal_length: Option<f32>,
+    /// `(L - L*) / L*`, for successful episodes with a positive `L*`.
+    pub path_error: Option<f32>,
+    /// Steps that counted as a collision (see `dynamics` for the rule).
+    pub collisions: u64,
+    /// Whether `collisions == 0`.
+    pub collision_free: bool,
+    /// Whether the controller was given the true obstacle states.
+    pub privileged: bool,
+    /// The controller's own counters.
+    pub stats: ControllerStats,
+    /// The agent's position at every step, start included, if recorded.
+    pub trajectory: Option<Vec<Vec2>>,
+    /// Each obstacle's centre at every step, t = 0 included, if recorded.
+    pub obstacle_traces: Option<Vec<Vec<Vec2>>>,
+}
+
+/// What every episode in one world needs from the planners, computed once and shared across
+/// agents: `L*` in the stationary snapshot and the static-map guidance.
+#[derive(Debug, Clone)]
+pub struct WorldPlan {
+    /// The optimal path in the stationary snapshot (`L*` is its length).
+    pub optimal: Option<Path>,
+    /// The walls-only global planner.
+    pub guidance: Guidance,
+}
+
+impl WorldPlan {
+    /// Plans `world` for the spec's agent radius.
+    pub fn new(spec: &NavSpec, world: &World) -> Result<Self, PlanError> {
+        Ok(Self {
+            optimal: planning::optimal_path(world, spec.agent.radius)?,
+            guidance: Guidance::new(world, spec.agent.radius)?,
+        })
+    }
+
+    /// The step cap: `ceil(cap_factor * L* / step_length) + cap_extra`, with the static-map
+    /// distance standing in for `L*` when the snapshot is disconnected.
+    pub fn step_cap(&self, spec: &NavSpec, world: &World) -> usize {
+        let reference = self
+            .optimal
+            .as_ref()
+            .map(|p| p.length)
+            .or_else(|| self.guidance.at(world.start).map(|(_, d)| d))
+            .filter(|d| d.is_finite())
+            .unwrap_or(0.0);
+        let scaled = (spec.episode.cap_factor * reference / spec.agent.step_length).ceil();
+        // Bounded so a corrupt length cannot make an episode endless.
+        (scaled.clamp(0.0, 1e8) as usize) + spec.episode.cap_extra
+    }
+}
+
+/// The seed a controller gets in `reset` for an episode in `world`.
+pub fn controller_seed(world: &World) -> u64 {
+    templar::seed::mix(world.seed, streams::CONTROLLER)
+}
+
+/// Plans `world` then runs one episode: see [`run_episode_with`].
+pub fn run_episode(
+    spec: &NavSpec,
+    world: &World,
+    controller: &mut dyn Controller,
+    options: &EpisodeOptions,
+) -> Result<EpisodeRecord, PlanError> {
+    let plan = WorldPlan::new(spec, world)?;
+    Ok(run_episode_with(&plan, spec, world, controller, options))
+}
+
+/// Runs one episode of `controller` in `world` with a precomputed plan.
+///
+/// Each step: scan (obstacles as they are now), build the percept (and the privileged state for
+/// privileged controllers), act, step the obstacles, then apply the agent's noisy move against
+/// the obstacles' new positions. It ends when the agent's centre is within `goal_radius` of the
+/// goal (success) or at the step cap.
+pub fn run_episode_with(
+    plan: &WorldPlan,
+    spec: &NavSpec,
+    world: &World,
+    controller: &mut dyn Controller,
+    options: &EpisodeOptions,
+) -> EpisodeRecord {
+    let sensor = RangeSensor::new(world, spec);
+    let mut obstacles = ObstacleSim::new(world, spec);
+    let mut dynamics = Dynamics::new(world, spec);
+    let step_cap = options
+        .max_steps_override
+        .unwrap_or_else(|| plan.step_cap(spec, world));
+    controller.reset(world, controller_seed(world));
+    let privileged = controller.privileged();
+    let mut ranges = vec![0.0; sensor.rays()];
+    let mut position = world.start;
+    let mut trajectory = options.record_trajectory.then(|| vec![position]);
+    let mut traces: Option<Vec<Vec<Vec2>>> = options
+        .record_obstacles
+        .then(|| obstacles.discs().iter().map(|d| vec![d.center]).collect());
+    let reached = |p: Vec2| p.distance(world.goal) <= spec.episode.goal_radius;
+    let (mut steps, mut path_length, mut collisions) = (0usize, 0.0f32, 0u64);
+    while steps < step_cap && !reached(position) {
+        sensor.scan(position, obstacles.discs(), &mut ranges);
+        let (guidance, static_distance) = plan
+            .guidance
+            .at(position)
+            .unwrap_or((Vec2::ZERO, f32::INFINITY));
+        let percept = Percept {
+            step: steps,
+            ranges: &ranges,
+            position,
+            goal: world.goal,
+            guidance,
+            static_distance,
+        };
+        let action = if privileged {
+            let state = Privileged {
+                obstacles: obstacles.discs(),
+                velocities: obstacles.velocities(),
+            };
+            controller.act(&percept, Some(&state))
+        } else {
+            controller.act(&percept, None)
+        };
+        obstacles.step();
+        let outcome = dynamics.step(position, action, &world.boundary, obstacles.discs());
+        path_length += position.distance(outcome.position);
+        position = outcome.position;
+        collisions += u64::from(outcome.collision);
+        steps += 1;
+        if let Some(t) = trajectory.as_mut() {
+            t.push(position);
+        }
+        if let Some(traces) = traces.as_mut() {
+            for (trace, disc) in traces.iter_mut().zip(obstacles.discs()) {
+                trace.push(disc.center);
+            }
+        }
+    }
+    let success = reached(position);
+    let optimal_length = plan.optimal.as_ref().map(|p| p.length);
+    let path_error = optimal_length
+        .filter(|&l| success && l > 0.0)
+        .map(|l| (path_length - l) / l);
+    EpisodeRecord {
+        world_seed: world.seed,
+        agent: controller.name().to_string(),
+        success,
+        steps,
+        step_cap,
+        path_length,
+        optimal_length,
+        path_error,
+        collisions,
+        collision_free: collisions == 0,
+        privileged,
+        stats: controller.stats(),
+        trajectory,
+        obstacle_traces: traces,
+    }
 }

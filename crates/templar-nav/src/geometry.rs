@@ -210,6 +210,24 @@ pub fn ray_segment(origin: Vec2, dir: Vec2, a: Vec2, b: Vec2) -> Option<f32> {
     }
 }
 
+/// Least distance between segments `a0-a1` and `b0-b1` (0 when they intersect).
+pub fn segment_segment_distance(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> f32 {
+    if segments_intersect(a0, a1, b0, b1) {
+        return 0.0;
+    }
+    distance_to_segment(a0, b0, b1)
+        .min(distance_to_segment(a1, b0, b1))
+        .min(distance_to_segment(b0, a0, a1))
+        .min(distance_to_segment(b1, a0, a1))
+}
+
+/// Whether a disc of `radius` swept from `from` to `to` stays inside the polygon without
+/// touching any wall.
+pub fn swept_disc_clear_of_walls(from: Vec2, to: Vec2, radius: f32, polygon: &[Vec2]) -> bool {
+    point_in_polygon(to, polygon)
+        && edges(polygon).all(|(a, b)| segment_segment_distance(from, to, a, b) >= radius)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -327,5 +345,26 @@ mod tests {
             ray_segment(v(0.0, 0.0), v(1.0, 0.0), v(2.0, 1.0), v(2.0, 3.0)),
             None
         );
+    }
+
+    #[test]
+    fn swept_disc() {
+        let s = square();
+        assert!(swept_disc_clear_of_walls(v(0.5, 0.5), v(1.5, 0.5), 0.4, &s));
+        assert!(!swept_disc_clear_of_walls(
+            v(0.5, 0.5),
+            v(1.8, 0.5),
+            0.4,
+            &s
+        ));
+        // Jumping over a wall is caught even though both ends are clear of it.
+        assert!(!swept_disc_clear_of_walls(
+            v(1.5, 1.0),
+            v(2.5, 1.0),
+            0.1,
+            &s
+        ));
+        let d = segment_segment_distance(v(0.0, 0.0), v(1.0, 0.0), v(0.0, 1.0), v(1.0, 2.0));
+        assert!((d - 1.0).abs() < 1e-6);
     }
 }

@@ -1,1 +1,187 @@
-//! (to be written)
+//! The dynamic obstacles: discs doing a random walk at `obstacle_speed_ratio` x the agent's
+//! speed, bouncing off the walls.
+//!
+//! Every step each heading turns by `Normal(0, obstacle_turn_sigma)`, then the disc tries to move
+//! one step along it. If that move would touch a wall, the heading is reflected about the
+//! nearest wall's normal (a bounce) and the reflected move is tried; if that also fails the
+//! heading is reversed and tried; if even that fails the disc waits this step. So a disc never
+//! leaves the world. Obstacles pass through each other (no obstacle-obstacle collisions): the
+//! paper does not specify them, and it keeps each disc's motion independent of the others'.
+//!
+//! All randomness is `world_stream(world.seed, OBSTACLES)` and nothing reads the agent, so every
+//! controller run on a world meets the same obstacle trajectories.
+
+use glam::Vec2;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::geometry;
+use crate::spec::NavSpec;
+use crate::streams;
+use crate::world::{Disc, World};
+
+/// The obstacles of one world, moving.
+#[derive(Debug, Clone)]
+pub struct ObstacleSim {
+    boundary: Vec<Vec2>,
+    discs: Vec<Disc>,
+    headings: Vec<f32>,
+    velocities: Vec<Vec2>,
+    speed: f32,
+    turn: Option<Normal<f32>>,
+    rng: ChaCha8Rng,
+}
+
+impl ObstacleSim {
+    /// The obstacles of `world` at t = 0, with uniformly random initial headings.
+    pub fn new(world: &World, spec: &NavSpec) -> Self {
+        let mut rng = streams::world_stream(world.seed, streams::OBSTACLES);
+        let speed = spec.world.obstacle_speed_ratio * spec.agent.step_length;
+        let headings: Vec<f32> = world
+            .obstacles
+            .iter()
+            .map(|_| rng.random_range(0.0..std::f32::consts::TAU))
+            .collect();
+        // At t = 0 there is no last step; the intended velocity is the best answer.
+        let velocities = headings
+            .iter()
+            .map(|&h| Vec2::from_angle(h) * speed)
+            .collect();
+        let sigma = spec.world.obstacle_turn_sigma;
+        let turn = (sigma > 0.0)
+            .then(|| Normal::new(0.0, sigma).ok())
+            .flatten();
+        Self {
+            boundary: world.boundary.clone(),
+            discs: world.obstacles.clone(),
+            headings,
+            velocities,
+            speed,
+            turn,
+            rng,
+        }
+    }
+
+    /// Advances every obstacle by one step.
+    pub fn step(&mut self) {
+        for i in 0..self.discs.len() {
+            if let Some(turn) = &self.turn {
+                self.headings[i] += turn.sample(&mut self.rng);
+            }
+            let disc = self.discs[i];
+            let fits = |to: Vec2| {
+                geometry::swept_disc_clear_of_walls(disc.center, to, disc.radius, &self.boundary)
+            };
+            let mut direction = Vec2::from_angle(self.headings[i]);
+            let mut moved = None;
+            let forward = disc.center + direction * self.speed;
+            if fits(forward) {
+                moved = Some(forward);
+            } else {
+                let normal = self.inward_normal(disc.center);
+                let reflected = direction - 2.0 * direction.dot(normal) * normal;
+                let bounced = disc.center + reflected * self.speed;
+                if reflected.is_finite() && fits(bounced) {
+                    direction = reflected;
+                    moved = Some(bounced);
+                } else if fits(disc.center - direction * self.speed) {
+                    direction = -direction;
+                    moved = Some(disc.center + direction * self.speed);
+                }
+            }
+            self.headings[i] = direction.y.atan2(direction.x);
+            match moved {
+                Some(to) => {
+                    self.velocities[i] = to - disc.center;
+                    self.discs[i].center = to;
+                }
+                None => self.velocities[i] = Vec2::ZERO,
+            }
+        }
+    }
+
+    /// Unit normal of the nearest wall, pointing from the wall toward `p`.
+    fn inward_normal(&self, p: Vec2) -> Vec2 {
+        let mut best = (f32::INFINITY, Vec2::ZERO);
+        for (a, b) in geometry::edges(&self.boundary) {
+            let q = geometry::closest_point_on_segment(p, a, b);
+            let dist = p.distance(q);
+            if dist < best.0 {
+                let n = (p - q).normalize_or_zero();
+                let n = if n == Vec2::ZERO {
+                    (b - a).perp().normalize_or_zero()
+                } else {
+                    n
+                };
+                best = (dist, n);
+            }
+        }
+        best.1
+    }
+
+    /// The obstacles now.
+    pub fn discs(&self) -> &[Disc] {
+        &self.discs
+    }
+
+    /// Each obstacle's displacement over the last step (its intended velocity before the first).
+    pub fn velocities(&self) -> &[Vec2] {
+        &self.velocities
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn moves_at_the_obstacle_speed_or_waits() {
+        let spec = NavSpec::default();
+        let world = World::generate(&spec, 11).unwrap();
+        let mut sim = ObstacleSim::new(&world, &spec);
+        let speed = spec.world.obstacle_speed_ratio * spec.agent.step_length;
+        for _ in 0..100 {
+            let before: Vec<Vec2> = sim.discs().iter().map(|d| d.center).collect();
+            sim.step();
+            for (b, d) in before.iter().zip(sim.discs()) {
+                let moved = b.distance(d.center);
+                assert!(
+                    moved < 1e-6 || (moved - speed).abs() < 1e-4,
+                    "moved {moved}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn bounces_off_a_wall_instead_of_crossing_it() {
+        let spec = NavSpec::default();
+        let world = World {
+            seed: 0,
+            boundary: vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(1.0, 0.0),
+                Vec2::new(1.0, 1.0),
+                Vec2::new(0.0, 1.0),
+            ],
+            obstacles: vec![Disc {
+                center: Vec2::new(0.5, 0.5),
+                radius: 0.3,
+            }],
+            start: Vec2::new(0.5, 0.5),
+            goal: Vec2::new(0.5, 0.5),
+        };
+        let mut sim = ObstacleSim::new(&world, &spec);
+        for _ in 0..300 {
+            sim.step();
+            let d = sim.discs()[0];
+            assert!(geometry::disc_inside_polygon(
+                d.center,
+                d.radius,
+                &world.boundary,
+                0.0
+            ));
+        }
+    }
+}
