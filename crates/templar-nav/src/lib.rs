@@ -9,6 +9,7 @@
 pub mod agents;
 pub mod dynamics;
 pub mod episode;
+pub mod experiment;
 pub mod geojson;
 pub mod geometry;
 pub mod obstacles;

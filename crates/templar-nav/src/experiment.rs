@@ -1,0 +1,394 @@
+//! The whole experiment in one spec: the domain, and every stage of the pipeline.
+//!
+//! `ExperimentSpec::default()` is the paper's experiment (section 5): 100 training worlds x 300
+//! exploration steps, a GNG of up to 600 units, landmarks by persistence, four predicates per
+//! landmark, robustness from fresh worlds, evaluation on 1549 test worlds. A TOML file sets any
+//! field (`[world]`, `[agent]`, `[sensors]`, `[episode]`, `[explore]`, `[gng]`, `[contexts]`,
+//! `[training]`, `[complex]`, `[eval]`, and `seed` at the top); the whole spec is written into
+//! every result file, so every number can be traced to what produced it.
+
+use serde::{Deserialize, Serialize};
+use templar::policy::QLearning;
+use thiserror::Error;
+
+use crate::spec::{AgentSpec, EpisodeSpec, NavSpec, SensorSpec, SpecError, WorldSpec};
+
+/// Every parameter of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExperimentSpec {
+    /// The master seed; every stream of the run is derived from it.
+    pub seed: u64,
+    /// World generation.
+    pub world: WorldSpec,
+    /// The agent's body and hidden dynamics.
+    pub agent: AgentSpec,
+    /// The range-sensor ring.
+    pub sensors: SensorSpec,
+    /// Episode termination.
+    pub episode: EpisodeSpec,
+    /// Random exploration (the observations the contexts are learned from).
+    pub explore: ExploreSpec,
+    /// The Growing Neural Gas over the observations.
+    pub gng: gng::GngParams,
+    /// Landmarks, symmetry reduction and identification.
+    pub contexts: ContextSpec,
+    /// The bag of goals, policy learning, feasibility and robustness.
+    pub training: TrainingSpec,
+    /// The capability complex (section 6).
+    pub complex: ComplexSpec,
+    /// The evaluation (Fig. 5).
+    pub eval: EvalSpec,
+}
+
+impl Default for ExperimentSpec {
+    fn default() -> Self {
+        Self {
+            seed: 2012,
+            world: WorldSpec::default(),
+            agent: AgentSpec::default(),
+            sensors: SensorSpec::default(),
+            episode: EpisodeSpec::default(),
+            explore: ExploreSpec::default(),
+            gng: gng::GngParams::default(),
+            contexts: ContextSpec::default(),
+            training: TrainingSpec::default(),
+            complex: ComplexSpec::default(),
+            eval: EvalSpec::default(),
+        }
+    }
+}
+
+/// Random exploration of training worlds (paper: 100 worlds x 300 steps).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExploreSpec {
+    /// Training worlds explored.
+    pub worlds: usize,
+    /// Steps per world; every step records one observation.
+    pub steps: usize,
+    /// Probability per step of drawing a new random heading (persistence keeps the rest, so the
+    /// walk follows corridors and reaches corners instead of dithering in open space).
+    pub turn_probability: f32,
+}
+
+impl Default for ExploreSpec {
+    fn default() -> Self {
+        Self {
+            worlds: 100,
+            steps: 300,
+            turn_probability: 0.1,
+        }
+    }
+}
+
+/// From GNG units to symmetry-reduced landmark contexts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ContextSpec {
+    /// The mode analysis that turns the skeleton into landmarks.
+    pub landmarks: gng::landmarks::LandmarkParams,
+    /// Two landmarks are one up to symmetry when some group element brings their prototypes
+    /// closer than this (Euclidean, normalised ranges).
+    pub merge_distance: f32,
+    /// `tau` is this percentile (in (0, 1]) of the identification distances of the training
+    /// observations: beyond it an observation is unfamiliar.
+    pub tau_percentile: f32,
+    /// Reduce landmarks by the square's symmetries (off: the ablation without symmetry).
+    pub symmetry: bool,
+    /// Use every GNG unit as its own context (the raw-nodes ablation).
+    pub raw_units: bool,
+}
+
+impl Default for ContextSpec {
+    fn default() -> Self {
+        Self {
+            landmarks: gng::landmarks::LandmarkParams::default(),
+            merge_distance: 0.6,
+            tau_percentile: 0.99,
+            symmetry: true,
+            raw_units: false,
+        }
+    }
+}
+
+/// The bag of goals and how capabilities are learned and assessed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainingSpec {
+    /// Displacement D a predicate asks for along its direction (metres).
+    pub displacement: f32,
+    /// Half-angle of the cone around the predicate's direction the displacement must lie in
+    /// (degrees); above 45 the predicates of adjacent directions can hold together.
+    pub cone_degrees: f32,
+    /// Steps a capability gets to make its predicate true.
+    pub step_budget: usize,
+    /// Candidate start positions sampled per training world for the local tasks.
+    pub starts_per_world: usize,
+    /// The tabular learner of each capability's policy.
+    pub learner: QLearning,
+    /// A predicate whose learned success rate stays below this is infeasible in the landmark.
+    pub feasibility_min_success: f32,
+    /// Fresh worlds the robustness rollouts start in.
+    pub robustness_worlds: usize,
+    /// Rollouts per capability for delta (eq. 4); at least 100 for the paper's defaults.
+    pub robustness_rollouts: usize,
+    /// A capability with delta above this is flagged as needing a finer context.
+    pub flag_delta: f32,
+}
+
+impl Default for TrainingSpec {
+    fn default() -> Self {
+        Self {
+            displacement: 1.0,
+            cone_degrees: 67.5,
+            step_budget: 20,
+            starts_per_world: 200,
+            learner: QLearning::default().episodes(3000).max_steps(20),
+            feasibility_min_success: 0.3,
+            robustness_worlds: 50,
+            robustness_rollouts: 200,
+            flag_delta: 0.5,
+        }
+    }
+}
+
+/// Learning the capability complex.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ComplexSpec {
+    /// Joint rollouts per candidate simplex.
+    pub joint_rollouts: usize,
+    /// A simplex enters the complex when the Wilson lower bound of its joint success is above
+    /// this.
+    pub admission_lower_bound: f32,
+    /// Weight of `-ln(1 - delta)` against travel length in the planner's edge costs (metres).
+    pub failure_weight: f32,
+}
+
+impl Default for ComplexSpec {
+    fn default() -> Self {
+        Self {
+            joint_rollouts: 200,
+            admission_lower_bound: 0.5,
+            failure_weight: 1.0,
+        }
+    }
+}
+
+/// The evaluation on fresh test worlds (paper: 1549).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvalSpec {
+    /// Test worlds, disjoint from training and robustness worlds.
+    pub worlds: usize,
+    /// The agents run side by side on every world.
+    pub agents: Vec<String>,
+    /// Bootstrap resamples for the 95% intervals of the summary.
+    pub bootstrap: usize,
+}
+
+impl Default for EvalSpec {
+    fn default() -> Self {
+        Self {
+            worlds: 1549,
+            agents: [
+                "optimal",
+                "capability",
+                "complex",
+                "dwa",
+                "potential-field",
+                "orca",
+                "replan",
+            ]
+            .map(String::from)
+            .to_vec(),
+            bootstrap: 1000,
+        }
+    }
+}
+
+/// A field of the experiment spec is out of range.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ExperimentError {
+    /// The domain part.
+    #[error(transparent)]
+    Domain(#[from] SpecError),
+    /// The GNG part.
+    #[error("gng: {0}")]
+    Gng(#[from] gng::GngParamsError),
+    /// Any other field: its path, its value and what is accepted.
+    #[error("{field} = {value} is out of range (accepted: {accepted})")]
+    Field {
+        /// Dotted path of the field, as in the TOML file.
+        field: &'static str,
+        /// The value found.
+        value: String,
+        /// The accepted range.
+        accepted: &'static str,
+    },
+    /// The TOML text does not parse or names an unknown field.
+    #[error("{0}")]
+    Toml(String),
+}
+
+impl ExperimentSpec {
+    /// The domain part of the spec.
+    pub fn nav(&self) -> NavSpec {
+        NavSpec {
+            world: self.world.clone(),
+            agent: self.agent.clone(),
+            sensors: self.sensors.clone(),
+            episode: self.episode.clone(),
+        }
+    }
+
+    /// A small version of the same pipeline, for CI and smoke runs (`reproduce --quick`).
+    pub fn quick(mut self) -> Self {
+        self.explore.worlds = 12;
+        self.gng = self.gng.max_nodes(150).max_epochs(4);
+        self.training.starts_per_world = 120;
+        self.training.learner = self.training.learner.episodes(600);
+        self.training.robustness_worlds = 10;
+        self.training.robustness_rollouts = 40;
+        self.complex.joint_rollouts = 40;
+        self.eval.worlds = 40;
+        self.eval.bootstrap = 200;
+        self
+    }
+
+    /// Parses a TOML file's text; unknown fields and out-of-range values are errors naming
+    /// the field.
+    pub fn from_toml_str(text: &str) -> Result<Self, ExperimentError> {
+        let spec: Self = toml::from_str(text).map_err(|e| ExperimentError::Toml(e.to_string()))?;
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// Checks every field; the first bad one is reported with its accepted range.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        self.nav().validate()?;
+        self.gng.clone().check()?;
+        let field = |field: &'static str, value: &dyn std::fmt::Display, accepted| {
+            Err(ExperimentError::Field {
+                field,
+                value: value.to_string(),
+                accepted,
+            })
+        };
+        let e = &self.explore;
+        if e.worlds == 0 {
+            return field("explore.worlds", &e.worlds, ">= 1");
+        }
+        if e.steps == 0 {
+            return field("explore.steps", &e.steps, ">= 1");
+        }
+        if !(0.0..=1.0).contains(&e.turn_probability) {
+            return field("explore.turn_probability", &e.turn_probability, "0..=1");
+        }
+        let c = &self.contexts;
+        if !(c.landmarks.persistence_fraction >= 0.0 && c.landmarks.persistence_fraction <= 1.0) {
+            let v = c.landmarks.persistence_fraction;
+            return field("contexts.landmarks.persistence_fraction", &v, "0..=1");
+        }
+        if !(c.merge_distance >= 0.0 && c.merge_distance.is_finite()) {
+            return field("contexts.merge_distance", &c.merge_distance, ">= 0, finite");
+        }
+        if !(c.tau_percentile > 0.0 && c.tau_percentile <= 1.0) {
+            return field("contexts.tau_percentile", &c.tau_percentile, "(0, 1]");
+        }
+        let t = &self.training;
+        if !(t.displacement > 0.0 && t.displacement.is_finite()) {
+            return field("training.displacement", &t.displacement, "> 0, finite");
+        }
+        if !(t.cone_degrees > 0.0 && t.cone_degrees < 90.0) {
+            return field("training.cone_degrees", &t.cone_degrees, "(0, 90)");
+        }
+        if t.step_budget == 0 {
+            return field("training.step_budget", &t.step_budget, ">= 1");
+        }
+        if t.starts_per_world == 0 {
+            return field("training.starts_per_world", &t.starts_per_world, ">= 1");
+        }
+        if t.learner.check().is_err() {
+            return field(
+                "training.learner",
+                &format!("{:?}", t.learner),
+                "see QLearning docs",
+            );
+        }
+        if !(0.0..=1.0).contains(&t.feasibility_min_success) {
+            return field(
+                "training.feasibility_min_success",
+                &t.feasibility_min_success,
+                "0..=1",
+            );
+        }
+        if t.robustness_worlds == 0 {
+            return field("training.robustness_worlds", &t.robustness_worlds, ">= 1");
+        }
+        if t.robustness_rollouts == 0 {
+            return field(
+                "training.robustness_rollouts",
+                &t.robustness_rollouts,
+                ">= 1",
+            );
+        }
+        if !(0.0..=1.0).contains(&t.flag_delta) {
+            return field("training.flag_delta", &t.flag_delta, "0..=1");
+        }
+        let x = &self.complex;
+        if x.joint_rollouts == 0 {
+            return field("complex.joint_rollouts", &x.joint_rollouts, ">= 1");
+        }
+        if !(0.0..1.0).contains(&x.admission_lower_bound) {
+            return field(
+                "complex.admission_lower_bound",
+                &x.admission_lower_bound,
+                "0..1",
+            );
+        }
+        if !(x.failure_weight >= 0.0 && x.failure_weight.is_finite()) {
+            return field("complex.failure_weight", &x.failure_weight, ">= 0, finite");
+        }
+        let v = &self.eval;
+        if v.worlds == 0 {
+            return field("eval.worlds", &v.worlds, ">= 1");
+        }
+        if v.bootstrap < 10 {
+            return field("eval.bootstrap", &v.bootstrap, ">= 10");
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_and_valid() {
+        let spec = ExperimentSpec::default();
+        assert_eq!(spec.explore.worlds, 100);
+        assert_eq!(spec.explore.steps, 300);
+        assert_eq!(spec.eval.worlds, 1549);
+        assert_eq!(spec.sensors.rays, 32);
+        spec.validate().unwrap();
+        spec.quick().validate().unwrap();
+    }
+
+    #[test]
+    fn toml_round_trip_is_lossless() {
+        let spec = ExperimentSpec::default();
+        let text = toml::to_string(&spec).unwrap();
+        assert_eq!(ExperimentSpec::from_toml_str(&text).unwrap(), spec);
+    }
+
+    #[test]
+    fn a_bad_field_is_named() {
+        let err = ExperimentSpec::from_toml_str("[training]\ncone_degrees = 120.0\n").unwrap_err();
+        assert!(err.to_string().contains("training.cone_degrees"), "{err}");
+        let err = ExperimentSpec::from_toml_str("[explore]\nwrolds = 3\n").unwrap_err();
+        assert!(err.to_string().contains("wrolds"), "{err}");
+    }
+}
