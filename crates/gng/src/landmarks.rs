@@ -14,7 +14,9 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::model::GngModel;
+use crate::metrics::win_counts;
+use crate::model::{GngModel, squared_distance};
+use crate::samples::Samples;
 use crate::skeleton::Skeleton;
 
 /// Default persistence threshold as a fraction of the maximum density.
@@ -31,8 +33,23 @@ pub const DEFAULT_PERSISTENCE_FRACTION: f32 = 0.2;
 pub struct LandmarkParams {
     /// Prominence threshold as a fraction of the maximum density, in [0, 1].
     pub persistence_fraction: f32,
-    /// Average each unit's win count with its skeleton neighbours before the analysis.
+    /// Average each unit's density with its skeleton neighbours before the analysis.
     pub smooth: bool,
+    /// Which density the modes are taken of.
+    pub density: Density,
+}
+
+/// The density estimate at each unit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Density {
+    /// Samples won by the unit. Cheap, but a GNG spreads its units so as to equalise
+    /// accumulated error, which flattens win counts: only well-separated clusters show.
+    WinCounts,
+    /// Gaussian kernel density of the samples evaluated at each unit's weights, bandwidth = the
+    /// median skeleton edge length (the network's own resolution). Costs one pass of
+    /// `samples x units` distances. Not yet shown to separate touching clusters in 8-D: with
+    /// this bandwidth the estimate is nearly flat there too (see the crate's report).
+    Kernel,
 }
 
 impl Default for LandmarkParams {
@@ -40,6 +57,7 @@ impl Default for LandmarkParams {
         Self {
             persistence_fraction: DEFAULT_PERSISTENCE_FRACTION,
             smooth: true,
+            density: Density::WinCounts,
         }
     }
 }
@@ -50,13 +68,13 @@ pub enum LandmarkError {
     /// `persistence_fraction` is not in [0, 1].
     #[error("persistence_fraction must lie in [0, 1]")]
     PersistenceFraction,
-    /// The win counts do not have one entry per unit.
-    #[error("{counts} win counts for {units} units")]
-    WinCountLength {
-        /// Entries supplied.
-        counts: usize,
-        /// Units in the skeleton.
-        units: usize,
+    /// The data dimension differs from the model's.
+    #[error("data has dimension {data}, the model {model}")]
+    DimensionMismatch {
+        /// Model dimension.
+        model: usize,
+        /// Data dimension.
+        data: usize,
     },
     /// The skeleton and the model have different numbers of units.
     #[error("the skeleton has {skeleton} units, the model {model}")]
@@ -116,19 +134,19 @@ impl Landmarks {
         self.modes.is_empty()
     }
 
-    /// Finds the landmarks of `skeleton` (built from `model`) given each unit's win count
-    /// (see [`crate::metrics::win_counts`]).
+    /// Finds the landmarks of `skeleton` (built from `model`) on the data it was trained on.
     pub fn find(
         model: &GngModel,
         skeleton: &Skeleton,
-        win_counts: &[usize],
+        data: &Samples,
         params: &LandmarkParams,
     ) -> Result<Self, LandmarkError> {
         if !(0.0..=1.0).contains(&params.persistence_fraction) {
             return Err(LandmarkError::PersistenceFraction);
         }
-        check_lengths(model, skeleton, win_counts)?;
-        let density = densities(skeleton, win_counts, params.smooth);
+        check_inputs(model, skeleton, data)?;
+        let win_counts = &win_counts(model, data);
+        let density = densities(model, skeleton, data, win_counts, params);
         let max = density.iter().copied().fold(0.0f32, f32::max);
         let tau = params.persistence_fraction * max;
         let analysis = tomato(skeleton, &density, tau);
@@ -184,17 +202,19 @@ impl Landmarks {
     }
 }
 
-/// Every mode of the density with its prominence, most prominent first (ties: higher peak,
-/// then lower unit index), computed with no threshold. The landmarks for a threshold `tau` are
-/// exactly the modes with prominence `>= tau`.
+/// Every mode of the density chosen by `params` with its prominence, most prominent first
+/// (ties: higher peak, then lower unit index), computed with no threshold
+/// (`params.persistence_fraction` is ignored). The landmarks for a threshold `tau` are exactly
+/// the modes with prominence `>= tau`.
 pub fn persistence_diagram(
     model: &GngModel,
     skeleton: &Skeleton,
-    win_counts: &[usize],
-    smooth: bool,
+    data: &Samples,
+    params: &LandmarkParams,
 ) -> Result<Vec<PersistencePair>, LandmarkError> {
-    check_lengths(model, skeleton, win_counts)?;
-    let density = densities(skeleton, win_counts, smooth);
+    check_inputs(model, skeleton, data)?;
+    let win_counts = win_counts(model, data);
+    let density = densities(model, skeleton, data, &win_counts, params);
     let mut diagram = tomato(skeleton, &density, f32::INFINITY).diagram;
     diagram.sort_by(|a, b| {
         b.prominence()
@@ -205,10 +225,10 @@ pub fn persistence_diagram(
     Ok(diagram)
 }
 
-fn check_lengths(
+fn check_inputs(
     model: &GngModel,
     skeleton: &Skeleton,
-    win_counts: &[usize],
+    data: &Samples,
 ) -> Result<(), LandmarkError> {
     if skeleton.len() != model.len() {
         return Err(LandmarkError::SkeletonMismatch {
@@ -216,27 +236,56 @@ fn check_lengths(
             model: model.len(),
         });
     }
-    if win_counts.len() != skeleton.len() {
-        return Err(LandmarkError::WinCountLength {
-            counts: win_counts.len(),
-            units: skeleton.len(),
+    if data.dim() != model.dim() {
+        return Err(LandmarkError::DimensionMismatch {
+            model: model.dim(),
+            data: data.dim(),
         });
     }
     Ok(())
 }
 
-fn densities(skeleton: &Skeleton, win_counts: &[usize], smooth: bool) -> Vec<f32> {
+fn kernel_density(model: &GngModel, skeleton: &Skeleton, data: &Samples) -> Vec<f64> {
+    let mut lengths: Vec<f32> = skeleton.graph().edge_weights().copied().collect();
+    lengths.sort_by(f32::total_cmp);
+    let h = lengths
+        .get(lengths.len() / 2)
+        .copied()
+        .filter(|&h| h > 0.0)
+        .unwrap_or(1.0);
+    let scale = -1.0 / (2.0 * f64::from(h) * f64::from(h));
+    let mut density = vec![0.0f64; model.len()];
+    for x in data.rows() {
+        for (i, d) in density.iter_mut().enumerate() {
+            let d2 = f64::from(squared_distance(model.weights(i), x));
+            *d += (d2 * scale).exp();
+        }
+    }
+    density
+}
+
+fn densities(
+    model: &GngModel,
+    skeleton: &Skeleton,
+    data: &Samples,
+    win_counts: &[usize],
+    params: &LandmarkParams,
+) -> Vec<f32> {
+    let raw: Vec<f64> = match params.density {
+        Density::WinCounts => win_counts.iter().map(|&c| c as f64).collect(),
+        Density::Kernel => kernel_density(model, skeleton, data),
+    };
     (0..skeleton.len())
         .map(|i| {
-            if smooth {
-                let (mut sum, mut k) = (win_counts[i] as f64, 1.0);
+            if params.smooth {
+                let (mut sum, mut k) = (raw[i], 1.0);
                 for j in skeleton.neighbours(i) {
-                    sum += win_counts[j] as f64;
+                    sum += raw[j];
                     k += 1.0;
                 }
                 (sum / k) as f32
             } else {
-                win_counts[i] as f32
+                raw[i] as f32
             }
         })
         .collect()
@@ -341,19 +390,26 @@ mod tests {
         let raw = |f| LandmarkParams {
             persistence_fraction: f,
             smooth: false,
+            density: Density::WinCounts,
         };
-        let split = Landmarks::find(&m, &s, &counts, &raw(0.3)).unwrap();
+        let data: Vec<f32> = counts
+            .iter()
+            .enumerate()
+            .flat_map(|(i, &c)| vec![i as f32; c])
+            .collect();
+        let data = Samples::new(&data, 1).unwrap();
+        let split = Landmarks::find(&m, &s, &data, &raw(0.3)).unwrap();
         assert_eq!(split.modes, vec![1, 5]);
         assert_eq!(split.assignment, vec![0, 0, 0, 0, 1, 1, 1]);
         assert_eq!(split.samples_per_landmark, vec![22, 11]);
         assert_eq!(split.prominence[1], 4.0);
         // Weighted mean of units 0..=3 with weights 5, 10, 5, 2: (0 + 10 + 10 + 6) / 22.
         assert!((split.prototypes[0][0] - 26.0 / 22.0).abs() < 1e-6);
-        let merged = Landmarks::find(&m, &s, &counts, &raw(0.5)).unwrap();
+        let merged = Landmarks::find(&m, &s, &data, &raw(0.5)).unwrap();
         assert_eq!(merged.modes, vec![1]);
         assert_eq!(merged.units_per_landmark, vec![7]);
 
-        let diagram = persistence_diagram(&m, &s, &counts, false).unwrap();
+        let diagram = persistence_diagram(&m, &s, &data, &raw(0.0)).unwrap();
         assert_eq!(diagram.len(), 2);
         assert_eq!((diagram[0].mode, diagram[0].saddle), (1, None));
         assert_eq!((diagram[1].mode, diagram[1].saddle), (5, Some(2.0)));
@@ -362,20 +418,19 @@ mod tests {
     #[test]
     fn bad_inputs_have_their_variant() {
         let (m, s) = path(&[1, 2, 3]);
+        let data = Samples::new(&[0.0, 1.0], 1).unwrap();
         let bad = LandmarkParams {
             persistence_fraction: 1.5,
-            smooth: true,
+            ..LandmarkParams::default()
         };
         assert_eq!(
-            Landmarks::find(&m, &s, &[1, 2, 3], &bad),
+            Landmarks::find(&m, &s, &data, &bad),
             Err(LandmarkError::PersistenceFraction)
         );
+        let wide = Samples::new(&[0.0, 1.0], 2).unwrap();
         assert_eq!(
-            Landmarks::find(&m, &s, &[1, 2], &LandmarkParams::default()),
-            Err(LandmarkError::WinCountLength {
-                counts: 2,
-                units: 3
-            })
+            Landmarks::find(&m, &s, &wide, &LandmarkParams::default()),
+            Err(LandmarkError::DimensionMismatch { model: 1, data: 2 })
         );
     }
 }
