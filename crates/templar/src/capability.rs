@@ -23,6 +23,7 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::context::Identification;
 use crate::policy::{TabularPolicy, TrainingStats};
 use crate::robustness::Robustness;
 use crate::symmetry::SymmetryGroup;
@@ -290,6 +291,17 @@ impl CapabilitySet {
     ) -> Option<usize> {
         let canonical = group.act_predicate(element, world_predicate)?;
         self.find(landmark, canonical)
+    }
+
+    /// [`CapabilitySet::serving_in`] for an identified observation: the capability that
+    /// achieves world predicate `world_predicate` from the context `id` names.
+    pub fn serving(
+        &self,
+        id: &Identification,
+        world_predicate: Predicate,
+        group: &SymmetryGroup,
+    ) -> Option<usize> {
+        self.serving_in(id.landmark, id.element, world_predicate, group)
     }
 
     /// Ids of capabilities whose `delta` exceeds `threshold`: the paper's sign of a latent

@@ -2,6 +2,7 @@
 //! canonical capability for the rotated predicate, and its canonical actions come back rotated.
 
 use templar::capability::{Capability, CapabilitySet, world_action};
+use templar::context::Identification;
 use templar::policy::TabularPolicy;
 use templar::robustness::Robustness;
 use templar::symmetry::{GroupElement, Permutation, SymmetryGroup};
@@ -39,6 +40,13 @@ fn a_rotated_landmark_is_served_by_the_canonical_capability_for_the_rotated_pred
 
     // Seen in the world open to the South: rot90 maps the world South onto the canonical East.
     assert_eq!(set.serving_in(0, rot90, SOUTH, &group), Some(east));
+    let seen = Identification {
+        landmark: 0,
+        element: rot90,
+        distance: 0.1,
+        familiar: true,
+    };
+    assert_eq!(set.serving(&seen, SOUTH, &group), Some(east));
     // World West would be canonical South: the dead end does not afford it.
     assert_eq!(set.serving_in(0, rot90, WEST, &group), None);
     assert_eq!(set.serving_in(0, rot90, EAST, &group), None);
