@@ -2,13 +2,17 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
+use glam::Vec2;
 use serde::Serialize;
-use templar_nav::episode::Controller;
+use templar_nav::agents::replan::Replan;
+use templar_nav::episode::{Controller, EpisodeOptions, EpisodeRecord, run_episode};
+use templar_nav::spec::NavSpec;
 
-use super::Env;
+use super::{Env, world::generate, write_figure};
 use crate::cli::UsageError;
+use crate::figures::world::{WorldLayers, draw_world};
 
 /// The agents `templar episode --agent` knows.
 pub const AGENTS: &[&str] = &["replan"];
@@ -16,7 +20,7 @@ pub const AGENTS: &[&str] = &["replan"];
 /// Options of `templar episode`.
 #[derive(Debug, Clone, Args)]
 pub struct EpisodeArgs {
-    /// Which agent drives.
+    /// Which agent drives (see the list in the error for an unknown name).
     #[arg(long, value_name = "NAME")]
     pub agent: String,
     /// Draw the episode (trajectory, obstacle traces, goal) as SVG.
@@ -42,16 +46,34 @@ pub struct EpisodeSummary {
     pub optimal_length: Option<f32>,
     /// `(L - L*) / L*`, for successful episodes.
     pub path_error: Option<f32>,
-    /// Steps in which the agent's motion was blocked by a collision.
-    pub collisions: usize,
+    /// Steps that counted as a collision.
+    pub collisions: u64,
     /// Steps taken.
     pub steps: usize,
+    /// The step cap of the episode.
+    pub step_cap: usize,
+}
+
+impl From<&EpisodeRecord> for EpisodeSummary {
+    fn from(r: &EpisodeRecord) -> Self {
+        Self {
+            agent: r.agent.clone(),
+            seed: r.world_seed,
+            success: r.success,
+            length: r.path_length,
+            optimal_length: r.optimal_length,
+            path_error: r.path_error,
+            collisions: r.collisions,
+            steps: r.steps,
+            step_cap: r.step_cap,
+        }
+    }
 }
 
 /// The controller named `name`, or a usage error listing the known ones.
-pub fn controller(name: &str) -> Result<Box<dyn Controller>> {
+pub fn controller(name: &str, spec: &NavSpec) -> Result<Box<dyn Controller>> {
     match name {
-        "replan" => Err(anyhow::anyhow!("the replan agent is not available yet")),
+        "replan" => Ok(Box::new(Replan::new(&spec.agent))),
         _ => Err(UsageError(format!(
             "unknown agent `{name}`; known agents: {}",
             AGENTS.join(", ")
@@ -60,11 +82,67 @@ pub fn controller(name: &str) -> Result<Box<dyn Controller>> {
     }
 }
 
+fn optional(x: Option<f32>, unit: &str) -> String {
+    x.map_or_else(|| "n/a".to_owned(), |v| format!("{v:.2}{unit}"))
+}
+
+/// The one-line text summary.
+pub fn summary_line(s: &EpisodeSummary) -> String {
+    format!(
+        "episode {} in world {}: success {}, L {:.2} m, L* {}, path error {}, collisions {}, steps {}/{}",
+        s.agent,
+        s.seed,
+        s.success,
+        s.length,
+        optional(s.optimal_length, " m"),
+        s.path_error
+            .map_or_else(|| "n/a".to_owned(), |e| format!("{:.1}%", 100.0 * e)),
+        s.collisions,
+        s.steps,
+        s.step_cap,
+    )
+}
+
 /// Runs `templar episode`.
 pub fn run(env: &Env, args: &EpisodeArgs) -> Result<()> {
-    let _controller = controller(&args.agent)?;
-    let _ = env;
-    anyhow::bail!("episodes are not available yet")
+    let spec = env.spec.spec();
+    // Check the agent before the (slower) world generation: a typo fails at once.
+    let mut agent = controller(&args.agent, spec)?;
+    let world = generate(spec, env.global.seed)?;
+    let drawing = args.svg.is_some() || args.png.is_some();
+    let options = EpisodeOptions {
+        record_trajectory: drawing,
+        record_obstacles: drawing,
+        max_steps_override: None,
+    };
+    let record = run_episode(spec, &world, agent.as_mut(), &options)
+        .with_context(|| format!("cannot run an episode in world {}", world.seed))?;
+    let summary = EpisodeSummary::from(&record);
+    if drawing {
+        let traces = record.obstacle_traces.clone().unwrap_or_default();
+        let now: Vec<Vec2> = traces.iter().filter_map(|t| t.last().copied()).collect();
+        let layers = WorldLayers {
+            obstacle_traces: &traces,
+            obstacles_now: (now.len() == world.obstacles.len()).then_some(now.as_slice()),
+            trajectory: record.trajectory.as_deref(),
+            title: format!(
+                "templar episode: {} in world {} (obstacles where the episode ended)",
+                summary.agent, summary.seed
+            ),
+            subtitle: summary_line(&summary),
+        };
+        write_figure(
+            &draw_world(&world, &layers),
+            args.svg.as_deref(),
+            args.png.as_deref(),
+        )?;
+    }
+    if env.global.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else if !env.global.quiet {
+        println!("{}", summary_line(&summary));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -73,9 +151,36 @@ mod tests {
 
     #[test]
     fn unknown_agent_lists_the_known_ones() {
-        let err = controller("teleport").err().unwrap();
+        let err = controller("teleport", &NavSpec::default()).err().unwrap();
         assert!(err.is::<UsageError>());
         let msg = err.to_string();
         assert!(msg.contains("teleport") && msg.contains("replan"), "{msg}");
+    }
+
+    #[test]
+    fn known_agents_are_constructible_and_named_as_listed() {
+        for name in AGENTS {
+            let agent = controller(name, &NavSpec::default()).unwrap();
+            assert_eq!(agent.name(), *name);
+        }
+    }
+
+    #[test]
+    fn summary_line_shows_percent_error_and_cap() {
+        let s = EpisodeSummary {
+            agent: "replan".into(),
+            seed: 3,
+            success: true,
+            length: 7.0,
+            optimal_length: Some(6.5),
+            path_error: Some(0.0769),
+            collisions: 0,
+            steps: 60,
+            step_cap: 400,
+        };
+        let line = summary_line(&s);
+        assert!(line.contains("success true"), "{line}");
+        assert!(line.contains("path error 7.7%"), "{line}");
+        assert!(line.contains("steps 60/400"), "{line}");
     }
 }
