@@ -1,5 +1,8 @@
 //! Context identification (eq. 2) and fine-state lookup: 9 landmarks x 8 symmetries x 32-D.
 
+// criterion_group! generates an undocumented public function.
+#![allow(missing_docs)]
+
 use criterion::{BenchmarkId, Criterion, black_box, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -13,8 +16,8 @@ fn square() -> SymmetryGroup {
     let flip = |m: usize| Permutation::new((0..m).map(|i| (m - i) % m).collect()).unwrap();
     SymmetryGroup::from_generators(
         vec![
-            GroupElement::new("rot90", turn(DIM), turn(17), turn(4)),
-            GroupElement::new("mirror", flip(DIM), flip(17), flip(4)),
+            GroupElement::new("rot90", turn(DIM), turn(4), turn(4)),
+            GroupElement::new("mirror", flip(DIM), flip(4), flip(4)),
         ],
         16,
     )

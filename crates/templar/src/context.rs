@@ -245,9 +245,34 @@ impl From<ContextSet> for ContextSetRepr {
     }
 }
 
+/// Lanes of independent partial sums: a sequential f32 sum cannot be reordered by the
+/// compiler, so without them the hot loop of [`ContextSet::identify`] does not vectorise.
+const LANES: usize = 8;
+
 fn squared_distance(a: &[f32], b: &[f32]) -> f32 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+    let mut lanes = [0.0f32; LANES];
+    let (a_chunks, b_chunks) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let tail: f32 = a_chunks
+        .remainder()
+        .iter()
+        .zip(b_chunks.remainder())
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum();
+    for (x, y) in a_chunks.zip(b_chunks) {
+        let (x, y): (&[f32; LANES], &[f32; LANES]) = match (x.try_into(), y.try_into()) {
+            (Ok(x), Ok(y)) => (x, y),
+            _ => continue,
+        };
+        for k in 0..LANES {
+            let d = x[k] - y[k];
+            lanes[k] += d * d;
+        }
+    }
+    lanes.iter().sum::<f32>() + tail
 }
+
+/// Observations up to this length are brought into the canonical frame on the stack.
+const STACK_DIM: usize = 64;
 
 /// `|a - g.b|^2` without materialising `g.b`: `(g.b)[g(i)] = b[i]`.
 fn squared_distance_acted(a: &[f32], images: &[usize], b: &[f32]) -> f32 {
@@ -594,10 +619,24 @@ impl ContextSet {
             })?;
         let images = element.observation.images();
         let mut best = (0, f32::INFINITY);
-        for (u, f) in landmark.fine.iter().enumerate() {
-            let d = squared_distance_acted(f, images, o);
-            if d < best.1 {
-                best = (u, d);
+        if dim <= STACK_DIM {
+            let mut buffer = [0.0f32; STACK_DIM];
+            let canonical = &mut buffer[..dim];
+            for (&x, &j) in o.iter().zip(images) {
+                canonical[j] = x;
+            }
+            for (u, f) in landmark.fine.iter().enumerate() {
+                let d = squared_distance(f, canonical);
+                if d < best.1 {
+                    best = (u, d);
+                }
+            }
+        } else {
+            for (u, f) in landmark.fine.iter().enumerate() {
+                let d = squared_distance_acted(f, images, o);
+                if d < best.1 {
+                    best = (u, d);
+                }
             }
         }
         Ok(best.0)
@@ -614,7 +653,7 @@ impl ContextSet {
             return Err(ContextError::Percentile(percentile));
         }
         let dim = self.group.observation_dim();
-        if observations.is_empty() || dim == 0 || observations.len() % dim != 0 {
+        if observations.is_empty() || dim == 0 || !observations.len().is_multiple_of(dim) {
             return Err(ContextError::ObservationRows {
                 len: observations.len(),
                 dim,

@@ -28,6 +28,7 @@
 //! ```
 
 use std::collections::HashMap;
+use std::collections::hash_map::Entry;
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -245,6 +246,9 @@ impl Permutation {
     }
 }
 
+/// An element's three permutations, for finding it in a set.
+type ElementKey = (Vec<usize>, Vec<usize>, Vec<usize>);
+
 /// One symmetry: how it permutes observation entries, actions and predicates.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct GroupElement {
@@ -279,7 +283,7 @@ impl GroupElement {
         self.observation.is_identity() && self.action.is_identity() && self.predicate.is_identity()
     }
 
-    fn key(&self) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    fn key(&self) -> ElementKey {
         (
             self.observation.images.clone(),
             self.action.images.clone(),
@@ -389,7 +393,7 @@ impl SymmetryGroup {
                 });
             }
         }
-        let mut index: HashMap<(Vec<usize>, Vec<usize>, Vec<usize>), usize> = HashMap::new();
+        let mut index: HashMap<ElementKey, usize> = HashMap::new();
         for (i, g) in elements.iter().enumerate() {
             if let Some(&first) = index.get(&g.key()) {
                 return Err(SymmetryError::DuplicateElement { first, second: i });
@@ -423,11 +427,9 @@ impl SymmetryGroup {
         let inverse_table = (0..n)
             .map(|g| (0..n).find(|&h| compose_table[g * n + h] == 0).unwrap_or(0))
             .collect();
-        let mut slots: Vec<Option<GroupElement>> = elements.into_iter().map(Some).collect();
-        let elements = order
-            .iter()
-            .map(|&old| slots[old].take().unwrap_or_else(|| unreachable!()))
-            .collect();
+        let mut elements = elements;
+        let identity_element = elements.remove(identity);
+        elements.insert(0, identity_element);
         Ok(Self {
             elements,
             compose_table,
@@ -450,17 +452,17 @@ impl SymmetryGroup {
             Permutation::identity(first.predicate.len()),
         );
         let mut elements = vec![identity];
-        let mut seen: HashMap<(Vec<usize>, Vec<usize>, Vec<usize>), usize> = HashMap::new();
+        let mut seen: HashMap<ElementKey, usize> = HashMap::new();
         seen.insert(elements[0].key(), 0);
         let mut frontier = 0;
         while frontier < elements.len() {
             for generator in &generators {
                 let product = generator.compose(&elements[frontier])?;
-                if !seen.contains_key(&product.key()) {
+                if let Entry::Vacant(slot) = seen.entry(product.key()) {
                     if elements.len() >= cap {
                         return Err(SymmetryError::TooLarge { cap });
                     }
-                    seen.insert(product.key(), elements.len());
+                    slot.insert(elements.len());
                     elements.push(product);
                 }
             }
