@@ -52,6 +52,47 @@ fn world_writes_svg_and_png() {
 }
 
 #[test]
+fn world_writes_valid_geojson() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = templar(
+        dir.path(),
+        &["world", "--seed", "9", "--geojson", "w.geojson"],
+    );
+    assert_ok(&out);
+    let text = std::fs::read_to_string(dir.path().join("w.geojson")).unwrap();
+    let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(doc["type"], "FeatureCollection");
+    let features = doc["features"].as_array().unwrap();
+    let polygons: Vec<_> = features
+        .iter()
+        .filter(|f| f["geometry"]["type"] == "Polygon")
+        .collect();
+    assert_eq!(polygons.len(), 1, "one boundary polygon");
+    let ring = polygons[0]["geometry"]["coordinates"][0]
+        .as_array()
+        .unwrap();
+    // RFC 7946: a closed ring repeats its first position last.
+    assert_eq!(ring.first(), ring.last());
+    let vertices = ring.len() - 1;
+    assert!((4..=12).contains(&vertices), "{vertices} boundary vertices");
+    let obstacles = features
+        .iter()
+        .filter(|f| f["properties"]["kind"] == "obstacle")
+        .count();
+    assert!((10..=15).contains(&obstacles), "{obstacles} obstacles");
+    for kind in ["start", "goal"] {
+        assert_eq!(
+            features
+                .iter()
+                .filter(|f| f["properties"]["kind"] == kind)
+                .count(),
+            1,
+            "one {kind}"
+        );
+    }
+}
+
+#[test]
 fn world_json_is_in_the_paper_ranges_and_deterministic() {
     let dir = tempfile::tempdir().unwrap();
     let first = templar(dir.path(), &["world", "--seed", "11", "--json"]);

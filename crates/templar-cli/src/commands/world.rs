@@ -139,7 +139,7 @@ pub fn run(env: &Env, args: &WorldArgs) -> Result<()> {
     let world = generate(spec, env.global.seed)?;
     let summary = summarise(spec, &world)?;
     if let Some(path) = &args.geojson {
-        let text = geojson_text(&world)?;
+        let text = geojson_text(spec, &world)?;
         write_atomic(path, text.as_bytes(), Overwrite::Allow)?;
     }
     if args.svg.is_some() || args.png.is_some() {
@@ -164,10 +164,12 @@ pub fn run(env: &Env, args: &WorldArgs) -> Result<()> {
     Ok(())
 }
 
-/// The world as GeoJSON text.
-fn geojson_text(world: &World) -> Result<String> {
-    let _ = world;
-    anyhow::bail!("GeoJSON export is not available yet")
+/// The world as GeoJSON text (with the spec in the collection's properties).
+fn geojson_text(spec: &NavSpec, world: &World) -> Result<String> {
+    let mut text =
+        serde_json::to_string_pretty(&templar_nav::geojson::world_to_geojson(world, spec))?;
+    text.push('\n');
+    Ok(text)
 }
 
 #[cfg(test)]
