@@ -1,1 +1,394 @@
-//! (to be written)
+//! The versioned capability library file: everything an agent needs to act in a fresh world
+//! (contexts with their symmetry group, capabilities, the complex, transition likelihoods) and
+//! the provenance that produced it.
+//!
+//! The file is pretty-printed JSON with `schema_version` first. Loading reads the version before
+//! anything else, so a file from another schema is reported as such even if the rest of it no
+//! longer parses, then checks every index across the parts ([`CapabilityLibrary::validate`]):
+//! a file that loads is safe to use without further checks. Files are written atomically
+//! ([`write_atomic`]) and never overwritten without `force`.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::capability::CapabilitySet;
+use crate::complex::{JointEvidence, JointRule, SimplicialComplex, TransitionModel};
+use crate::context::ContextSet;
+
+/// The schema this code reads and writes.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Errors of reading and writing library files; each names the file.
+#[derive(Debug, Error)]
+pub enum LibraryError {
+    /// The operating system refused a read, write or rename.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file exists and `force` was not given.
+    #[error("{path}: already exists (use --force to overwrite)")]
+    Exists {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The file ends early.
+    #[error("{path}: truncated at line {line}, column {column}")]
+    Truncated {
+        /// The file.
+        path: PathBuf,
+        /// Line where input ended (1-based).
+        line: usize,
+        /// Column where input ended (1-based).
+        column: usize,
+    },
+    /// The file is not valid JSON, or a field has the wrong type or an invalid value.
+    #[error("{path}: line {line}, column {column}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// Line of the error (1-based).
+        line: usize,
+        /// Column of the error (1-based).
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// There is no `schema_version` field.
+    #[error("{path}: no schema_version field; not a capability library")]
+    MissingVersion {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The file has another schema version.
+    #[error("{path}: schema version {found}, this program reads version {expected}")]
+    WrongVersion {
+        /// The file.
+        path: PathBuf,
+        /// The version in the file.
+        found: u64,
+        /// [`SCHEMA_VERSION`].
+        expected: u32,
+    },
+    /// The parts of the file do not fit together.
+    #[error("{path}: inconsistent library: {what}")]
+    Inconsistent {
+        /// The file.
+        path: PathBuf,
+        /// Which index or size is wrong.
+        what: String,
+    },
+}
+
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> LibraryError + '_ {
+    move |source| LibraryError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same directory (so the rename
+/// does not cross file systems), flushed to disk, then renamed over `path`. Readers see the old
+/// file or the new one, never a half-written one; on any failure the temporary file is removed.
+/// Without `force`, an existing `path` is an error ([`LibraryError::Exists`]), checked by the
+/// rename itself so two writers cannot both win.
+pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<(), LibraryError> {
+    let exists = || LibraryError::Exists {
+        path: path.to_path_buf(),
+    };
+    if !force && path.exists() {
+        return Err(exists());
+    }
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let mut temp = tempfile::Builder::new()
+        .prefix(".templar-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(io_error(path))?;
+    temp.write_all(bytes).map_err(io_error(path))?;
+    temp.as_file().sync_all().map_err(io_error(path))?;
+    let persisted = if force {
+        temp.persist(path)
+    } else {
+        temp.persist_noclobber(path)
+    };
+    // On failure `PersistError` hands back the temporary file; dropping it deletes it.
+    if let Err(e) = persisted {
+        if !force && e.error.kind() == std::io::ErrorKind::AlreadyExists {
+            return Err(exists());
+        }
+        return Err(io_error(path)(e.error));
+    }
+    // Make the rename itself durable; not all platforms can open a directory, and the data is
+    // already safe, so a failure here is not an error.
+    if let Ok(d) = fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+/// Everything learned, in one file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CapabilityLibrary {
+    /// [`SCHEMA_VERSION`] when written by this code.
+    pub schema_version: u32,
+    /// What produced the library (the full spec, seeds, counts), filled by the domain.
+    pub provenance: serde_json::Value,
+    /// The landmark contexts and the symmetry group.
+    pub contexts: ContextSet,
+    /// Names of the predicates of the bag of goals, by index.
+    pub predicates: Vec<String>,
+    /// Number of actions of the domain.
+    pub actions: usize,
+    /// The capabilities (vertex ids of the complex) and the infeasible (context, predicate)
+    /// pairs.
+    pub capabilities: CapabilitySet,
+    /// The capability complex.
+    pub complex: SimplicialComplex,
+    /// The joint evidence the complex was learned from.
+    pub joint: JointEvidence,
+    /// The rule that turned `joint` into `complex`.
+    pub joint_rule: JointRule,
+    /// Context transitions under capabilities and simplices.
+    pub transitions: TransitionModel,
+}
+
+impl CapabilityLibrary {
+    /// A library with the given contexts and predicate names and nothing learned yet; the
+    /// number of actions comes from the contexts' group.
+    pub fn new(
+        provenance: serde_json::Value,
+        contexts: ContextSet,
+        predicates: Vec<String>,
+    ) -> Self {
+        let actions = contexts.group().actions();
+        let outcomes = contexts.len() + 1;
+        Self {
+            schema_version: SCHEMA_VERSION,
+            provenance,
+            contexts,
+            predicates,
+            actions,
+            capabilities: CapabilitySet::default(),
+            complex: SimplicialComplex::default(),
+            joint: JointEvidence::default(),
+            joint_rule: JointRule::default(),
+            transitions: TransitionModel::new(outcomes, 0.0),
+        }
+    }
+
+    /// Checks every index and size across the parts; the error says which.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.schema_version != SCHEMA_VERSION {
+            return Err(format!(
+                "schema_version {} != {SCHEMA_VERSION}",
+                self.schema_version
+            ));
+        }
+        let group = self.contexts.group();
+        let landmarks = self.contexts.landmarks();
+        if self.actions != group.actions() {
+            return Err(format!(
+                "actions = {} but the symmetry group acts on {} actions",
+                self.actions,
+                group.actions()
+            ));
+        }
+        if self.predicates.len() != group.predicates() {
+            return Err(format!(
+                "{} predicate names but the symmetry group acts on {} predicates",
+                self.predicates.len(),
+                group.predicates()
+            ));
+        }
+        let capabilities = self.capabilities.capabilities();
+        for (id, c) in capabilities.iter().enumerate() {
+            let Some(landmark) = landmarks.get(c.context) else {
+                return Err(format!(
+                    "capability {id}: context {} >= {} landmarks",
+                    c.context,
+                    landmarks.len()
+                ));
+            };
+            if c.predicate >= self.predicates.len() {
+                return Err(format!(
+                    "capability {id}: predicate {} >= {} predicates",
+                    c.predicate,
+                    self.predicates.len()
+                ));
+            }
+            if c.policy.states() != landmark.fine.len() {
+                return Err(format!(
+                    "capability {id}: policy has {} states but landmark {} has {} fine states",
+                    c.policy.states(),
+                    c.context,
+                    landmark.fine.len()
+                ));
+            }
+            if c.policy.actions() != self.actions {
+                return Err(format!(
+                    "capability {id}: policy has {} actions, the library {}",
+                    c.policy.actions(),
+                    self.actions
+                ));
+            }
+            if self.capabilities.find(c.context, c.predicate) != Some(id) {
+                return Err(format!(
+                    "capability {id}: duplicate of (context {}, predicate {})",
+                    c.context, c.predicate
+                ));
+            }
+        }
+        for (i, f) in self.capabilities.infeasible().iter().enumerate() {
+            if f.context >= landmarks.len() || f.predicate >= self.predicates.len() {
+                return Err(format!(
+                    "infeasible pair {i}: (context {}, predicate {}) out of range",
+                    f.context, f.predicate
+                ));
+            }
+        }
+        let n = capabilities.len();
+        if let Some(v) = self.complex.max_vertex().filter(|&v| v >= n) {
+            return Err(format!("complex vertex {v} >= {n} capabilities"));
+        }
+        if let Some(v) = self.joint.max_vertex().filter(|&v| v >= n) {
+            return Err(format!("joint evidence names capability {v} >= {n}"));
+        }
+        let (context, capability) = self.transitions.max_ids();
+        if let Some(v) = capability.filter(|&v| v >= n) {
+            return Err(format!("transition option names capability {v} >= {n}"));
+        }
+        if let Some(c) = context.filter(|&c| c >= self.transitions.outcomes) {
+            return Err(format!(
+                "transition names context {c} >= {} outcomes",
+                self.transitions.outcomes
+            ));
+        }
+        if !(self.joint_rule.z.is_finite() && self.joint_rule.min_lower_bound.is_finite()) {
+            return Err("joint_rule holds a non-finite number".to_string());
+        }
+        Ok(())
+    }
+
+    /// The file's bytes: pretty JSON (so parse errors point to a meaningful line), newline at
+    /// the end.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        // Every part serialises (string keys, finite floats checked by `validate`), so this
+        // cannot fail; an empty buffer would be caught by `load` as truncated.
+        let mut bytes = serde_json::to_vec_pretty(self).unwrap_or_default();
+        bytes.push(b'\n');
+        bytes
+    }
+
+    /// Validates, then writes to `path` atomically; refuses to overwrite unless `force`.
+    pub fn save(&self, path: &Path, force: bool) -> Result<(), LibraryError> {
+        self.validate().map_err(|what| LibraryError::Inconsistent {
+            path: path.to_path_buf(),
+            what,
+        })?;
+        write_atomic(path, &self.to_bytes(), force)
+    }
+
+    /// Reads and validates a library file.
+    pub fn load(path: &Path) -> Result<Self, LibraryError> {
+        let bytes = fs::read(path).map_err(io_error(path))?;
+        Self::from_bytes(&bytes, path)
+    }
+
+    /// Parses and validates library bytes; `path` only names the source in errors.
+    pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Self, LibraryError> {
+        let path_buf = || path.to_path_buf();
+        let json_error = |e: serde_json::Error| {
+            if e.is_eof() {
+                LibraryError::Truncated {
+                    path: path_buf(),
+                    line: e.line(),
+                    column: e.column(),
+                }
+            } else {
+                LibraryError::Parse {
+                    path: path_buf(),
+                    line: e.line(),
+                    column: e.column(),
+                    message: e.to_string(),
+                }
+            }
+        };
+        let found = match serde_json::from_slice::<VersionProbe>(bytes) {
+            Ok(probe) => probe.schema_version,
+            // The file does not parse as a whole: a version written near the top still tells a
+            // file of another schema from a damaged one.
+            Err(e) => match scan_version(bytes) {
+                Some(v) if v != u64::from(SCHEMA_VERSION) => Some(v),
+                _ => return Err(json_error(e)),
+            },
+        };
+        let Some(found) = found else {
+            return Err(LibraryError::MissingVersion { path: path_buf() });
+        };
+        if found != u64::from(SCHEMA_VERSION) {
+            return Err(LibraryError::WrongVersion {
+                path: path_buf(),
+                found,
+                expected: SCHEMA_VERSION,
+            });
+        }
+        let library: CapabilityLibrary = serde_json::from_slice(bytes).map_err(json_error)?;
+        library
+            .validate()
+            .map_err(|what| LibraryError::Inconsistent {
+                path: path_buf(),
+                what,
+            })?;
+        Ok(library)
+    }
+}
+
+/// Reads only the version; every other field is skipped.
+#[derive(Deserialize)]
+struct VersionProbe {
+    schema_version: Option<u64>,
+}
+
+/// The number after the first `"schema_version":` in the first 4 KiB, if any.
+fn scan_version(bytes: &[u8]) -> Option<u64> {
+    let head = &bytes[..bytes.len().min(4096)];
+    let key = b"\"schema_version\"";
+    let at = head.windows(key.len()).position(|w| w == key)? + key.len();
+    let rest = &head[at..];
+    let rest = &rest[rest.iter().position(|b| !b.is_ascii_whitespace())?..];
+    let rest = rest.strip_prefix(b":")?;
+    let start = rest.iter().position(|b| !b.is_ascii_whitespace())?;
+    let digits: Vec<u8> = rest[start..]
+        .iter()
+        .copied()
+        .take_while(u8::is_ascii_digit)
+        .collect();
+    std::str::from_utf8(&digits).ok()?.parse().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scan_version_finds_the_number_after_the_key() {
+        assert_eq!(
+            scan_version(b"{\n  \"schema_version\" : 7, \"x\": ["),
+            Some(7)
+        );
+        assert_eq!(scan_version(b"{\"schema_version\":12"), Some(12));
+        assert_eq!(scan_version(b"{\"other\": 1}"), None);
+        assert_eq!(scan_version(b"{\"schema_version\": \"1\"}"), None);
+    }
+}
