@@ -1,0 +1,192 @@
+//! A step-by-step simulation of one agent in one world, for loops that are not whole episodes
+//! (random exploration, local training rollouts).
+//!
+//! It composes the same pieces as [`crate::episode::run_episode_with`], in the same order:
+//! [`Simulation::observe`] scans the obstacles as they are now, then [`Simulation::step`] moves
+//! the obstacles one step and applies the agent's noisy move against their new positions.
+//! Obstacle motion comes from the world's own stream, so it is the same whatever the agent does;
+//! the dynamics noise comes from the seed given to [`Simulation::new`].
+//!
+//! ```
+//! use templar_nav::episode::Action;
+//! use templar_nav::sim::Simulation;
+//! use templar_nav::spec::NavSpec;
+//! use templar_nav::world::World;
+//! let spec = NavSpec::default();
+//! let world = World::generate(&spec, 3).unwrap();
+//! let mut sim = Simulation::new(&spec, &world, world.start, world.seed);
+//! let mut ranges = vec![0.0; sim.rays()];
+//! sim.observe(&mut ranges);
+//! assert!(ranges.iter().all(|r| (0.0..=1.0).contains(r)));
+//! let outcome = sim.step(Action { heading: 0.0, speed: 1.0 });
+//! assert!(outcome.moved.length() <= 2.0 * spec.agent.step_length);
+//! ```
+
+use glam::Vec2;
+
+use crate::dynamics::Dynamics;
+use crate::episode::Action;
+use crate::obstacles::ObstacleSim;
+use crate::sensors::RangeSensor;
+use crate::spec::NavSpec;
+use crate::world::{Disc, World};
+
+/// What one [`Simulation::step`] did to the agent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    /// The agent's displacement (zero when blocked).
+    pub moved: Vec2,
+    /// Whether the move was refused (wall or obstacle in the way).
+    pub blocked: bool,
+    /// Whether the step counts as a collision (blocked, or overlapping an obstacle after it).
+    pub collided: bool,
+}
+
+/// One agent, its sensor, its hidden dynamics and the world's moving obstacles.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    boundary: Vec<Vec2>,
+    obstacles: ObstacleSim,
+    dynamics: Dynamics,
+    sensor: RangeSensor,
+    position: Vec2,
+}
+
+impl Simulation {
+    /// Starts the agent at `start` in `world` with obstacles at their t = 0 positions.
+    ///
+    /// `seed` seeds the dynamics noise (`streams::world_stream(seed, DYNAMICS)`): pass
+    /// `world.seed` to reproduce the noise of [`crate::episode::run_episode`], or a per-rollout
+    /// seed to make rollouts in the same world independent. `start` is not checked: a start
+    /// inside a wall simply gets every move blocked.
+    pub fn new(spec: &NavSpec, world: &World, start: Vec2, seed: u64) -> Self {
+        // Dynamics only reads the seed of the world it is given.
+        let noise_world = World {
+            seed,
+            boundary: Vec::new(),
+            obstacles: Vec::new(),
+            start,
+            goal: start,
+        };
+        Self {
+            boundary: world.boundary.clone(),
+            obstacles: ObstacleSim::new(world, spec),
+            dynamics: Dynamics::new(&noise_world, spec),
+            sensor: RangeSensor::new(world, spec),
+            position: start,
+        }
+    }
+
+    /// Number of range sensors (the length [`Simulation::observe`] fills).
+    pub fn rays(&self) -> usize {
+        self.sensor.rays()
+    }
+
+    /// Scans the ring of ranges from the current position against the obstacles now; `out`
+    /// should have [`Simulation::rays`] entries (extra entries are left untouched).
+    pub fn observe(&self, out: &mut [f32]) {
+        self.sensor.scan(self.position, self.obstacles.discs(), out);
+    }
+
+    /// Moves the obstacles one step, then the agent by `action` with the hidden noise.
+    pub fn step(&mut self, action: Action) -> StepOutcome {
+        self.obstacles.step();
+        let outcome = self.dynamics.step(
+            self.position,
+            action,
+            &self.boundary,
+            self.obstacles.discs(),
+        );
+        let moved = outcome.position - self.position;
+        self.position = outcome.position;
+        StepOutcome {
+            moved,
+            blocked: outcome.blocked,
+            collided: outcome.collision,
+        }
+    }
+
+    /// The agent's position.
+    pub fn position(&self) -> Vec2 {
+        self.position
+    }
+
+    /// Places the agent elsewhere (obstacles and noise streams go on unchanged).
+    pub fn set_position(&mut self, position: Vec2) {
+        self.position = position;
+    }
+
+    /// The obstacles now.
+    pub fn obstacles(&self) -> &[Disc] {
+        self.obstacles.discs()
+    }
+
+    /// Lets the obstacles walk `n` steps without the agent (to start a rollout at a later time).
+    pub fn advance_obstacles(&mut self, n: usize) {
+        for _ in 0..n {
+            self.obstacles.step();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::episode::{Controller, EpisodeOptions, Percept, Privileged, run_episode};
+
+    /// Always heads East at full speed.
+    struct East;
+    impl Controller for East {
+        fn name(&self) -> &str {
+            "east"
+        }
+        fn reset(&mut self, _: &World, _: u64) {}
+        fn act(&mut self, _: &Percept<'_>, _: Option<&Privileged<'_>>) -> Action {
+            Action {
+                heading: 0.0,
+                speed: 1.0,
+            }
+        }
+    }
+
+    #[test]
+    fn replays_the_episode_loop_exactly() {
+        let spec = NavSpec::default();
+        let world = World::generate(&spec, 21).unwrap();
+        let options = EpisodeOptions {
+            record_trajectory: true,
+            max_steps_override: Some(60),
+            ..EpisodeOptions::default()
+        };
+        let record = run_episode(&spec, &world, &mut East, &options).unwrap();
+        let trajectory = record.trajectory.unwrap();
+        let mut sim = Simulation::new(&spec, &world, world.start, world.seed);
+        let mut collisions = 0;
+        for (k, expected) in trajectory.iter().enumerate().skip(1) {
+            let out = sim.step(Action {
+                heading: 0.0,
+                speed: 1.0,
+            });
+            collisions += u64::from(out.collided);
+            assert_eq!(sim.position(), *expected, "step {k}");
+        }
+        assert_eq!(collisions, record.collisions);
+    }
+
+    #[test]
+    fn advancing_obstacles_matches_stepping_them() {
+        let spec = NavSpec::default();
+        let world = World::generate(&spec, 4).unwrap();
+        let mut a = Simulation::new(&spec, &world, world.start, 1);
+        let mut b = a.clone();
+        a.advance_obstacles(25);
+        for _ in 0..25 {
+            b.step(Action {
+                heading: 0.0,
+                speed: 0.0,
+            });
+        }
+        assert_eq!(a.obstacles(), b.obstacles());
+        assert_ne!(a.obstacles(), world.obstacles.as_slice());
+    }
+}
