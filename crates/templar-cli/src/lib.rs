@@ -15,10 +15,12 @@ pub mod commands;
 pub mod config;
 pub mod figures;
 pub mod output;
+pub mod world_file;
 
 use cli::{Cli, Command, UsageError};
 use commands::Env;
 use config::ConfigError;
+use world_file::WorldFileError;
 
 /// Parses the command line, loads the configuration and runs the subcommand.
 pub fn run() -> anyhow::Result<ExitCode> {
@@ -39,7 +41,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
 pub fn exit_code(err: &anyhow::Error) -> ExitCode {
     let usage = err
         .chain()
-        .any(|e| e.is::<ConfigError>() || e.is::<UsageError>());
+        .any(|e| e.is::<ConfigError>() || e.is::<UsageError>() || e.is::<WorldFileError>());
     if usage {
         ExitCode::from(2)
     } else {

@@ -199,3 +199,50 @@ fn unknown_agent_lists_known_agents() {
     let err = stderr(&out);
     assert!(err.contains("teleport") && err.contains("replan"), "{err}");
 }
+
+#[test]
+fn exported_world_runs_again_from_its_file() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_ok(&templar(
+        dir.path(),
+        &["world", "--seed", "3", "--geojson", "w.geojson"],
+    ));
+    let generated = templar(dir.path(), &["episode", "--agent", "replan", "--seed", "3"]);
+    let loaded = templar(
+        dir.path(),
+        &["episode", "--agent", "replan", "--world", "w.geojson"],
+    );
+    assert_ok(&loaded);
+    // Same world, same seed (from the file): the same episode, to the printed digit.
+    assert_eq!(stdout(&generated), stdout(&loaded));
+}
+
+#[test]
+fn self_intersecting_world_file_is_rejected_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_ok(&templar(
+        dir.path(),
+        &["world", "--seed", "3", "--geojson", "w.geojson"],
+    ));
+    let path = dir.path().join("w.geojson");
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    // Swap two consecutive vertices of the boundary: the ring then crosses itself (bow tie).
+    let ring = doc["features"][0]["geometry"]["coordinates"][0]
+        .as_array_mut()
+        .unwrap();
+    ring.swap(1, 2);
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let out = templar(
+        dir.path(),
+        &["episode", "--agent", "replan", "--world", "w.geojson"],
+    );
+    assert_eq!(out.status.code(), Some(2), "stderr: {}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("w.geojson"), "{err}");
+    assert!(
+        err.contains("self-intersecting") || err.contains("clockwise"),
+        "{err}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}

@@ -10,7 +10,7 @@ use templar_nav::agents::replan::Replan;
 use templar_nav::episode::{Controller, EpisodeOptions, EpisodeRecord, run_episode};
 use templar_nav::spec::NavSpec;
 
-use super::{Env, world::generate, write_figure};
+use super::{Env, obtain_world, write_figure};
 use crate::cli::UsageError;
 use crate::figures::world::{WorldLayers, draw_world};
 
@@ -20,6 +20,10 @@ pub const AGENTS: &[&str] = &["replan"];
 /// Options of `templar episode`.
 #[derive(Debug, Clone, Args)]
 pub struct EpisodeArgs {
+    /// Load the world from a GeoJSON file (as `templar world --geojson` writes it) instead of
+    /// generating it from `--seed`; it is validated against the spec first.
+    #[arg(long, value_name = "FILE")]
+    pub world: Option<PathBuf>,
     /// Which agent drives (see the list in the error for an unknown name).
     #[arg(long, value_name = "NAME")]
     pub agent: String,
@@ -108,7 +112,7 @@ pub fn run(env: &Env, args: &EpisodeArgs) -> Result<()> {
     let spec = env.spec.spec();
     // Check the agent before the (slower) world generation: a typo fails at once.
     let mut agent = controller(&args.agent, spec)?;
-    let world = generate(spec, env.global.seed)?;
+    let world = obtain_world(env, args.world.as_deref())?;
     let drawing = args.svg.is_some() || args.png.is_some();
     let options = EpisodeOptions {
         record_trajectory: drawing,

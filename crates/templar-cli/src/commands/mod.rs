@@ -8,6 +8,8 @@ use crate::cli::GlobalArgs;
 use crate::config::ValidSpec;
 use crate::figures::{png, svg::Svg};
 use crate::output::{Overwrite, write_atomic};
+use crate::world_file;
+use templar_nav::world::World;
 
 pub mod episode;
 pub mod world;
@@ -19,6 +21,16 @@ pub struct Env {
     pub global: GlobalArgs,
     /// The spec loaded from `--config` (or the paper's defaults).
     pub spec: ValidSpec,
+}
+
+/// The world of this run: loaded from `file` (validated) if given, else generated from
+/// `--seed`.
+pub fn obtain_world(env: &Env, file: Option<&Path>) -> Result<World> {
+    let spec = env.spec.spec();
+    match file {
+        Some(path) => Ok(world_file::load(path, spec, env.global.seed)?),
+        None => world::generate(spec, env.global.seed),
+    }
 }
 
 /// Pixels per SVG unit in PNG figures: twice the SVG size reads well on high-density screens.

@@ -10,13 +10,17 @@ use templar_nav::obstacles::ObstacleSim;
 use templar_nav::spec::NavSpec;
 use templar_nav::world::World;
 
-use super::{Env, write_figure};
+use super::{Env, obtain_world, write_figure};
 use crate::figures::world::{WorldLayers, draw_world};
 use crate::output::{Overwrite, write_atomic};
 
 /// Options of `templar world`.
 #[derive(Debug, Clone, Args)]
 pub struct WorldArgs {
+    /// Load the world from a GeoJSON file (as `templar world --geojson` writes it) instead of
+    /// generating it from `--seed`; it is validated against the spec first.
+    #[arg(long, value_name = "FILE")]
+    pub world: Option<PathBuf>,
     /// Write the world as GeoJSON (boundary polygon, obstacles, start, goal).
     #[arg(long, value_name = "FILE")]
     pub geojson: Option<PathBuf>,
@@ -136,7 +140,7 @@ fn summary_line(s: &WorldSummary) -> String {
 /// Runs `templar world`.
 pub fn run(env: &Env, args: &WorldArgs) -> Result<()> {
     let spec = env.spec.spec();
-    let world = generate(spec, env.global.seed)?;
+    let world = obtain_world(env, args.world.as_deref())?;
     let summary = summarise(spec, &world)?;
     if let Some(path) = &args.geojson {
         let text = geojson_text(spec, &world)?;
