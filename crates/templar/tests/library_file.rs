@@ -214,6 +214,8 @@ fn another_schema_version_is_reported_as_such_even_if_the_rest_does_not_parse() 
     ));
 }
 
+type Edit = Box<dyn FnOnce(&mut serde_json::Value)>;
+
 fn edited(text: &str, edit: impl FnOnce(&mut serde_json::Value)) -> Vec<u8> {
     let mut value: serde_json::Value = serde_json::from_str(text).unwrap();
     edit(&mut value);
@@ -223,7 +225,7 @@ fn edited(text: &str, edit: impl FnOnce(&mut serde_json::Value)) -> Vec<u8> {
 #[test]
 fn indices_that_do_not_fit_together_are_inconsistent() {
     let (_d, path, text) = saved_bytes();
-    let cases: Vec<(&str, Box<dyn FnOnce(&mut serde_json::Value)>)> = vec![
+    let cases: Vec<(&str, Edit)> = vec![
         (
             "context 7",
             Box::new(|v| v["capabilities"]["entries"][0]["context"] = 7.into()),
