@@ -213,7 +213,7 @@ impl Network {
         }
 
         self.samples_seen += 1;
-        if self.samples_seen % p.lambda as u64 == 0 && self.len() < p.max_nodes {
+        if self.samples_seen.is_multiple_of(p.lambda as u64) && self.len() < p.max_nodes {
             self.insert(p);
         }
 

@@ -129,7 +129,7 @@ impl GngModel {
         if dim == 0 {
             return Err(ModelError::ZeroDimension);
         }
-        if weights.len() % dim != 0 {
+        if !weights.len().is_multiple_of(dim) {
             return Err(ModelError::RaggedWeights {
                 len: weights.len(),
                 dim,

@@ -18,7 +18,7 @@ impl<'a> Samples<'a> {
         if data.is_empty() {
             return Err(SamplesError::Empty);
         }
-        if data.len() % dim != 0 {
+        if !data.len().is_multiple_of(dim) {
             return Err(SamplesError::RaggedLength {
                 len: data.len(),
                 dim,
