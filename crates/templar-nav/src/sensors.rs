@@ -90,7 +90,8 @@ impl RangeSensor {
                 let t = if c <= 0.0 {
                     0.0
                 } else if b < 0.0 && discriminant >= 0.0 {
-                    -b - discriminant.sqrt()
+                    // c / (-b + sqrt) is -b - sqrt without the cancellation when c << b^2.
+                    c / (discriminant.sqrt() - b)
                 } else {
                     f32::INFINITY
                 };
