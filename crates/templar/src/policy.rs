@@ -519,6 +519,190 @@ pub fn evaluate_greedy(
     evaluate(task, &mut |s, _| policy.greedy(s), trials, max_steps, rng)
 }
 
+/// Model-based learning: epsilon-greedy rollouts estimate an empirical model (counts of
+/// `(s, a) -> s'`, mean rewards, how often the transition ended the rollout), and value
+/// iteration on that model gives the Q table ("value function learning", section 4). Untried
+/// pairs are valued `initial_q` (R-max style optimism), which drives exploration. Far fewer
+/// rollouts than [`QLearning`] for the same policy quality, at the cost of `states x actions`
+/// transition lists in memory.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelBased {
+    /// Experience rollouts.
+    pub episodes: u64,
+    /// Step cap of one rollout.
+    pub max_steps: u64,
+    /// Discount in [0, 1].
+    pub gamma: f32,
+    /// Exploration rate of the first rollout (linear decay to `epsilon_end`).
+    pub epsilon_start: f32,
+    /// Exploration rate of the last rollout.
+    pub epsilon_end: f32,
+    /// Value of untried state-action pairs.
+    pub initial_q: f32,
+    /// Value-iteration sweeps per replanning.
+    pub sweeps: u32,
+    /// Replan after this many rollouts (>= 1).
+    pub replan_every: u64,
+}
+
+impl Default for ModelBased {
+    fn default() -> Self {
+        Self {
+            episodes: 200,
+            max_steps: 100,
+            gamma: 0.95,
+            epsilon_start: 0.3,
+            epsilon_end: 0.0,
+            initial_q: 1.0,
+            sweeps: 50,
+            replan_every: 5,
+        }
+    }
+}
+
+/// The empirical model of [`ModelBased`].
+struct EmpiricalModel {
+    actions: usize,
+    /// Per (s, a): visits, reward sum, terminal transitions, and counts per next state.
+    visits: Vec<u32>,
+    reward_sum: Vec<f32>,
+    terminal: Vec<u32>,
+    next: Vec<Vec<(usize, u32)>>,
+}
+
+impl EmpiricalModel {
+    fn new(states: usize, actions: usize) -> Self {
+        let n = states * actions;
+        Self {
+            actions,
+            visits: vec![0; n],
+            reward_sum: vec![0.0; n],
+            terminal: vec![0; n],
+            next: vec![Vec::new(); n],
+        }
+    }
+
+    fn record(&mut self, s: usize, a: usize, step: &Step) {
+        let i = s * self.actions + a;
+        self.visits[i] += 1;
+        self.reward_sum[i] += step.reward;
+        if step.done {
+            self.terminal[i] += 1;
+        } else if let Some(slot) = self.next[i].iter_mut().find(|(t, _)| *t == step.state) {
+            slot.1 += 1;
+        } else {
+            self.next[i].push((step.state, 1));
+        }
+    }
+
+    /// Gauss-Seidel value iteration in place on `q`.
+    fn solve(&self, q: &mut TabularPolicy, gamma: f32, initial: f32, sweeps: u32) {
+        let states = q.states;
+        let mut value: Vec<f32> = (0..states)
+            .map(|s| {
+                q.values(s)
+                    .iter()
+                    .copied()
+                    .fold(f32::NEG_INFINITY, f32::max)
+            })
+            .collect();
+        for _ in 0..sweeps {
+            let mut change = 0.0f32;
+            for s in 0..states {
+                for a in 0..self.actions {
+                    let i = s * self.actions + a;
+                    let n = self.visits[i];
+                    q.q[i] = if n == 0 {
+                        initial
+                    } else {
+                        let expected: f32 =
+                            self.next[i].iter().map(|&(t, c)| c as f32 * value[t]).sum();
+                        (self.reward_sum[i] + gamma * expected) / n as f32
+                    };
+                }
+                let v = q
+                    .values(s)
+                    .iter()
+                    .copied()
+                    .fold(f32::NEG_INFINITY, f32::max);
+                change = change.max((v - value[s]).abs());
+                value[s] = v;
+            }
+            if change < 1e-5 {
+                break;
+            }
+        }
+    }
+}
+
+impl PolicyLearner for ModelBased {
+    fn learn(
+        &self,
+        task: &mut dyn LocalTask,
+        rng: &mut dyn RngCore,
+    ) -> Result<Learned, LearnError> {
+        let schedule = QLearning {
+            episodes: self.episodes,
+            max_steps: self.max_steps,
+            alpha: 1.0,
+            gamma: self.gamma,
+            epsilon_start: self.epsilon_start,
+            epsilon_end: self.epsilon_end,
+            initial_q: self.initial_q,
+        };
+        schedule.check()?;
+        let replan_every = self.replan_every.max(1);
+        let (states, actions) = (task.states(), task.actions());
+        let mut policy = TabularPolicy::new(states, actions, self.initial_q)?;
+        let mut model = EmpiricalModel::new(states, actions);
+        let mut stats = TrainingStats::default();
+        let late_from = self.episodes - self.episodes.div_ceil(4);
+        for episode in 0..self.episodes {
+            let Some(start) = task.reset(rng) else {
+                stats.failed_resets += 1;
+                continue;
+            };
+            let mut state = checked_state(start, states)?;
+            let epsilon = schedule.epsilon_at(episode);
+            let mut success = false;
+            for _ in 0..self.max_steps {
+                let action = if rng.random::<f32>() < epsilon {
+                    rng.random_range(0..actions)
+                } else {
+                    argmax_random(policy.values(state), rng)
+                };
+                let step = task.step(action, rng);
+                if !step.reward.is_finite() {
+                    return Err(LearnError::Reward(step.reward));
+                }
+                let next = checked_state(step.state, states)?;
+                stats.steps += 1;
+                model.record(state, action, &step);
+                state = next;
+                if step.done {
+                    success = step.success;
+                    break;
+                }
+            }
+            stats.episodes += 1;
+            if success {
+                stats.successes += 1;
+            }
+            if episode >= late_from {
+                stats.late.record(success);
+            }
+            if (episode + 1) % replan_every == 0 {
+                model.solve(&mut policy, self.gamma, self.initial_q, self.sweeps);
+            }
+        }
+        if stats.episodes == 0 {
+            return Err(LearnError::NoStart(stats.failed_resets));
+        }
+        model.solve(&mut policy, self.gamma, self.initial_q, self.sweeps);
+        Ok(Learned { policy, stats })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,7 +3,9 @@
 
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use templar::policy::{LocalTask, PolicyLearner, QLearning, Step, evaluate, evaluate_greedy};
+use templar::policy::{
+    LocalTask, ModelBased, PolicyLearner, QLearning, Step, evaluate, evaluate_greedy,
+};
 
 /// A 6 x 6 grid with a pit row: start in the left column, goal in the top-right corner, cells
 /// (1..5, 2) are pits that end the rollout in failure. Actions E, N, W, S; 10% of moves slip to
@@ -94,6 +96,30 @@ fn learned_policy_reaches_the_goal_and_beats_a_random_policy() {
         "learned {learned_rate:?}"
     );
     assert!(random_rate.success_rate() < 0.2, "random {random_rate:?}");
+}
+
+#[test]
+fn model_based_learning_reaches_the_goal_from_fewer_rollouts() {
+    let mut task = PitGrid { x: 0, y: 0 };
+    let learner: &dyn PolicyLearner = &ModelBased {
+        episodes: 300,
+        max_steps: 60,
+        ..ModelBased::default()
+    };
+    let learned = learner
+        .learn(&mut task, &mut ChaCha8Rng::seed_from_u64(7))
+        .unwrap();
+    let rate = evaluate_greedy(
+        &learned.policy,
+        &mut task,
+        500,
+        60,
+        &mut ChaCha8Rng::seed_from_u64(99),
+    )
+    .unwrap();
+    assert!(rate.success_rate() > 0.85, "model-based {rate:?}");
+    // The greedy action next to the pit row, at (1, 3), is not South into the pit (action 3).
+    assert_ne!(learned.policy.greedy(3 * 6 + 1), 3);
 }
 
 #[test]
