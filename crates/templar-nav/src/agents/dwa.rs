@@ -30,6 +30,9 @@
 //! - The desired speed falls linearly to zero inside `slow_distance` of the goal (PythonRobotics
 //!   stops at the goal by a separate check), so the speed cost does not make it orbit the goal.
 //! - If every sample collides the agent stops and rotates in place (PythonRobotics' stuck rule).
+//! - Hit points beyond the reach of every rollout (top speed x `predict_time` + clearance + one
+//!   diameter) are dropped before scoring: they cannot collide, and their clearance term is
+//!   nearly equal for every sample.
 
 use std::f32::consts::PI;
 
@@ -390,6 +393,15 @@ impl Controller for Dwa {
         let v_max = (self.speed + p.max_accel * self.max_speed).min(self.max_speed);
         let w_min = (self.yaw_rate - p.max_delta_yaw_rate).max(-p.max_yaw_rate);
         let w_max = (self.yaw_rate + p.max_delta_yaw_rate).min(p.max_yaw_rate);
+
+        // Points beyond the reach of every rollout cannot collide, and their clearance term is
+        // almost the same for every sample: drop them (most of the sensor range) to bound the cost.
+        let reach = v_min.abs().max(v_max.abs()) * p.predict_time
+            + collision_distance.max(0.0)
+            + 2.0 * self.radius;
+        let reach_sq = reach * reach;
+        self.points
+            .retain(|q| q.distance_squared(start) <= reach_sq);
 
         let mut best: Option<(f32, f32, f32)> = None;
         for i in 0..p.speed_samples {
