@@ -9,6 +9,7 @@
 pub mod agents;
 pub mod dynamics;
 pub mod episode;
+pub mod eval;
 pub mod experiment;
 pub mod explore;
 pub mod geojson;

@@ -1,0 +1,129 @@
+//! The agent factory: every controller the evaluation can run, by the name used in specs,
+//! on the command line and in result files.
+//!
+//! `optimal` is not here: it is the reference row of the evaluation (`L = L*` by definition),
+//! not a controller.
+
+use std::sync::Arc;
+
+use templar::library::CapabilityLibrary;
+use thiserror::Error;
+
+use crate::agents::dwa::{Dwa, DwaParams, DwaParamsError};
+use crate::agents::orca::{Orca, OrcaParams, OrcaParamsError};
+use crate::agents::potential_field::{
+    PotentialField, PotentialFieldParams, PotentialFieldParamsError,
+};
+use crate::agents::replan::Replan;
+use crate::episode::Controller;
+use crate::experiment::ExperimentSpec;
+
+/// Every name [`build`] knows.
+pub const KNOWN: &[&str] = &[
+    "replan",
+    "dwa",
+    "potential-field",
+    "orca",
+    "capability",
+    "capability-no-delta",
+    "complex",
+];
+
+/// The agents that act from a capability library.
+pub const NEEDS_LIBRARY: &[&str] = &["capability", "capability-no-delta", "complex"];
+
+/// Why an agent could not be built.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RegistryError {
+    /// The name is not one of [`KNOWN`].
+    #[error("unknown agent `{name}`; known agents: {}", KNOWN.join(", "))]
+    Unknown {
+        /// The name asked for.
+        name: String,
+    },
+    /// The agent acts from a capability library and none was given.
+    #[error("agent `{name}` needs a capability library (--library)")]
+    NeedsLibrary {
+        /// The agent.
+        name: String,
+    },
+    /// The agent is known but its controller is not built into this version.
+    #[error("agent `{name}` is not available in this build")]
+    NotAvailable {
+        /// The agent.
+        name: String,
+    },
+    /// The DWA defaults do not fit the spec.
+    #[error("dwa: {0}")]
+    Dwa(#[from] DwaParamsError),
+    /// The potential-field defaults do not fit the spec.
+    #[error("potential-field: {0}")]
+    PotentialField(#[from] PotentialFieldParamsError),
+    /// The ORCA defaults do not fit the spec.
+    #[error("orca: {0}")]
+    Orca(#[from] OrcaParamsError),
+}
+
+/// Whether the agent `name` is given the true obstacle states.
+pub fn is_privileged(name: &str) -> bool {
+    matches!(name, "orca" | "replan")
+}
+
+/// The controller `name` for `spec`, with its default parameters; the capability agents act
+/// from `library`.
+pub fn build(
+    name: &str,
+    spec: &ExperimentSpec,
+    library: Option<&Arc<CapabilityLibrary>>,
+) -> Result<Box<dyn Controller + Send>, RegistryError> {
+    let nav = spec.nav();
+    match name {
+        "replan" => Ok(Box::new(Replan::new(&nav.agent))),
+        "dwa" => Ok(Box::new(Dwa::new(&nav, DwaParams::default())?)),
+        "potential-field" => Ok(Box::new(PotentialField::new(
+            &nav,
+            PotentialFieldParams::default(),
+        )?)),
+        "orca" => Ok(Box::new(Orca::new(&nav, OrcaParams::default())?)),
+        "capability" | "capability-no-delta" | "complex" => {
+            let Some(_library) = library else {
+                return Err(RegistryError::NeedsLibrary { name: name.into() });
+            };
+            Err(RegistryError::NotAvailable { name: name.into() })
+        }
+        _ => Err(RegistryError::Unknown { name: name.into() }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn baselines_are_built_under_their_own_names() {
+        let spec = ExperimentSpec::default();
+        for name in ["replan", "dwa", "potential-field", "orca"] {
+            let agent = build(name, &spec, None).unwrap();
+            assert_eq!(agent.name(), name);
+            assert_eq!(agent.privileged(), is_privileged(name), "{name}");
+        }
+    }
+
+    #[test]
+    fn unknown_name_lists_the_known_ones() {
+        let err = build("teleport", &ExperimentSpec::default(), None)
+            .err()
+            .unwrap();
+        assert!(matches!(err, RegistryError::Unknown { .. }));
+        let message = err.to_string();
+        assert!(message.contains("teleport") && message.contains("potential-field"));
+    }
+
+    #[test]
+    fn capability_agents_need_a_library() {
+        let err = build("complex", &ExperimentSpec::default(), None)
+            .err()
+            .unwrap();
+        assert!(matches!(err, RegistryError::NeedsLibrary { .. }));
+    }
+}

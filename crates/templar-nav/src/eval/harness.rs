@@ -1,0 +1,455 @@
+//! Every agent on every test world: the same worlds, the same obstacle trajectories.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use templar::library::CapabilityLibrary;
+use thiserror::Error;
+
+use crate::agents::registry::{self, RegistryError};
+use crate::episode::{
+    Action, Controller, ControllerStats, EpisodeOptions, EpisodeRecord, Percept, Privileged,
+    WorldPlan, run_episode_with,
+};
+use crate::experiment::ExperimentSpec;
+use crate::planning::PlanError;
+use crate::streams::{self, WorldKind};
+use crate::world::{World, WorldError};
+
+/// The reference row: `L = L*` by definition, not a controller.
+pub const OPTIMAL: &str = "optimal";
+
+/// One row of the evaluation: which controller, under which name, from which library.
+#[derive(Debug, Clone)]
+pub struct AgentEntry {
+    /// The name in result files (`capability-no-symmetry` for an ablation library).
+    pub display_name: String,
+    /// The registry name of the controller (`capability`, `dwa`, ..., or `optimal`).
+    pub agent: String,
+    /// The library the capability agents act from.
+    pub library: Option<Arc<CapabilityLibrary>>,
+}
+
+impl AgentEntry {
+    /// The agent `name` under its own name, with `library` if it uses one.
+    pub fn new(name: &str, library: Option<Arc<CapabilityLibrary>>) -> Self {
+        Self {
+            display_name: name.to_owned(),
+            agent: name.to_owned(),
+            library,
+        }
+    }
+
+    /// An agent shown under another name (an ablation with its own library).
+    pub fn renamed(
+        display_name: &str,
+        agent: &str,
+        library: Option<Arc<CapabilityLibrary>>,
+    ) -> Self {
+        Self {
+            display_name: display_name.to_owned(),
+            agent: agent.to_owned(),
+            library,
+        }
+    }
+
+    /// Whether this row is the `optimal` reference.
+    pub fn is_optimal(&self) -> bool {
+        self.agent == OPTIMAL
+    }
+
+    /// A fresh controller for one episode (`None` for the reference row).
+    pub fn controller(
+        &self,
+        spec: &ExperimentSpec,
+    ) -> Result<Option<Box<dyn Controller + Send>>, RegistryError> {
+        if self.is_optimal() {
+            return Ok(None);
+        }
+        registry::build(&self.agent, spec, self.library.as_ref()).map(Some)
+    }
+}
+
+/// One line of `episodes.jsonl`: nothing machine-dependent, so the file is bit-identical for
+/// a seed whatever the machine and thread count.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    /// The world's seed.
+    pub world_seed: u64,
+    /// The world's index among the test worlds.
+    pub world_index: usize,
+    /// The row's display name.
+    pub agent: String,
+    /// Whether the controller saw the true obstacle states.
+    pub privileged: bool,
+    /// Whether the goal was reached before the cap.
+    pub success: bool,
+    /// `L`: the distance travelled.
+    pub path_length: f32,
+    /// `L*`: the shortest path in the stationary snapshot.
+    pub optimal_length: Option<f32>,
+    /// `(L - L*) / L*` for successes.
+    pub path_error: Option<f32>,
+    /// Steps that counted as a collision.
+    pub collisions: u64,
+    /// Whether there was none.
+    pub collision_free: bool,
+    /// Steps taken.
+    pub steps: usize,
+    /// The step cap.
+    pub step_cap: usize,
+    /// Steps whose observation matched no context.
+    pub unfamiliar_steps: u64,
+    /// Decisions the controller counted.
+    pub decisions: u64,
+}
+
+impl EpisodeResult {
+    fn from_record(record: &EpisodeRecord, world_index: usize, agent: &str) -> Self {
+        Self {
+            world_seed: record.world_seed,
+            world_index,
+            agent: agent.to_owned(),
+            privileged: record.privileged,
+            success: record.success,
+            path_length: record.path_length,
+            optimal_length: record.optimal_length,
+            path_error: record.path_error,
+            collisions: record.collisions,
+            collision_free: record.collision_free,
+            steps: record.steps,
+            step_cap: record.step_cap,
+            unfamiliar_steps: record.stats.unfamiliar_steps,
+            decisions: record.stats.decisions,
+        }
+    }
+
+    /// The reference row: the optimal path travelled exactly, in `ceil(L* / step)` steps.
+    fn optimal(spec: &ExperimentSpec, world: &World, plan: &WorldPlan, world_index: usize) -> Self {
+        let nav = spec.nav();
+        let length = plan.optimal.as_ref().map(|p| p.length);
+        let steps = length.map_or(0, |l| (l / nav.agent.step_length).ceil().max(0.0) as usize);
+        Self {
+            world_seed: world.seed,
+            world_index,
+            agent: OPTIMAL.to_owned(),
+            privileged: true,
+            success: length.is_some(),
+            path_length: length.unwrap_or(0.0),
+            optimal_length: length,
+            path_error: length.filter(|&l| l > 0.0).map(|_| 0.0),
+            collisions: 0,
+            collision_free: true,
+            steps,
+            step_cap: plan.step_cap(&nav, world),
+            unfamiliar_steps: 0,
+            decisions: 0,
+        }
+    }
+}
+
+/// Wall time of the controllers' `act()` calls (machine-dependent: kept out of the episodes).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct DecisionTiming {
+    /// `act()` calls timed.
+    pub calls: u64,
+    /// Their total wall time, microseconds.
+    pub total_us: f64,
+    /// The slowest call, microseconds.
+    pub max_us: f64,
+}
+
+impl DecisionTiming {
+    /// Mean microseconds per call; `None` before any call.
+    pub fn mean_us(&self) -> Option<f64> {
+        (self.calls > 0).then(|| self.total_us / self.calls as f64)
+    }
+
+    fn merge(&mut self, other: &Self) {
+        self.calls += other.calls;
+        self.total_us += other.total_us;
+        self.max_us = self.max_us.max(other.max_us);
+    }
+}
+
+/// A controller whose every decision is timed.
+struct Timed<'a> {
+    inner: &'a mut (dyn Controller + Send),
+    timing: DecisionTiming,
+}
+
+impl Controller for Timed<'_> {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn privileged(&self) -> bool {
+        self.inner.privileged()
+    }
+    fn reset(&mut self, world: &World, seed: u64) {
+        self.inner.reset(world, seed);
+    }
+    fn act(&mut self, percept: &Percept<'_>, privileged: Option<&Privileged<'_>>) -> Action {
+        let clock = Instant::now();
+        let action = self.inner.act(percept, privileged);
+        let us = clock.elapsed().as_secs_f64() * 1e6;
+        self.timing.calls += 1;
+        self.timing.total_us += us;
+        self.timing.max_us = self.timing.max_us.max(us);
+        action
+    }
+    fn stats(&self) -> ControllerStats {
+        self.inner.stats()
+    }
+}
+
+/// Why an evaluation could not run.
+#[derive(Debug, Error)]
+pub enum EvalError {
+    /// The spec is out of range.
+    #[error(transparent)]
+    Spec(#[from] crate::experiment::ExperimentError),
+    /// An agent could not be built.
+    #[error("agent `{name}`: {source}")]
+    Agent {
+        /// The row's display name.
+        name: String,
+        /// Why.
+        source: RegistryError,
+    },
+    /// Two rows share a display name.
+    #[error("agent `{0}` appears twice")]
+    Duplicate(String),
+    /// No agent to evaluate.
+    #[error("no agents to evaluate")]
+    NoAgents,
+    /// A test world could not be generated.
+    #[error("test world {index} (seed {seed}): {source}")]
+    World {
+        /// Index among the test worlds.
+        index: usize,
+        /// Its seed.
+        seed: u64,
+        /// Why.
+        source: WorldError,
+    },
+    /// A test world could not be planned.
+    #[error("test world {index} (seed {seed}): planning: {source}")]
+    Plan {
+        /// Index among the test worlds.
+        index: usize,
+        /// Its seed.
+        seed: u64,
+        /// Why.
+        source: PlanError,
+    },
+}
+
+/// The outcome of an evaluation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    /// Row display names, in the order given.
+    pub agents: Vec<String>,
+    /// Every episode, world by world, agents in the order given within a world.
+    pub episodes: Vec<EpisodeResult>,
+    /// Decision timings per row (display name).
+    pub timings: BTreeMap<String, DecisionTiming>,
+    /// Wall seconds of the whole evaluation.
+    pub seconds: f64,
+}
+
+impl Evaluation {
+    /// The episodes file: one JSON object per line.
+    pub fn episodes_jsonl(&self) -> String {
+        let mut out = String::new();
+        for e in &self.episodes {
+            // Serialising plain numbers and strings cannot fail.
+            out.push_str(&serde_json::to_string(e).unwrap_or_default());
+            out.push('\n');
+        }
+        out
+    }
+
+    /// The timings file.
+    pub fn timings_json(&self) -> String {
+        let rows: BTreeMap<&str, serde_json::Value> = self
+            .timings
+            .iter()
+            .map(|(name, t)| {
+                (
+                    name.as_str(),
+                    serde_json::json!({
+                        "calls": t.calls,
+                        "total_us": t.total_us,
+                        "max_us": t.max_us,
+                        "mean_us": t.mean_us(),
+                    }),
+                )
+            })
+            .collect();
+        let value = serde_json::json!({
+            "unit": "microseconds of wall time per act() call",
+            "threads": rayon::current_num_threads(),
+            "evaluation_seconds": self.seconds,
+            "agents": rows,
+        });
+        serde_json::to_string_pretty(&value).unwrap_or_default()
+    }
+
+    /// The episodes of one row.
+    pub fn of<'a>(&'a self, agent: &'a str) -> impl Iterator<Item = &'a EpisodeResult> + 'a {
+        self.episodes.iter().filter(move |e| e.agent == agent)
+    }
+}
+
+/// The seed of test world `index`.
+pub fn test_world_seed(spec: &ExperimentSpec, index: usize) -> u64 {
+    streams::world_seed(spec.seed, WorldKind::Test, index as u64)
+}
+
+/// Test world `index` and its plan.
+pub fn test_world(spec: &ExperimentSpec, index: usize) -> Result<(World, WorldPlan), EvalError> {
+    let nav = spec.nav();
+    let seed = test_world_seed(spec, index);
+    let world = World::generate(&nav, seed).map_err(|source| EvalError::World {
+        index,
+        seed,
+        source,
+    })?;
+    let plan = WorldPlan::new(&nav, &world).map_err(|source| EvalError::Plan {
+        index,
+        seed,
+        source,
+    })?;
+    Ok((world, plan))
+}
+
+fn check_entries(spec: &ExperimentSpec, agents: &[AgentEntry]) -> Result<(), EvalError> {
+    if agents.is_empty() {
+        return Err(EvalError::NoAgents);
+    }
+    for (i, entry) in agents.iter().enumerate() {
+        if agents[..i]
+            .iter()
+            .any(|a| a.display_name == entry.display_name)
+        {
+            return Err(EvalError::Duplicate(entry.display_name.clone()));
+        }
+        entry.controller(spec).map_err(|source| EvalError::Agent {
+            name: entry.display_name.clone(),
+            source,
+        })?;
+    }
+    Ok(())
+}
+
+/// Runs every agent on one world.
+fn evaluate_world(
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    index: usize,
+) -> Result<(Vec<EpisodeResult>, Vec<DecisionTiming>), EvalError> {
+    let nav = spec.nav();
+    let (world, plan) = test_world(spec, index)?;
+    let mut results = Vec::with_capacity(agents.len());
+    let mut timings = Vec::with_capacity(agents.len());
+    for entry in agents {
+        let controller = entry.controller(spec).map_err(|source| EvalError::Agent {
+            name: entry.display_name.clone(),
+            source,
+        })?;
+        let Some(mut controller) = controller else {
+            results.push(EpisodeResult::optimal(spec, &world, &plan, index));
+            timings.push(DecisionTiming::default());
+            continue;
+        };
+        let mut timed = Timed {
+            inner: controller.as_mut(),
+            timing: DecisionTiming::default(),
+        };
+        let record = run_episode_with(&plan, &nav, &world, &mut timed, &EpisodeOptions::default());
+        results.push(EpisodeResult::from_record(
+            &record,
+            index,
+            &entry.display_name,
+        ));
+        timings.push(timed.timing);
+    }
+    Ok((results, timings))
+}
+
+/// Runs every agent of `agents` on each of the spec's `eval.worlds` test worlds
+/// (`streams::world_seed(seed, Test, i)`), worlds in parallel on the current rayon pool, results
+/// in world order; `on_world_done` is called once per finished world (from any thread).
+pub fn evaluate(
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    on_world_done: &(dyn Fn() + Sync),
+) -> Result<Evaluation, EvalError> {
+    evaluate_worlds(spec, agents, 0..spec.eval.worlds, on_world_done)
+}
+
+/// [`evaluate`] on the test worlds with the given indices.
+pub fn evaluate_worlds(
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    indices: std::ops::Range<usize>,
+    on_world_done: &(dyn Fn() + Sync),
+) -> Result<Evaluation, EvalError> {
+    spec.validate()?;
+    check_entries(spec, agents)?;
+    let clock = Instant::now();
+    let per_world: Vec<(Vec<EpisodeResult>, Vec<DecisionTiming>)> = indices
+        .into_par_iter()
+        .map(|index| {
+            let out = evaluate_world(spec, agents, index);
+            on_world_done();
+            out
+        })
+        .collect::<Result<_, _>>()?;
+    let mut timings: BTreeMap<String, DecisionTiming> = agents
+        .iter()
+        .map(|a| (a.display_name.clone(), DecisionTiming::default()))
+        .collect();
+    let mut episodes = Vec::with_capacity(per_world.len() * agents.len());
+    for (results, times) in per_world {
+        for (entry, t) in agents.iter().zip(&times) {
+            if let Some(total) = timings.get_mut(&entry.display_name) {
+                total.merge(t);
+            }
+        }
+        episodes.extend(results);
+    }
+    Ok(Evaluation {
+        agents: agents.iter().map(|a| a.display_name.clone()).collect(),
+        episodes,
+        timings,
+        seconds: clock.elapsed().as_secs_f64(),
+    })
+}
+
+/// One episode of `entry` in test world `index` with the trajectory and obstacle traces kept
+/// (for figures); the numbers equal the evaluation's for that world.
+pub fn sample_episode(
+    spec: &ExperimentSpec,
+    entry: &AgentEntry,
+    index: usize,
+) -> Result<(World, Option<EpisodeRecord>), EvalError> {
+    let (world, plan) = test_world(spec, index)?;
+    let controller = entry.controller(spec).map_err(|source| EvalError::Agent {
+        name: entry.display_name.clone(),
+        source,
+    })?;
+    let Some(mut controller) = controller else {
+        return Ok((world, None));
+    };
+    let options = EpisodeOptions {
+        record_trajectory: true,
+        record_obstacles: true,
+        max_steps_override: None,
+    };
+    let record = run_episode_with(&plan, &spec.nav(), &world, controller.as_mut(), &options);
+    Ok((world, Some(record)))
+}
