@@ -44,6 +44,12 @@ pub enum Command {
     World(commands::world::WorldArgs),
     /// Run one episode of an agent in one world, print its metrics and draw it.
     Episode(commands::episode::EpisodeArgs),
+    /// Explore the training worlds at random and write the observations (.npy or .bin).
+    Explore(commands::explore::ExploreArgs),
+    /// Learn the landmark contexts (exploration, GNG, landmarks, symmetry, tau) into a file.
+    Contexts(commands::contexts::ContextsArgs),
+    /// Print the summary of a file templar wrote (contexts, ...).
+    Show(commands::show::ShowArgs),
 }
 
 /// A mistake in how templar was called (unknown agent, bad option value): exit code 2.

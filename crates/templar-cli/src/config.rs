@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use templar_nav::experiment::{ExperimentError, ExperimentSpec};
 use templar_nav::spec::{NavSpec, SpecError};
 
 /// Why a configuration could not be loaded: always a usage error (exit code 2).
@@ -38,21 +39,35 @@ pub enum ConfigError {
         #[source]
         source: SpecError,
     },
+    /// A field of the pipeline part (`[explore]`, `[gng]`, `[contexts]`, ...) is out of range.
+    #[error("config file {}", path.display())]
+    InvalidExperiment {
+        /// The file.
+        path: PathBuf,
+        /// The field, its value and the accepted range.
+        #[source]
+        source: ExperimentError,
+    },
 }
 
 /// A spec that passed validation; nothing downstream re-checks it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ValidSpec(NavSpec);
+pub struct ValidSpec(NavSpec, ExperimentSpec);
 
 impl ValidSpec {
     /// The paper's defaults.
     pub fn paper() -> Self {
-        Self(NavSpec::default())
+        Self(NavSpec::default(), ExperimentSpec::default())
     }
 
     /// The validated spec.
     pub fn spec(&self) -> &NavSpec {
         &self.0
+    }
+
+    /// The whole validated experiment spec (its domain part is [`ValidSpec::spec`]).
+    pub fn experiment(&self) -> &ExperimentSpec {
+        &self.1
     }
 }
 
@@ -67,7 +82,8 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
 
 /// Parses and validates config `text`, read from `path` (used in messages only).
 pub fn parse(path: &Path, text: &str) -> Result<ValidSpec, ConfigError> {
-    let spec: NavSpec = toml::from_str(text).map_err(|e| {
+    // The file may hold the whole experiment; the domain part is what most commands use.
+    let experiment: ExperimentSpec = toml::from_str(text).map_err(|e| {
         let (line, column) = e
             .span()
             .map_or((1, 1), |span| line_column(text, span.start));
@@ -78,11 +94,18 @@ pub fn parse(path: &Path, text: &str) -> Result<ValidSpec, ConfigError> {
             message: e.message().split_whitespace().collect::<Vec<_>>().join(" "),
         }
     })?;
+    let spec = experiment.nav();
     spec.validate().map_err(|source| ConfigError::Invalid {
         path: path.to_owned(),
         source,
     })?;
-    Ok(ValidSpec(spec))
+    experiment
+        .validate()
+        .map_err(|source| ConfigError::InvalidExperiment {
+            path: path.to_owned(),
+            source,
+        })?;
+    Ok(ValidSpec(spec, experiment))
 }
 
 /// Loads the spec from `path`, or the paper's defaults without one.
@@ -137,6 +160,16 @@ mod tests {
         let msg = chain(err);
         assert!(msg.contains("sidez"), "{msg}");
         assert!(!msg.contains('\n'), "{msg}");
+    }
+
+    #[test]
+    fn pipeline_tables_are_accepted_and_checked() {
+        let spec = parse(Path::new("c.toml"), "seed = 7\n[explore]\nworlds = 3\n").unwrap();
+        assert_eq!(spec.experiment().explore.worlds, 3);
+        assert_eq!(spec.experiment().seed, 7);
+        let err = parse(Path::new("c.toml"), "[contexts]\ntau_percentile = 2.0\n").unwrap_err();
+        assert!(matches!(err, ConfigError::InvalidExperiment { .. }));
+        assert!(chain(err).contains("contexts.tau_percentile"));
     }
 
     #[test]

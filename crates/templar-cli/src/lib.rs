@@ -24,7 +24,10 @@ use world_file::WorldFileError;
 
 /// Parses the command line, loads the configuration and runs the subcommand.
 pub fn run() -> anyhow::Result<ExitCode> {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(err) => return parse_failure(&err),
+    };
     let spec = config::load(cli.global.config.as_deref())?;
     let env = Env {
         global: cli.global,
@@ -33,8 +36,45 @@ pub fn run() -> anyhow::Result<ExitCode> {
     match &cli.command {
         Command::World(args) => commands::world::run(&env, args)?,
         Command::Episode(args) => commands::episode::run(&env, args)?,
+        Command::Explore(args) => commands::explore::run(&env, args)?,
+        Command::Contexts(args) => commands::contexts::run(&env, args)?,
+        Command::Show(args) => commands::show::run(&env, args)?,
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Help and version go out as clap prints them; a real mistake becomes one usage-error line
+/// (clap's own report spans several lines with the usage, which scripts cannot grep).
+fn parse_failure(err: &clap::Error) -> anyhow::Result<ExitCode> {
+    use clap::error::ErrorKind;
+    match err.kind() {
+        ErrorKind::DisplayHelp
+        | ErrorKind::DisplayVersion
+        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            err.print()?;
+            Ok(if err.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            })
+        }
+        _ => Err(UsageError(clap_message(err)).into()),
+    }
+}
+
+/// clap's report up to its usage block, on one line, without its `error: ` prefix, pointing
+/// at `--help`.
+fn clap_message(err: &clap::Error) -> String {
+    let text = err.render().to_string();
+    let message = text
+        .lines()
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ");
+    let message = message.strip_prefix("error: ").unwrap_or(&message);
+    format!("{message} (see templar --help)")
 }
 
 /// Exit code 2 for mistakes the user can fix in the command or the config, 1 otherwise.
@@ -68,6 +108,23 @@ mod tests {
         assert_eq!(exit_code(&usage), ExitCode::from(2));
         let runtime = anyhow::anyhow!("disk full");
         assert_eq!(exit_code(&runtime), ExitCode::FAILURE);
+    }
+
+    #[test]
+    fn clap_mistakes_become_one_line() {
+        let err = Cli::try_parse_from(["templar", "frob"]).unwrap_err();
+        let msg = clap_message(&err);
+        assert!(
+            msg.contains("frob") && msg.ends_with("(see templar --help)"),
+            "{msg}"
+        );
+        assert!(!msg.contains('\n') && !msg.starts_with("error"), "{msg}");
+        let err = Cli::try_parse_from(["templar", "episode"]).unwrap_err();
+        assert!(
+            clap_message(&err).contains("--agent"),
+            "{}",
+            clap_message(&err)
+        );
     }
 
     #[test]

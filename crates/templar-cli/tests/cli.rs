@@ -246,3 +246,25 @@ fn self_intersecting_world_file_is_rejected_naming_the_file() {
     );
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
 }
+
+#[test]
+fn command_line_mistake_is_one_usage_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = templar(dir.path(), &["world", "--seed", "minus-one"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.starts_with("templar: error: ") && err.contains("--seed"),
+        "{err}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}
+
+#[test]
+fn help_succeeds_and_lists_the_subcommands() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = templar(dir.path(), &["--help"]);
+    assert_ok(&out);
+    let help = stdout(&out);
+    assert!(help.contains("world") && help.contains("episode"), "{help}");
+}

@@ -11,7 +11,10 @@ use crate::output::{Overwrite, write_atomic};
 use crate::world_file;
 use templar_nav::world::World;
 
+pub mod contexts;
 pub mod episode;
+pub mod explore;
+pub mod show;
 pub mod world;
 
 /// What every subcommand gets: the global options and the validated spec.

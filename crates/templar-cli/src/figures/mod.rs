@@ -1,5 +1,6 @@
 //! Figures as SVG (a small builder) and PNG (resvg with an embedded font).
 
+pub mod landmarks;
 pub mod png;
 pub mod svg;
 pub mod world;

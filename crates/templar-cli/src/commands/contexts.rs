@@ -1,0 +1,189 @@
+//! `templar contexts`: exploration + perception (GNG, skeleton, landmarks, symmetry reduction,
+//! tau), written as a versioned contexts file with the landmark gallery next to it.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use gng::GngModel;
+use serde::{Deserialize, Serialize};
+use templar::context::ContextSet;
+use templar_nav::experiment::ExperimentSpec;
+use templar_nav::explore::collect_observations;
+use templar_nav::perception::{PerceptionStats, learn_contexts_with};
+
+use super::{Env, write_figure};
+use crate::figures::landmarks::draw_landmarks;
+use crate::output::{Overwrite, progress, write_atomic};
+
+/// The `kind` of a contexts file.
+pub const KIND: &str = "contexts";
+/// The schema version this build writes and reads.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Options of `templar contexts`.
+#[derive(Debug, Clone, Args)]
+pub struct ContextsArgs {
+    /// Where to write the contexts file (JSON); `landmarks.svg` and `landmarks.png` go next to
+    /// it.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// The small pipeline of `reproduce --quick`.
+    #[arg(long)]
+    pub quick: bool,
+    /// Replace an existing contexts file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The contexts file: everything needed to identify contexts again, and how it was made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContextsFile {
+    /// [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// Always [`KIND`].
+    pub kind: String,
+    /// The spec that produced it.
+    pub spec: ExperimentSpec,
+    /// What the pipeline measured.
+    pub stats: PerceptionStats,
+    /// The fitted network.
+    pub model: GngModel,
+    /// The landmark contexts.
+    pub contexts: ContextSet,
+}
+
+/// The experiment spec of a pipeline command: the config's, with `--seed` as master seed
+/// (the global flag wins over the file's `seed`), made small by `--quick`.
+pub fn experiment_spec(env: &Env, quick: bool) -> ExperimentSpec {
+    let mut spec = env.spec.experiment().clone();
+    spec.seed = env.global.seed;
+    if quick { spec.quick() } else { spec }
+}
+
+/// The text summary `contexts` and `show` print, identical for the same file.
+pub fn summary(file: &ContextsFile) -> String {
+    let s = &file.stats;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "contexts (seed {}): {} observations from {} worlds x {} steps",
+        file.spec.seed, s.observations, file.spec.explore.worlds, file.spec.explore.steps
+    );
+    let _ = writeln!(
+        out,
+        "gng: {} nodes, {} edges, QE {:.4}, TE {:.4}; skeleton {} edges, {} components",
+        s.nodes, s.edges, s.quantisation_error, s.topographic_error, s.skeleton_edges, s.components
+    );
+    let symmetry = if file.spec.contexts.raw_units {
+        "raw units"
+    } else if file.spec.contexts.symmetry {
+        "square symmetry"
+    } else {
+        "no symmetry"
+    };
+    let _ = writeln!(
+        out,
+        "landmarks: {} before symmetry, {} after ({symmetry}, merge distance {}, prototype spacing {})",
+        s.raw_landmarks,
+        s.landmarks,
+        file.spec.contexts.merge_distance,
+        s.prototype_spacing
+            .map_or_else(|| "-".to_owned(), |d| format!("{d:.3}"))
+    );
+    let _ = writeln!(
+        out,
+        "tau {:.4} ({}th percentile), {:.1}% of training observations familiar",
+        s.tau,
+        100.0 * file.spec.contexts.tau_percentile,
+        100.0 * s.familiar_fraction
+    );
+    let group = file.contexts.group();
+    let name = |g: usize| group.name(g).unwrap_or("?").to_owned();
+    for (i, l) in file.contexts.landmarks().iter().enumerate() {
+        let operators: Vec<String> = l.members.iter().map(|m| name(m.operator)).collect();
+        let stabiliser: Vec<String> = l.stabiliser.iter().map(|&g| name(g)).collect();
+        let _ = writeln!(
+            out,
+            "  landmark {i}: {} units, {} observations, operators [{}], stabiliser [{}]",
+            l.fine.len(),
+            l.samples,
+            operators.join(", "),
+            stabiliser.join(", ")
+        );
+    }
+    out
+}
+
+/// Prints the file's summary (text, or the stats as JSON with `--json`).
+pub fn print(env: &Env, file: &ContextsFile) -> Result<()> {
+    if env.global.json {
+        println!("{}", serde_json::to_string(&file.stats)?);
+    } else if !env.global.quiet {
+        print!("{}", summary(file));
+    }
+    Ok(())
+}
+
+/// Checks a parsed contexts file's header.
+pub fn from_json(value: serde_json::Value, path: &Path) -> Result<ContextsFile> {
+    let file: ContextsFile = serde_json::from_value(value)
+        .with_context(|| format!("{}: not a valid contexts file", path.display()))?;
+    Ok(file)
+}
+
+/// Runs `templar contexts`.
+pub fn run(env: &Env, args: &ContextsArgs) -> Result<()> {
+    let spec = experiment_spec(env, args.quick);
+    let overwrite = if args.force {
+        Overwrite::Allow
+    } else {
+        Overwrite::Refuse
+    };
+    if overwrite == Overwrite::Refuse && args.out.exists() {
+        // Fail before the work rather than after it.
+        write_atomic(&args.out, b"", overwrite)?;
+    }
+    let quiet = env.global.quiet;
+    let clock = Instant::now();
+    let bar = progress(spec.explore.worlds as u64, "explore", quiet);
+    let observations = collect_observations(&spec, &|| bar.inc(1)).context("exploration failed")?;
+    bar.finish_and_clear();
+    let explore_seconds = clock.elapsed().as_secs_f64();
+    let bar = progress(5, "perception", quiet);
+    let perception = learn_contexts_with(&spec, &observations, &|stage| {
+        bar.set_message(stage.to_owned());
+        bar.inc(1);
+    })
+    .context("perception failed")?;
+    bar.finish_and_clear();
+    let file = ContextsFile {
+        schema_version: SCHEMA_VERSION,
+        kind: KIND.to_owned(),
+        spec,
+        stats: perception.stats,
+        model: perception.model,
+        contexts: perception.contexts,
+    };
+    let bytes = serde_json::to_vec(&file)?;
+    write_atomic(&args.out, &bytes, overwrite)?;
+    let figure = draw_landmarks(
+        &file.contexts,
+        &format!("Landmark contexts, seed {}", file.spec.seed),
+    );
+    let svg = args.out.with_file_name("landmarks.svg");
+    let png = args.out.with_file_name("landmarks.png");
+    write_figure(&figure, Some(&svg), Some(&png))?;
+    print(env, &file)?;
+    if !quiet && !env.global.json {
+        let t = perception.times;
+        eprintln!(
+            "time: explore {explore_seconds:.2} s, gng {:.2} s, metrics {:.2} s, skeleton {:.2} s, landmarks {:.2} s, contexts {:.2} s",
+            t.gng, t.metrics, t.skeleton, t.landmarks, t.contexts
+        );
+    }
+    Ok(())
+}
