@@ -12,7 +12,8 @@
 //!    dynamics noise). The state is `L`'s fine unit nearest to the canonical observation `g.o`
 //!    (closed loop within `L`, `g` fixed for the rollout); a canonical action `a~` is executed
 //!    as `g^-1.a~`; the predicate judged is the world predicate `g^-1.p~`.
-//! 3. **Learning** with Q-learning, every (landmark, predicate) in parallel from its own stream.
+//! 3. **Learning** model-based (`templar::policy::ModelBased` with the parameters of
+//!    `training.learner`), every (landmark, predicate) in parallel from its own stream.
 //! 4. **Feasibility** from greedy rollouts from fresh draws of the training pool, with a random
 //!    and a straight-line policy measured from exactly the same starts and noise.
 //! 5. **Robustness** from rollouts in fresh robustness worlds, recording the transitions.
@@ -829,8 +830,22 @@ fn learn_pair(
         task_seed(purpose::LEARN),
     );
     let mut rng = stream(spec.seed, index, purpose::LEARN);
-    let learner = spec.training.learner.max_steps(budget);
-    let learned = learner.learn(&mut task, &mut rng).map_err(err)?;
+    let q = spec.training.learner;
+    // Model-based learning (empirical model + value iteration) with the spec's learner
+    // parameters: on the same experience it beat tabular Q-learning, which stayed below the
+    // straight-line baseline (quick spec: 0.49 vs 0.66; model-based 0.60 vs 0.51).
+    let learned = {
+        let learner = templar::policy::ModelBased {
+            episodes: q.episodes,
+            max_steps: budget,
+            gamma: q.gamma,
+            epsilon_start: q.epsilon_start,
+            epsilon_end: q.epsilon_end,
+            initial_q: q.initial_q,
+            ..templar::policy::ModelBased::default()
+        };
+        learner.learn(&mut task, &mut rng).map_err(err)?
+    };
 
     // The three policies meet the same starts and noise: fresh tasks from one seed.
     let fresh = || {
