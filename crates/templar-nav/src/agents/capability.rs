@@ -1,0 +1,418 @@
+//! The paper's myopic capability agent (section 5).
+//!
+//! Each step it observes the 32 ranges, identifies the context (eq. 2: landmark `L`, element `g`,
+//! distance `d`), takes the applicable capabilities (eq. 3) and scores each world predicate `p`
+//! served in that context (by `L`'s canonical capability for `g.p`) with the guiding heuristic
+//! `(1 - delta) * cos(p, guidance)`, keeping only positive scores. The best capability's greedy
+//! canonical action at the fine state is executed in the world as `g^-1.a~`.
+//!
+//! # Commitment (option semantics)
+//!
+//! With `commit` on (the default) a chosen world predicate is kept, re-served each step by the
+//! capability of the current context, until one of: its predicate holds (displacement `D` along
+//! it since the choice), its step budget runs out, the current context does not serve it, or its
+//! heuristic score is no longer positive. Committing to the *world* predicate rather than to one
+//! capability is what makes it an option: the context changes almost every step as the agent
+//! moves, so a commitment that ended with the context would end at once.
+//!
+//! # Final capability
+//!
+//! When the goal is closer than the sensor range, the static-map path to it is the straight line
+//! (the guidance distance equals the Euclidean one) and the rays toward it read beyond the goal's
+//! distance (line of sight in the observation), the agent heads straight at it with speed
+//! `min(1, distance / step)`: "g must appear as the output of a capability" (section 6).
+//!
+//! Unfamiliar observations (`d >= tau`) still use the closest context and are counted in
+//! [`ControllerStats::unfamiliar_steps`]. Nothing is learned on test worlds unless a
+//! [`LifelongLearner`] is attached.
+
+use std::sync::Arc;
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+use templar::capability::world_action;
+use templar::context::Identification;
+use templar::library::CapabilityLibrary;
+use templar::policy::TabularPolicy;
+use thiserror::Error;
+
+use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
+use crate::experiment::ExperimentSpec;
+use crate::lifelong::{LifelongLearner, LifelongReport};
+use crate::ring::{ACTIONS, PREDICATES, WAIT, predicate_vector};
+use crate::training::action_command;
+use crate::world::World;
+
+/// The agent's name in result files.
+pub const NAME: &str = "capability";
+/// The ablation without the `(1 - delta)` weight.
+pub const NAME_NO_DELTA: &str = "capability-no-delta";
+
+/// Why a library cannot drive an agent of this domain.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum AgentError {
+    /// The library's action count is not the domain's 17.
+    #[error("library has {found} actions, the navigation domain has {expected}")]
+    Actions {
+        /// The domain's count.
+        expected: usize,
+        /// The library's.
+        found: usize,
+    },
+    /// The library's predicate count is not the domain's 4.
+    #[error("library has {found} predicates, the navigation domain has {expected}")]
+    Predicates {
+        /// The domain's count.
+        expected: usize,
+        /// The library's.
+        found: usize,
+    },
+    /// The library's observation dimension differs from the spec's ray count.
+    #[error("library observations have {found} rays, the spec has {expected}")]
+    Rays {
+        /// The spec's ray count.
+        expected: usize,
+        /// The library's dimension.
+        found: usize,
+    },
+}
+
+/// Checks that `library` was learned for this domain and `spec`'s sensor ring.
+pub fn check_library(library: &CapabilityLibrary, spec: &ExperimentSpec) -> Result<(), AgentError> {
+    let group = library.contexts.group();
+    if group.actions() != ACTIONS {
+        return Err(AgentError::Actions {
+            expected: ACTIONS,
+            found: group.actions(),
+        });
+    }
+    if group.predicates() != PREDICATES {
+        return Err(AgentError::Predicates {
+            expected: PREDICATES,
+            found: group.predicates(),
+        });
+    }
+    if group.observation_dim() != spec.sensors.rays {
+        return Err(AgentError::Rays {
+            expected: spec.sensors.rays,
+            found: group.observation_dim(),
+        });
+    }
+    Ok(())
+}
+
+/// Options of the capability agent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CapabilityParams {
+    /// Score without the `(1 - delta)` weight (the `capability-no-delta` ablation).
+    pub without_delta: bool,
+    /// Keep a chosen predicate as an option (see the module docs) instead of re-choosing every
+    /// step.
+    pub commit: bool,
+}
+
+impl Default for CapabilityParams {
+    fn default() -> Self {
+        Self {
+            without_delta: false,
+            commit: true,
+        }
+    }
+}
+
+/// Counters beyond [`ControllerStats`], for diagnostics and reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct AgentCounters {
+    /// Steps decided by the final capability (goal in sight).
+    pub final_steps: u64,
+    /// Steps on which no applicable capability scored positive, so the agent headed along the
+    /// guidance directly.
+    pub fallback_steps: u64,
+    /// Steps driven by a blend of two or more capabilities (complex agent only).
+    pub simplex_steps: u64,
+    /// Replans after being blocked (complex agent only).
+    pub replans: u64,
+    /// Steps whose identified context differed from the one the plan predicted for the place
+    /// (complex agent only).
+    pub unexpected_contexts: u64,
+}
+
+/// The heading and speed that drive straight at the goal, or `None` unless it is in sight
+/// (see the module docs for the rule).
+pub fn final_capability(percept: &Percept<'_>, max_range: f32, step_length: f32) -> Option<Action> {
+    let to_goal = percept.goal - percept.position;
+    let distance = to_goal.length();
+    let n = percept.ranges.len();
+    if n == 0 || !distance.is_finite() || distance >= max_range {
+        return None;
+    }
+    // The walls-only path must be the straight line, or a corner is in the way.
+    if !(percept.static_distance <= distance * 1.001 + 1e-4) {
+        return None;
+    }
+    if distance > 1e-6 {
+        let angle = to_goal.y.atan2(to_goal.x).rem_euclid(std::f32::consts::TAU);
+        let step = std::f32::consts::TAU / n as f32;
+        let below = (angle / step).floor() as usize % n;
+        // The two rays bracketing the goal direction must both see past the goal.
+        for i in [below, (below + 1) % n] {
+            if percept.ranges[i] * max_range < distance {
+                return None;
+            }
+        }
+    }
+    Some(Action {
+        heading: to_goal.y.atan2(to_goal.x),
+        speed: if step_length > 0.0 {
+            (distance / step_length).min(1.0)
+        } else {
+            1.0
+        },
+    })
+}
+
+/// Full speed along `direction` (the fallback when no capability applies).
+pub fn heading_action(direction: Vec2) -> Action {
+    if direction.length_squared() <= 0.0 {
+        return action_command(WAIT);
+    }
+    Action {
+        heading: direction.y.atan2(direction.x),
+        speed: 1.0,
+    }
+}
+
+/// The canonical action maximising `sum_i weight_i * Q~_i(state, a~)`, where `Q~_i` is member
+/// `i`'s action values at `state` normalised to [0, 1] (as in the training's joint rollouts, so
+/// no member dominates by scale); ties to the lowest action.
+pub fn blend(members: &[(&TabularPolicy, f32)], state: usize) -> usize {
+    let mut total = [0.0f32; ACTIONS];
+    for &(policy, weight) in members {
+        let Some(values) = policy.get(state) else {
+            continue;
+        };
+        let lo = values.iter().copied().fold(f32::INFINITY, f32::min);
+        let hi = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        let span = hi - lo;
+        for (t, &v) in total.iter_mut().zip(values) {
+            *t += weight * if span > 0.0 { (v - lo) / span } else { 0.5 };
+        }
+    }
+    let mut best = 0;
+    for a in 1..ACTIONS {
+        if total[a] > total[best] {
+            best = a;
+        }
+    }
+    best
+}
+
+/// The world action of canonical action `canonical` under identification `id`, as a command.
+pub fn command(library: &CapabilityLibrary, id: &Identification, canonical: usize) -> Action {
+    let world = world_action(library.contexts.group(), id.element, canonical).unwrap_or(WAIT);
+    action_command(world)
+}
+
+struct Commitment {
+    predicate: usize,
+    origin: Vec2,
+    steps: usize,
+}
+
+/// The myopic capability agent (see the module docs).
+pub struct CapabilityAgent {
+    library: Arc<CapabilityLibrary>,
+    params: CapabilityParams,
+    max_range: f32,
+    step_length: f32,
+    displacement: f32,
+    budget: usize,
+    commitment: Option<Commitment>,
+    stats: ControllerStats,
+    counters: AgentCounters,
+    lifelong: Option<LifelongLearner>,
+}
+
+impl CapabilityAgent {
+    /// The agent acting from `library` in the domain of `spec`.
+    pub fn new(
+        library: Arc<CapabilityLibrary>,
+        spec: &ExperimentSpec,
+        params: CapabilityParams,
+    ) -> Result<Self, AgentError> {
+        check_library(&library, spec)?;
+        Ok(Self {
+            library,
+            params,
+            max_range: spec.sensors.max_range,
+            step_length: spec.agent.step_length,
+            displacement: spec.training.displacement,
+            budget: spec.training.step_budget,
+            commitment: None,
+            stats: ControllerStats::default(),
+            counters: AgentCounters::default(),
+            lifelong: None,
+        })
+    }
+
+    /// Learns new contexts from observations that stay unfamiliar (`--lifelong`).
+    pub fn with_lifelong(mut self, learner: LifelongLearner) -> Self {
+        self.lifelong = Some(learner);
+        self
+    }
+
+    /// The counters of the current episode.
+    pub fn counters(&self) -> AgentCounters {
+        self.counters
+    }
+
+    /// What lifelong learning added so far (`None` when it is off).
+    pub fn lifelong_report(&self) -> Option<LifelongReport> {
+        self.lifelong.as_ref().map(LifelongLearner::report)
+    }
+
+    /// The library the agent acts from (grown by lifelong learning, if on).
+    pub fn library(&self) -> &CapabilityLibrary {
+        &self.library
+    }
+
+    fn score(&self, capability: usize, predicate: usize, guidance: Vec2) -> f32 {
+        let cosine = predicate_vector(predicate).dot(guidance);
+        let weight = if self.params.without_delta {
+            1.0
+        } else {
+            self.library
+                .capabilities
+                .get(capability)
+                .map_or(0.0, |c| (1.0 - c.delta()) as f32)
+        };
+        weight * cosine
+    }
+
+    /// The best world predicate served in context `id`, with its capability, if any scores
+    /// positive.
+    fn choose(&self, id: &Identification, guidance: Vec2) -> Option<(usize, usize)> {
+        let group = self.library.contexts.group();
+        let mut best: Option<(usize, usize, f32)> = None;
+        for p in 0..PREDICATES {
+            let Some(c) = self.library.capabilities.serving(id, p, group) else {
+                continue;
+            };
+            let s = self.score(c, p, guidance);
+            if s > 0.0 && best.is_none_or(|(_, _, b)| s > b) {
+                best = Some((p, c, s));
+            }
+        }
+        best.map(|(p, c, _)| (p, c))
+    }
+
+    /// The capability that continues the commitment, if it still holds in context `id`.
+    fn continue_commitment(
+        &mut self,
+        id: &Identification,
+        position: Vec2,
+        guidance: Vec2,
+    ) -> Option<usize> {
+        let commitment = self.commitment.as_ref()?;
+        let p = commitment.predicate;
+        let done = (position - commitment.origin).dot(predicate_vector(p)) >= self.displacement
+            || commitment.steps >= self.budget;
+        let c = self
+            .library
+            .capabilities
+            .serving(id, p, self.library.contexts.group());
+        match c {
+            Some(c) if !done && self.score(c, p, guidance) > 0.0 => Some(c),
+            _ => {
+                self.commitment = None;
+                None
+            }
+        }
+    }
+
+    fn observe_lifelong(&mut self, ranges: &[f32], id: &Identification) {
+        let Some(learner) = self.lifelong.as_mut() else {
+            return;
+        };
+        if learner.wants_to_learn(ranges, id) {
+            let library = Arc::make_mut(&mut self.library);
+            learner.learn(library);
+        }
+    }
+}
+
+impl Controller for CapabilityAgent {
+    fn name(&self) -> &str {
+        if self.params.without_delta {
+            NAME_NO_DELTA
+        } else {
+            NAME
+        }
+    }
+
+    fn reset(&mut self, _world: &World, _seed: u64) {
+        self.commitment = None;
+        self.stats = ControllerStats::default();
+        self.counters = AgentCounters::default();
+    }
+
+    fn act(&mut self, percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
+        if let Some(action) = final_capability(percept, self.max_range, self.step_length) {
+            self.counters.final_steps += 1;
+            self.commitment = None;
+            return action;
+        }
+        let guidance = if percept.guidance.length_squared() > 0.0 {
+            percept.guidance
+        } else {
+            (percept.goal - percept.position).normalize_or_zero()
+        };
+        let Ok(id) = self.library.contexts.identify(percept.ranges) else {
+            self.counters.fallback_steps += 1;
+            return heading_action(guidance);
+        };
+        if !id.familiar {
+            self.stats.unfamiliar_steps += 1;
+        }
+        self.observe_lifelong(percept.ranges, &id);
+        let continued = if self.params.commit {
+            self.continue_commitment(&id, percept.position, guidance)
+        } else {
+            None
+        };
+        let capability = match continued {
+            Some(c) => c,
+            None => {
+                let Some((p, c)) = self.choose(&id, guidance) else {
+                    self.counters.fallback_steps += 1;
+                    return heading_action(guidance);
+                };
+                self.stats.decisions += 1;
+                self.commitment = Some(Commitment {
+                    predicate: p,
+                    origin: percept.position,
+                    steps: 0,
+                });
+                c
+            }
+        };
+        if let Some(commitment) = self.commitment.as_mut() {
+            commitment.steps += 1;
+        }
+        let Some(policy) = self.library.capabilities.get(capability).map(|c| &c.policy) else {
+            self.counters.fallback_steps += 1;
+            return heading_action(guidance);
+        };
+        let state = self
+            .library
+            .contexts
+            .fine_state(&id, percept.ranges)
+            .unwrap_or(0);
+        let canonical = policy.greedy(state.min(policy.states().saturating_sub(1)));
+        command(&self.library, &id, canonical)
+    }
+
+    fn stats(&self) -> ControllerStats {
+        self.stats
+    }
+}

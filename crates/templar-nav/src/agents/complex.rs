@@ -1,0 +1,539 @@
+//! The complex agent (section 6): the capability simplicial complex, a plan grounded in the
+//! static map and found backwards from the goal, and blended execution of simplices.
+//!
+//! # The abstract model (built at `reset`, walls only)
+//!
+//! *Places* are the cells of a square grid of side `cell` (default two steps) over the world's
+//! bounding box whose centres hold the agent's disc clear of the walls. For each place the
+//! context is predicted from a static scan (the ranges at the centre against the walls alone)
+//! and identified (eq. 2), giving `(L, g)` and the capabilities serving each world predicate.
+//!
+//! *Edges* (8-neighbours; the disc swept between the centres must clear the walls):
+//!
+//! - to the 4-neighbour in direction of world predicate `p`, when `(L, g)` serves `p` with
+//!   capability `c`: success `1 - delta_c`; when no capability serves `p` the move is still
+//!   possible but gets success `unserved_success`, so the graph stays connected where the static
+//!   scan is misidentified;
+//! - to the diagonal neighbour between adjacent predicates `p`, `p + 1` (E+N = NE, ...), only
+//!   when both are served, by `c1`, `c2`, and `{c1, c2}` is a 1-simplex of the complex: success
+//!   = the joint evidence's success rate of the simplex (if none is recorded,
+//!   `(1 - delta_1)(1 - delta_2)`).
+//!
+//! Edge cost (the generic planner's `l - w ln p`): `length * (1 - simplex_bonus * k) -
+//! failure_weight * ln(success)` with `k` the simplex dimension (0 for a single capability): the
+//! small bonus prefers the highest-dimensional simplex on ties ("keep options open"). The
+//! transition model is not used as a weight: over a grid of places it would only rescale the
+//! same success probabilities. Backward Dijkstra from the goal's place
+//! ([`templar::complex::planner`]) gives a universal plan: a direction at every place.
+//!
+//! # Execution (each step)
+//!
+//! 1. The final capability when the goal is in sight (as in the capability agent).
+//! 2. Identify the context; look up the planned direction at the current place. The desired
+//!    direction is `percept.guidance` (the exact any-angle direction to the next waypoint) when
+//!    it lies within 45 degrees of the planned direction, else the planned direction: the plan
+//!    says *which way* is reliable, the guidance refines *the angle*. With no plan at the place
+//!    the guidance is used.
+//! 3. Among the capabilities applicable now, those whose world predicate has a positive
+//!    component `w_i` along the desired direction; the highest-dimensional simplex among them
+//!    ([`templar::complex::SimplicialComplex::highest_in`]) is executed as the blend
+//!    `argmax_a~ sum_i w_i (1 - delta_i) Q~_i(fine state, a~)` (normalised action values), so a
+//!    1-simplex {E, N} moves at any angle between East and North. With no simplex the best single
+//!    capability by `w (1 - delta)`; with none, straight along the desired direction.
+//! 4. Replanning: the universal plan gives a direction everywhere, so an unexpected context (the
+//!    identified landmark differs from the place's predicted one; counted) simply re-derives the
+//!    choice from the current context. When the agent stays blocked (moves less than a quarter
+//!    step for `blocked_steps` steps), the success of the planned edge out of its place is
+//!    multiplied by `blocked_success_factor`, Dijkstra is re-run, and the plan's direction
+//!    (not the guidance) is followed for the next `2 * blocked_steps` steps.
+
+use std::sync::Arc;
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+use templar::complex::planner::{AbstractGraph, Edge, Planner};
+use templar::context::Identification;
+use templar::library::CapabilityLibrary;
+
+use crate::agents::capability::{
+    AgentCounters, AgentError, blend, check_library, command, final_capability, heading_action,
+};
+use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
+use crate::experiment::ExperimentSpec;
+use crate::geometry;
+use crate::ring::{PREDICATES, predicate_vector};
+use crate::sensors::RangeSensor;
+use crate::world::World;
+
+/// The agent's name in result files.
+pub const NAME: &str = "complex";
+
+/// Largest number of places along one side of the grid, so a huge world cannot exhaust memory.
+pub const MAX_CELLS_PER_SIDE: usize = 400;
+
+/// Options of the complex agent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ComplexParams {
+    /// Side of a place, in steps of the agent.
+    pub cell_steps: f32,
+    /// Weight of `-ln(success)` against travel length in edge costs (metres).
+    pub failure_weight: f32,
+    /// Fraction of an edge's length removed per simplex dimension ("keep options open").
+    pub simplex_bonus: f32,
+    /// Success of a 4-neighbour move no capability of the predicted context serves.
+    pub unserved_success: f32,
+    /// Steps with almost no motion that count as blocked.
+    pub blocked_steps: usize,
+    /// Factor applied to the success of the planned edge of a place where the agent is blocked.
+    pub blocked_success_factor: f32,
+}
+
+impl ComplexParams {
+    /// The defaults with the spec's failure weight.
+    pub fn from_spec(spec: &ExperimentSpec) -> Self {
+        Self {
+            failure_weight: spec.complex.failure_weight,
+            ..Self::default()
+        }
+    }
+}
+
+impl Default for ComplexParams {
+    fn default() -> Self {
+        Self {
+            cell_steps: 2.0,
+            failure_weight: 1.0,
+            simplex_bonus: 0.02,
+            unserved_success: 0.1,
+            blocked_steps: 6,
+            blocked_success_factor: 0.3,
+        }
+    }
+}
+
+/// One place of the model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Place {
+    /// The cell's centre.
+    pub centre: Vec2,
+    /// The context identified from the static scan there.
+    pub identification: Identification,
+}
+
+/// The eight planned directions: `d` points at `d * 45` degrees (0 East, 1 North-East, ...).
+pub fn direction_vector(d: usize) -> Vec2 {
+    Vec2::from_angle(std::f32::consts::FRAC_PI_4 * (d % 8) as f32)
+}
+
+/// The world predicates a direction holds: one for an axis, two adjacent ones for a diagonal.
+pub fn direction_predicates(d: usize) -> ([usize; 2], usize) {
+    let d = d % 8;
+    if d % 2 == 0 {
+        ([d / 2, d / 2], 1)
+    } else {
+        ([d / 2, (d / 2 + 1) % PREDICATES], 2)
+    }
+}
+
+/// Places, edges and the backward plan of one world (see the module docs).
+#[derive(Debug, Clone)]
+pub struct PlaceModel {
+    origin: Vec2,
+    cell: f32,
+    columns: usize,
+    rows: usize,
+    node_of_cell: Vec<Option<usize>>,
+    places: Vec<Place>,
+    planner: Option<Planner>,
+    goal_node: Option<usize>,
+}
+
+impl PlaceModel {
+    /// Builds the model of `world` (walls only) for `library` and plans backwards from the goal.
+    pub fn build(
+        library: &CapabilityLibrary,
+        spec: &ExperimentSpec,
+        world: &World,
+        params: &ComplexParams,
+    ) -> Self {
+        let radius = spec.agent.radius;
+        let cell = (params.cell_steps * spec.agent.step_length).max(1e-3);
+        let (lo, hi) = world.boundary.iter().fold(
+            (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        );
+        let span = (hi - lo).max(Vec2::ZERO);
+        let columns = ((span.x / cell).ceil() as usize).clamp(1, MAX_CELLS_PER_SIDE);
+        let rows = ((span.y / cell).ceil() as usize).clamp(1, MAX_CELLS_PER_SIDE);
+        let cell = cell.max(span.x / columns as f32).max(span.y / rows as f32);
+        let sensor =
+            RangeSensor::with_rays(&world.boundary, spec.sensors.rays, spec.sensors.max_range);
+        let mut ranges = vec![0.0; sensor.rays()];
+        let mut node_of_cell = vec![None; columns * rows];
+        let mut places = Vec::new();
+        for r in 0..rows {
+            for c in 0..columns {
+                let centre = lo + Vec2::new((c as f32 + 0.5) * cell, (r as f32 + 0.5) * cell);
+                if !geometry::disc_inside_polygon(centre, radius, &world.boundary, 0.0) {
+                    continue;
+                }
+                sensor.scan(centre, &[], &mut ranges);
+                let Ok(identification) = library.contexts.identify(&ranges) else {
+                    continue;
+                };
+                node_of_cell[r * columns + c] = Some(places.len());
+                places.push(Place {
+                    centre,
+                    identification,
+                });
+            }
+        }
+        let mut model = Self {
+            origin: lo,
+            cell,
+            columns,
+            rows,
+            node_of_cell,
+            places,
+            planner: None,
+            goal_node: None,
+        };
+        let edges = model.edges(library, world, radius, params);
+        model.goal_node = model.node_at(world.goal).or_else(|| {
+            // The goal's own cell may be too tight for the disc: take the nearest place.
+            (0..model.places.len()).min_by(|&a, &b| {
+                let da = model.places[a].centre.distance_squared(world.goal);
+                let db = model.places[b].centre.distance_squared(world.goal);
+                da.total_cmp(&db)
+            })
+        });
+        if let (Some(goal), Ok(graph)) = (
+            model.goal_node,
+            AbstractGraph::new(model.places.len(), edges),
+        ) {
+            model.planner = Planner::new(graph, f64::from(params.failure_weight), &[goal]).ok();
+        }
+        model
+    }
+
+    fn edges(
+        &self,
+        library: &CapabilityLibrary,
+        world: &World,
+        radius: f32,
+        params: &ComplexParams,
+    ) -> Vec<Edge> {
+        let group = library.contexts.group();
+        let delta = |c: usize| library.capabilities.get(c).map_or(1.0, |c| c.delta());
+        let mut edges = Vec::new();
+        for r in 0..self.rows {
+            for c in 0..self.columns {
+                let Some(from) = self.node_of_cell[r * self.columns + c] else {
+                    continue;
+                };
+                let place = &self.places[from];
+                let served: Vec<Option<usize>> = (0..PREDICATES)
+                    .map(|p| {
+                        library
+                            .capabilities
+                            .serving(&place.identification, p, group)
+                    })
+                    .collect();
+                for d in 0..8 {
+                    let v = direction_vector(d);
+                    let (dc, dr) = (v.x.round() as isize, v.y.round() as isize);
+                    let (nc, nr) = (c as isize + dc, r as isize + dr);
+                    if nc < 0 || nr < 0 || nc as usize >= self.columns || nr as usize >= self.rows {
+                        continue;
+                    }
+                    let Some(to) = self.node_of_cell[nr as usize * self.columns + nc as usize]
+                    else {
+                        continue;
+                    };
+                    let ([p, q], members) = direction_predicates(d);
+                    let success = if members == 1 {
+                        served[p].map_or(f64::from(params.unserved_success), |c| 1.0 - delta(c))
+                    } else {
+                        let (Some(a), Some(b)) = (served[p], served[q]) else {
+                            continue;
+                        };
+                        let simplex = [a.min(b), a.max(b)];
+                        if a == b || !library.complex.contains(&simplex) {
+                            continue;
+                        }
+                        library
+                            .joint
+                            .get(&simplex)
+                            .filter(|r| r.trials > 0)
+                            .map_or((1.0 - delta(a)) * (1.0 - delta(b)), |r| r.success_rate())
+                    };
+                    if success <= 0.0 {
+                        continue;
+                    }
+                    let target = self.places[to].centre;
+                    if !geometry::swept_disc_clear_of_walls(
+                        place.centre,
+                        target,
+                        radius,
+                        &world.boundary,
+                    ) {
+                        continue;
+                    }
+                    let bonus = 1.0 - params.simplex_bonus * (members - 1) as f32;
+                    edges.push(Edge {
+                        from,
+                        to,
+                        length: f64::from(place.centre.distance(target) * bonus.max(0.0)),
+                        success: success.clamp(0.0, 1.0),
+                        label: d,
+                    });
+                }
+            }
+        }
+        edges
+    }
+
+    /// The places, in node order.
+    pub fn places(&self) -> &[Place] {
+        &self.places
+    }
+
+    /// The side of a place.
+    pub fn cell(&self) -> f32 {
+        self.cell
+    }
+
+    /// The place whose cell contains `position`, if it is a place.
+    pub fn node_at(&self, position: Vec2) -> Option<usize> {
+        let local = (position - self.origin) / self.cell;
+        if !(local.x >= 0.0 && local.y >= 0.0) {
+            return None;
+        }
+        let (c, r) = (local.x as usize, local.y as usize);
+        if c >= self.columns || r >= self.rows {
+            return None;
+        }
+        self.node_of_cell[r * self.columns + c]
+    }
+
+    /// The goal's place.
+    pub fn goal_node(&self) -> Option<usize> {
+        self.goal_node
+    }
+
+    /// The planned direction index (see [`direction_vector`]) at `node`; `None` at the goal or
+    /// where no plan reaches it.
+    pub fn planned_direction(&self, node: usize) -> Option<usize> {
+        let planner = self.planner.as_ref()?;
+        let edge = planner.next_edge(node)?;
+        planner.graph().edges().get(edge).map(|e| e.label)
+    }
+
+    /// The planned cost-to-go at `node` (infinite if unreachable).
+    pub fn cost_to_go(&self, node: usize) -> f64 {
+        self.planner
+            .as_ref()
+            .map_or(f64::INFINITY, |p| p.cost_to_go(node))
+    }
+
+    /// Multiplies the success of the planned edge out of `node` by `factor` and replans;
+    /// returns whether there was an edge to penalise.
+    pub fn penalise(&mut self, node: usize, factor: f32) -> bool {
+        let Some(planner) = self.planner.as_mut() else {
+            return false;
+        };
+        let Some(edge) = planner.next_edge(node) else {
+            return false;
+        };
+        let success = planner.graph().edges()[edge].success * f64::from(factor.clamp(0.0, 1.0));
+        planner.set_success(edge, success).is_ok()
+    }
+}
+
+/// The complex agent (see the module docs).
+pub struct ComplexAgent {
+    library: Arc<CapabilityLibrary>,
+    spec: ExperimentSpec,
+    params: ComplexParams,
+    model: Option<PlaceModel>,
+    last_position: Option<Vec2>,
+    still: usize,
+    detour: usize,
+    stats: ControllerStats,
+    counters: AgentCounters,
+}
+
+impl ComplexAgent {
+    /// The agent acting from `library` in the domain of `spec`.
+    pub fn new(
+        library: Arc<CapabilityLibrary>,
+        spec: &ExperimentSpec,
+        params: ComplexParams,
+    ) -> Result<Self, AgentError> {
+        check_library(&library, spec)?;
+        Ok(Self {
+            library,
+            spec: spec.clone(),
+            params,
+            model: None,
+            last_position: None,
+            still: 0,
+            detour: 0,
+            stats: ControllerStats::default(),
+            counters: AgentCounters::default(),
+        })
+    }
+
+    /// The place model of the current episode (after `reset`).
+    pub fn model(&self) -> Option<&PlaceModel> {
+        self.model.as_ref()
+    }
+
+    /// The counters of the current episode.
+    pub fn counters(&self) -> AgentCounters {
+        self.counters
+    }
+
+    fn track_blocking(&mut self, position: Vec2) {
+        let moved = self
+            .last_position
+            .map_or(f32::INFINITY, |p| p.distance(position));
+        self.last_position = Some(position);
+        if moved < 0.25 * self.spec.agent.step_length {
+            self.still += 1;
+        } else {
+            self.still = 0;
+        }
+        if self.still >= self.params.blocked_steps.max(1) {
+            self.still = 0;
+            let factor = self.params.blocked_success_factor;
+            if let Some(model) = self.model.as_mut()
+                && let Some(node) = model.node_at(position)
+                && model.penalise(node, factor)
+            {
+                self.counters.replans += 1;
+                self.stats.decisions += 1;
+                self.detour = 2 * self.params.blocked_steps;
+            }
+        }
+    }
+
+    fn desired(&mut self, percept: &Percept<'_>, id: &Identification) -> Vec2 {
+        let guidance = if percept.guidance.length_squared() > 0.0 {
+            percept.guidance
+        } else {
+            (percept.goal - percept.position).normalize_or_zero()
+        };
+        let Some(model) = self.model.as_ref() else {
+            return guidance;
+        };
+        let Some(node) = model.node_at(percept.position) else {
+            return guidance;
+        };
+        if model.places[node].identification.landmark != id.landmark {
+            self.counters.unexpected_contexts += 1;
+        }
+        let Some(d) = model.planned_direction(node) else {
+            return guidance;
+        };
+        let planned = direction_vector(d);
+        if self.detour > 0 {
+            self.detour -= 1;
+            return planned;
+        }
+        // Within 45 degrees (with a little slack for rounding).
+        if guidance.dot(planned) >= std::f32::consts::FRAC_1_SQRT_2 - 1e-3 {
+            guidance
+        } else {
+            planned
+        }
+    }
+}
+
+impl Controller for ComplexAgent {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn reset(&mut self, world: &World, _seed: u64) {
+        self.model = Some(PlaceModel::build(
+            &self.library,
+            &self.spec,
+            world,
+            &self.params,
+        ));
+        self.last_position = None;
+        self.still = 0;
+        self.detour = 0;
+        self.stats = ControllerStats::default();
+        self.counters = AgentCounters::default();
+    }
+
+    fn act(&mut self, percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
+        self.track_blocking(percept.position);
+        let spec = &self.spec;
+        if let Some(action) =
+            final_capability(percept, spec.sensors.max_range, spec.agent.step_length)
+        {
+            self.counters.final_steps += 1;
+            return action;
+        }
+        let library = Arc::clone(&self.library);
+        let Ok(id) = library.contexts.identify(percept.ranges) else {
+            self.counters.fallback_steps += 1;
+            return heading_action(percept.guidance);
+        };
+        if !id.familiar {
+            self.stats.unfamiliar_steps += 1;
+        }
+        let desired = self.desired(percept, &id);
+        let group = library.contexts.group();
+        // (capability, weight w_i (1 - delta_i)) of the applicable capabilities along `desired`.
+        let mut candidates: Vec<(usize, f32)> = Vec::with_capacity(2);
+        for p in 0..PREDICATES {
+            let w = predicate_vector(p).dot(desired);
+            if w <= 1e-3 {
+                continue;
+            }
+            if let Some(c) = library.capabilities.serving(&id, p, group) {
+                let delta = library.capabilities.get(c).map_or(1.0, |c| c.delta());
+                candidates.push((c, w * (1.0 - delta) as f32));
+            }
+        }
+        let vertices: Vec<usize> = candidates.iter().map(|&(c, _)| c).collect();
+        let chosen: Vec<(usize, f32)> = match library.complex.highest_in(&vertices) {
+            Some(simplex) if simplex.len() >= 2 => candidates
+                .iter()
+                .copied()
+                .filter(|(c, _)| simplex.contains(c))
+                .collect(),
+            _ => candidates
+                .iter()
+                .copied()
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .into_iter()
+                .collect(),
+        };
+        if chosen.is_empty() {
+            self.counters.fallback_steps += 1;
+            return heading_action(desired);
+        }
+        if chosen.len() >= 2 {
+            self.counters.simplex_steps += 1;
+        }
+        let state = library
+            .contexts
+            .fine_state(&id, percept.ranges)
+            .unwrap_or(0);
+        let members: Vec<_> = chosen
+            .iter()
+            .filter_map(|&(c, w)| library.capabilities.get(c).map(|c| (&c.policy, w)))
+            .collect();
+        let canonical = blend(&members, state);
+        command(&library, &id, canonical)
+    }
+
+    fn stats(&self) -> ControllerStats {
+        self.stats
+    }
+}
