@@ -44,6 +44,8 @@ pub enum Command {
     World(commands::world::WorldArgs),
     /// Run one episode of an agent in one world, print its metrics and draw it.
     Episode(commands::episode::EpisodeArgs),
+    /// Learn the capability library (contexts, capabilities, robustness, complex).
+    Train(commands::train::TrainArgs),
     /// Explore the training worlds at random and write the observations (.npy or .bin).
     Explore(commands::explore::ExploreArgs),
     /// Learn the landmark contexts (exploration, GNG, landmarks, symmetry, tau) into a file.

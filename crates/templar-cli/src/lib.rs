@@ -36,6 +36,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
     match &cli.command {
         Command::World(args) => commands::world::run(&env, args)?,
         Command::Episode(args) => commands::episode::run(&env, args)?,
+        Command::Train(args) => commands::train::run(&env, args)?,
         Command::Explore(args) => commands::explore::run(&env, args)?,
         Command::Contexts(args) => commands::contexts::run(&env, args)?,
         Command::Show(args) => commands::show::run(&env, args)?,

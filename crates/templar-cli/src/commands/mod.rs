@@ -15,6 +15,7 @@ pub mod contexts;
 pub mod episode;
 pub mod explore;
 pub mod show;
+pub mod train;
 pub mod world;
 
 /// What every subcommand gets: the global options and the validated spec.

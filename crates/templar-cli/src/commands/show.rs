@@ -51,6 +51,10 @@ pub fn run(env: &Env, args: &ShowArgs) -> Result<()> {
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let value: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+    // A capability library (templar::library) carries a schema_version but no kind.
+    if value.get("kind").is_none() && value.get("capabilities").is_some() {
+        return super::train::show(env, path);
+    }
     let (kind, _) = header(&value, path)?;
     match kind.as_str() {
         contexts::KIND => contexts::print(env, &contexts::from_json(value, path)?),

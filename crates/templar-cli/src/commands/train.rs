@@ -1,0 +1,258 @@
+//! `templar train`: contexts (from a file or the perception stage), then capabilities, their
+//! robustness and the complex, saved as a capability library; and `templar show library.json`,
+//! the library as a table.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::{Context as _, Result};
+use clap::Args;
+use indicatif::ProgressBar;
+use templar::context::ContextSet;
+use templar::library::CapabilityLibrary;
+use templar::robustness::Z_95;
+use templar_nav::experiment::ExperimentSpec;
+use templar_nav::explore::collect_observations;
+use templar_nav::perception::learn_contexts_with;
+use templar_nav::training::{Progress, Stage, train_library};
+
+use super::Env;
+use crate::output::progress;
+
+/// `templar train`.
+#[derive(Debug, Clone, Args)]
+pub struct TrainArgs {
+    /// The small pipeline (`ExperimentSpec::quick`), for smoke runs.
+    #[arg(long)]
+    pub quick: bool,
+    /// Contexts to train for (a `ContextSet` or a perception result with a `contexts` field);
+    /// without it the perception stage runs first.
+    #[arg(long, value_name = "FILE")]
+    pub contexts: Option<PathBuf>,
+    /// Where to write the library.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Replace an existing library.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The experiment spec of this run: the config's, `--seed`, `--quick`.
+pub fn experiment(env: &Env, quick: bool) -> ExperimentSpec {
+    let mut spec = env.spec.experiment().clone();
+    spec.seed = env.global.seed;
+    if quick { spec.quick() } else { spec }
+}
+
+/// Reads contexts from a file holding a `ContextSet` or an object with a `contexts` field.
+pub fn read_contexts(path: &Path) -> Result<ContextSet> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let value: serde_json::Value =
+        serde_json::from_slice(&bytes).with_context(|| format!("{}: not JSON", path.display()))?;
+    let inner = value.get("contexts").cloned().unwrap_or(value);
+    let contexts: ContextSet = serde_json::from_value(inner)
+        .with_context(|| format!("{}: not a context set", path.display()))?;
+    contexts
+        .validate()
+        .with_context(|| format!("{}: inconsistent context set", path.display()))?;
+    Ok(contexts)
+}
+
+/// Progress bars, one per stage.
+struct Bars {
+    quiet: bool,
+    bar: Mutex<Option<ProgressBar>>,
+}
+
+impl Bars {
+    fn finish(&self) {
+        if let Ok(mut bar) = self.bar.lock()
+            && let Some(b) = bar.take()
+        {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl Progress for Bars {
+    fn stage(&self, stage: Stage, total: u64) {
+        self.finish();
+        let name = match stage {
+            Stage::Starts => "starts",
+            Stage::Learning => "learning",
+            Stage::Robustness => "robustness",
+            Stage::Joint => "joint",
+        };
+        if let Ok(mut bar) = self.bar.lock() {
+            *bar = Some(progress(total, name, self.quiet));
+        }
+    }
+
+    fn tick(&self) {
+        if let Ok(bar) = self.bar.lock()
+            && let Some(b) = bar.as_ref()
+        {
+            b.inc(1);
+        }
+    }
+}
+
+/// Runs `templar train`.
+pub fn run(env: &Env, args: &TrainArgs) -> Result<()> {
+    let spec = experiment(env, args.quick);
+    if args.out.exists() && !args.force {
+        anyhow::bail!("{} exists (use --force to replace it)", args.out.display());
+    }
+    let quiet = env.global.quiet || env.global.json;
+    let mut stage_times: Vec<(&str, f64)> = Vec::new();
+    let contexts = match &args.contexts {
+        Some(path) => read_contexts(path)?,
+        None => {
+            let clock = Instant::now();
+            let bar = progress(spec.explore.worlds as u64, "explore", quiet);
+            let observations = collect_observations(&spec, &|| bar.inc(1))?;
+            bar.finish_and_clear();
+            stage_times.push(("explore", clock.elapsed().as_secs_f64()));
+            let clock = Instant::now();
+            let perception = learn_contexts_with(&spec, &observations, &|_| {})?;
+            stage_times.push(("perception", clock.elapsed().as_secs_f64()));
+            perception.contexts
+        }
+    };
+    let bars = Bars {
+        quiet,
+        bar: Mutex::new(None),
+    };
+    let trained = train_library(&spec, &contexts, &bars)?;
+    bars.finish();
+    let t = trained.times;
+    stage_times.extend([
+        ("starts", t.starts),
+        ("learning", t.learning),
+        ("robustness", t.robustness),
+        ("joint", t.joint),
+    ]);
+    trained
+        .library
+        .save(&args.out, args.force)
+        .with_context(|| format!("cannot save {}", args.out.display()))?;
+    let library = &trained.library;
+    if env.global.json {
+        let times: serde_json::Map<String, serde_json::Value> = stage_times
+            .iter()
+            .map(|(k, v)| ((*k).to_string(), serde_json::json!(v)))
+            .collect();
+        println!(
+            "{}",
+            serde_json::json!({
+                "library": args.out,
+                "landmarks": library.contexts.len(),
+                "capabilities": library.capabilities.len(),
+                "infeasible": library.capabilities.infeasible().len(),
+                "f_vector": library.complex.f_vector(),
+                "seconds": times,
+            })
+        );
+    } else if !env.global.quiet {
+        print!("{}", library_table(library));
+        for (stage, seconds) in &stage_times {
+            println!("{stage:>11}: {seconds:.2} s");
+        }
+        println!("wrote {}", args.out.display());
+    }
+    Ok(())
+}
+
+/// `templar show` for a capability library file.
+pub fn show(env: &Env, path: &Path) -> Result<()> {
+    let library = CapabilityLibrary::load(path)?;
+    if env.global.json {
+        println!("{}", serde_json::to_string(&library.capabilities)?);
+    } else {
+        print!("{}", library_table(&library));
+    }
+    Ok(())
+}
+
+fn rate(r: &templar::robustness::Robustness) -> String {
+    if r.trials == 0 {
+        "-".to_string()
+    } else {
+        format!("{:.2}", r.success_rate())
+    }
+}
+
+/// The library as a table: one row per (landmark, predicate), then the complex's f-vector.
+pub fn library_table(library: &CapabilityLibrary) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:>8} {:>9} {:>8} {:>6} {:>20} {:>7} {:>6} {:>8} {:>7}",
+        "landmark",
+        "predicate",
+        "feasible",
+        "trials",
+        "delta [95% interval]",
+        "learned",
+        "random",
+        "straight",
+        "flagged"
+    );
+    let flag = library
+        .provenance
+        .pointer("/spec/training/flag_delta")
+        .and_then(serde_json::Value::as_f64)
+        .unwrap_or(0.5);
+    let set = &library.capabilities;
+    for l in 0..library.contexts.len() {
+        for (p, name) in library.predicates.iter().enumerate() {
+            if let Some(id) = set.find(l, p) {
+                let Some(c) = set.get(id) else { continue };
+                let (lo, hi) = c.robustness.delta_interval(Z_95);
+                let delta = if c.robustness.trials == 0 {
+                    "-".to_string()
+                } else {
+                    format!("{:.2} [{lo:.2}, {hi:.2}]", c.delta())
+                };
+                let flagged = c.robustness.trials > 0 && c.delta() > flag;
+                let _ = writeln!(
+                    out,
+                    "{l:>8} {name:>9} {:>8} {:>6} {delta:>20} {:>7} {:>6} {:>8} {:>7}",
+                    "yes",
+                    c.robustness.trials,
+                    rate(&c.evaluation.learned),
+                    rate(&c.evaluation.random),
+                    rate(&c.evaluation.straight),
+                    if flagged { "yes" } else { "no" },
+                );
+            } else if let Some(f) = set
+                .infeasible()
+                .iter()
+                .find(|f| f.context == l && f.predicate == p)
+            {
+                let _ = writeln!(
+                    out,
+                    "{l:>8} {name:>9} {:>8} {:>6} {:>20} {:>7} {:>6} {:>8} {:>7}",
+                    "no",
+                    f.success.trials,
+                    "-",
+                    rate(&f.success),
+                    "-",
+                    "-",
+                    "-"
+                );
+            }
+        }
+    }
+    let _ = writeln!(
+        out,
+        "{} landmarks, {} capabilities, {} infeasible; complex f-vector {:?}",
+        library.contexts.len(),
+        set.len(),
+        set.infeasible().len(),
+        library.complex.f_vector()
+    );
+    out
+}
