@@ -54,10 +54,12 @@ fn bounds(world: &World, layers: &WorldLayers<'_>) -> (Vec2, Vec2) {
     (min, max)
 }
 
-/// A disc colour per obstacle, cycling through a palette that reads on white.
+/// A disc colour per obstacle: 16 distinct colours (up to 15 obstacles each get their own),
+/// none of them the trajectory's blue or the start's green.
 fn obstacle_colour(i: usize) -> &'static str {
-    const PALETTE: [&str; 8] = [
+    const PALETTE: [&str; 16] = [
         "#d62728", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf", "#7f7f7f",
+        "#ff9896", "#ffbb78", "#c5b0d5", "#c49c94", "#f7b6d2", "#dbdb8d", "#9edae5", "#393b79",
     ];
     PALETTE[i % PALETTE.len()]
 }
@@ -229,6 +231,12 @@ mod tests {
             .unwrap();
         let y = line.split("y=\"").nth(1).unwrap();
         y[..y.find('"').unwrap()].parse().unwrap()
+    }
+
+    #[test]
+    fn fifteen_obstacles_get_fifteen_colours() {
+        let colours: std::collections::HashSet<_> = (0..15).map(obstacle_colour).collect();
+        assert_eq!(colours.len(), 15);
     }
 
     #[test]
