@@ -1,0 +1,56 @@
+//! `templar train` then `templar show` in fresh processes: the library round-trips and the
+//! table names every (landmark, predicate).
+
+use std::process::Command;
+
+fn templar(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_templar"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn train_then_show_round_trips_the_library() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("library.json");
+    let out_str = out.to_str().unwrap();
+    let trained = templar(&[
+        "train", "--quick", "--quiet", "--seed", "3", "--out", out_str,
+    ]);
+    assert!(
+        trained.status.success(),
+        "{}",
+        String::from_utf8_lossy(&trained.stderr)
+    );
+    let library = templar::library::CapabilityLibrary::load(&out).unwrap();
+    assert_eq!(library.provenance["seed"], 3);
+
+    let shown = templar(&["show", out_str]);
+    assert!(
+        shown.status.success(),
+        "{}",
+        String::from_utf8_lossy(&shown.stderr)
+    );
+    let table = String::from_utf8(shown.stdout).unwrap();
+    let rows = table
+        .lines()
+        .filter(|l| {
+            ["East", "North", "West", "South"]
+                .iter()
+                .any(|p| l.contains(p))
+        })
+        .count();
+    assert_eq!(rows, library.contexts.len() * 4, "{table}");
+    let f_vector = format!("{:?}", library.complex.f_vector());
+    assert!(table.contains(&format!("f-vector {f_vector}")), "{table}");
+
+    // A second run refuses to overwrite, and leaves the file as it was.
+    let before = std::fs::read(&out).unwrap();
+    let again = templar(&[
+        "train", "--quick", "--quiet", "--seed", "3", "--out", out_str,
+    ]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    assert_eq!(std::fs::read(&out).unwrap(), before);
+}
