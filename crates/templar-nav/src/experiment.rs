@@ -103,7 +103,13 @@ pub struct ContextSpec {
 impl Default for ContextSpec {
     fn default() -> Self {
         Self {
-            landmarks: gng::landmarks::LandmarkParams::default(),
+            // Measured on 5 seeds x 30 000 observations: the gng default 0.2 leaves 2-3 modes;
+            // 0.07 gives 4-12 raw landmarks, 4-8 after symmetry (perception report).
+            landmarks: gng::landmarks::LandmarkParams {
+                persistence_fraction: 0.07,
+                ..gng::landmarks::LandmarkParams::default()
+            },
+            // About half the median spacing (~1.0-1.3) between distinct raw prototypes.
             merge_distance: 0.6,
             tau_percentile: 0.99,
             symmetry: true,
