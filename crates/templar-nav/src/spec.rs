@@ -286,7 +286,7 @@ impl NavSpec {
         non_negative("agent.step_noise", a.step_noise)?;
         let s = &self.sensors;
         check(
-            s.rays > 0 && s.rays % 8 == 0 && s.rays <= 4096,
+            s.rays > 0 && s.rays.is_multiple_of(8) && s.rays <= 4096,
             "sensors.rays",
             s.rays,
             "a positive multiple of 8, <= 4096",
