@@ -315,12 +315,15 @@ impl Dwa {
         let dt = 1.0 / p.sub_steps as f32;
         let n = (p.predict_time * p.sub_steps as f32).ceil().max(1.0) as usize;
         let mut pos = start;
-        let mut yaw = self.yaw;
+        let yaw = self.yaw + omega * dt * n as f32;
+        // Rotating the heading vector by a fixed complex factor avoids trigonometry per sub-step.
+        let turn = Vec2::from_angle(omega * dt);
+        let mut heading = Vec2::from_angle(self.yaw);
         let mut min_sq = f32::INFINITY;
         let collision_sq = collision_distance * collision_distance;
         for _ in 0..n {
-            yaw += omega * dt;
-            pos += Vec2::from_angle(yaw) * (v * dt);
+            heading = turn.rotate(heading);
+            pos += heading * (v * dt);
             for &q in &self.points {
                 let d = pos.distance_squared(q);
                 if d < collision_sq {

@@ -31,12 +31,15 @@ use crate::world::World;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct OrcaParams {
-    /// How far ahead (steps) collisions with moving obstacles are avoided (RVO2 examples: 5-10
-    /// time units at one radius per unit).
+    /// How far ahead (steps) collisions with moving obstacles are avoided. Short, because the
+    /// obstacles' random walk turns by 0.5 rad per step, so their velocity predicts little
+    /// further (3 vs 5 vs 10 steps measured within noise of each other on 40 training worlds).
     pub time_horizon: f32,
     /// How far ahead (steps) collisions with the walls are avoided.
     pub obstacle_time_horizon: f32,
-    /// Extra clearance added to every radius, in agent radii, against the hidden motion noise.
+    /// Extra clearance added to every radius, in agent radii, against the hidden motion noise and
+    /// the obstacles' turns (0.2 -> 0.5 raised collision-free episodes from 21 to 34 of 40
+    /// training worlds, with no loss of success).
     pub safety_margin: f32,
     /// Distance to the goal (agent radii) inside which the preferred speed falls linearly.
     pub slow_distance: f32,
@@ -48,9 +51,9 @@ pub struct OrcaParams {
 impl Default for OrcaParams {
     fn default() -> Self {
         Self {
-            time_horizon: 5.0,
+            time_horizon: 3.0,
             obstacle_time_horizon: 3.0,
-            safety_margin: 0.2,
+            safety_margin: 0.5,
             slow_distance: 2.0,
             neighbour_distance: 2.0,
         }
@@ -293,8 +296,16 @@ mod tests {
             velocities: &velocities,
         };
         let a = orca.act(&percept(&ranges), Some(&state));
-        let v = Vec2::from_angle(a.heading) * a.speed;
-        assert!(v.y.abs() > 0.1 || v.x < 0.0, "does not avoid: {v:?}");
+        let v = Vec2::from_angle(a.heading) * a.speed * spec.agent.step_length;
+        // Full speed East would touch the disc within two steps; the answer must not, over the
+        // time horizon, if the disc keeps its velocity.
+        let touch = discs[0].radius + spec.agent.radius;
+        assert!((discs[0].center + velocities[0] * 2.0 - Vec2::X * 0.3).length() < touch);
+        for t in 1..=3 {
+            let t = t as f32;
+            let gap = (discs[0].center + velocities[0] * t - v * t).length();
+            assert!(gap >= touch, "touches at step {t}: v = {v:?}");
+        }
     }
 
     #[test]
