@@ -15,6 +15,7 @@ pub mod explore;
 pub mod geojson;
 pub mod geometry;
 pub mod goals;
+pub mod lifelong;
 pub mod obstacles;
 pub mod perception;
 pub mod planning;

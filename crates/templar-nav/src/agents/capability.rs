@@ -186,6 +186,15 @@ pub fn heading_action(direction: Vec2) -> Action {
 /// `i`'s action values at `state` normalised to [0, 1] (as in the training's joint rollouts, so
 /// no member dominates by scale); ties to the lowest action.
 pub fn blend(members: &[(&TabularPolicy, f32)], state: usize) -> usize {
+    blend_among(members, state, &[true; ACTIONS])
+}
+
+/// [`blend`] restricted to the canonical actions with `allowed[a]` (all of them if none is).
+pub fn blend_among(
+    members: &[(&TabularPolicy, f32)],
+    state: usize,
+    allowed: &[bool; ACTIONS],
+) -> usize {
     let mut total = [0.0f32; ACTIONS];
     for &(policy, weight) in members {
         let Some(values) = policy.get(state) else {
@@ -198,13 +207,17 @@ pub fn blend(members: &[(&TabularPolicy, f32)], state: usize) -> usize {
             *t += weight * if span > 0.0 { (v - lo) / span } else { 0.5 };
         }
     }
-    let mut best = 0;
-    for a in 1..ACTIONS {
-        if total[a] > total[best] {
-            best = a;
+    let any = allowed.iter().any(|&a| a);
+    let mut best: Option<usize> = None;
+    for a in 0..ACTIONS {
+        if any && !allowed[a] {
+            continue;
+        }
+        if best.is_none_or(|b| total[a] > total[b]) {
+            best = Some(a);
         }
     }
-    best
+    best.unwrap_or(WAIT)
 }
 
 /// The world action of canonical action `canonical` under identification `id`, as a command.

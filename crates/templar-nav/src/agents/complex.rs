@@ -51,17 +51,19 @@ use std::sync::Arc;
 
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
+use templar::capability::world_action;
 use templar::complex::planner::{AbstractGraph, Edge, Planner};
 use templar::context::Identification;
 use templar::library::CapabilityLibrary;
 
 use crate::agents::capability::{
-    AgentCounters, AgentError, blend, check_library, command, final_capability, heading_action,
+    AgentCounters, AgentError, blend_among, check_library, command, final_capability,
+    heading_action,
 };
 use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
 use crate::experiment::ExperimentSpec;
 use crate::geometry;
-use crate::ring::{PREDICATES, predicate_vector};
+use crate::ring::{ACTIONS, PREDICATES, WAIT, heading_vector, predicate_vector};
 use crate::sensors::RangeSensor;
 use crate::world::World;
 
@@ -86,6 +88,10 @@ pub struct ComplexParams {
     pub blocked_steps: usize,
     /// Factor applied to the success of the planned edge of a place where the agent is blocked.
     pub blocked_success_factor: f32,
+    /// Half-angle (degrees) around the desired direction of the world headings the blend may
+    /// choose: the actions that can make the conjunction of the simplex's predicates hold
+    /// (the bag of goals' cone). `None`: every action.
+    pub cone_degrees: Option<f32>,
 }
 
 impl ComplexParams {
@@ -107,6 +113,7 @@ impl Default for ComplexParams {
             unserved_success: 0.1,
             blocked_steps: 6,
             blocked_success_factor: 0.3,
+            cone_degrees: Some(67.5),
         }
     }
 }
@@ -529,7 +536,15 @@ impl Controller for ComplexAgent {
             .iter()
             .filter_map(|&(c, w)| library.capabilities.get(c).map(|c| (&c.policy, w)))
             .collect();
-        let canonical = blend(&members, state);
+        let mut allowed = [true; ACTIONS];
+        if let Some(cone) = self.params.cone_degrees {
+            let cosine = cone.to_radians().cos();
+            for (a, allow) in allowed.iter_mut().enumerate() {
+                let world = world_action(group, id.element, a).unwrap_or(WAIT);
+                *allow = heading_vector(world).dot(desired) >= cosine - 1e-4;
+            }
+        }
+        let canonical = blend_among(&members, state, &allowed);
         command(&library, &id, canonical)
     }
 

@@ -1,5 +1,7 @@
 //! Controllers: the paper's agents and the baselines, each a [`crate::episode::Controller`].
 
+pub mod capability;
+pub mod complex;
 pub mod dwa;
 pub mod orca;
 pub mod potential_field;

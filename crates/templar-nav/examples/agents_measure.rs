@@ -1,0 +1,179 @@
+//! Trains a capability library at the quick size (or loads one) and measures the capability and
+//! complex agents on fresh test worlds.
+//!
+//! `cargo run --release -p templar-nav --example agents_measure -- LIBRARY.json [WORLDS]`
+//! trains and saves the library when the file does not exist yet.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use templar_nav::agents::capability::{CapabilityAgent, CapabilityParams};
+use templar_nav::agents::complex::{ComplexAgent, ComplexParams};
+use templar_nav::episode::{
+    Controller, EpisodeOptions, EpisodeRecord, WorldPlan, run_episode_with,
+};
+use templar_nav::streams::{self, WorldKind};
+use templar_nav::world::World;
+
+use templar::library::CapabilityLibrary;
+use templar_nav::experiment::ExperimentSpec;
+use templar_nav::explore::collect_observations;
+use templar_nav::perception::learn_contexts;
+use templar_nav::training::train_library;
+
+/// Times only the controller's decisions.
+struct Timed {
+    inner: Box<dyn Controller + Send>,
+    seconds: f64,
+}
+
+impl Controller for Timed {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn reset(&mut self, world: &World, seed: u64) {
+        self.inner.reset(world, seed);
+    }
+    fn act(
+        &mut self,
+        percept: &templar_nav::episode::Percept<'_>,
+        privileged: Option<&templar_nav::episode::Privileged<'_>>,
+    ) -> templar_nav::episode::Action {
+        let clock = Instant::now();
+        let action = self.inner.act(percept, privileged);
+        self.seconds += clock.elapsed().as_secs_f64();
+        action
+    }
+    fn stats(&self) -> templar_nav::episode::ControllerStats {
+        self.inner.stats()
+    }
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let path = PathBuf::from(args.next().unwrap_or_else(|| "/tmp/library.json".into()));
+    let full = std::env::var("FULL").is_ok();
+    let mut spec = if full {
+        ExperimentSpec::default()
+    } else {
+        ExperimentSpec::default().quick()
+    };
+    // Knobs for measuring on a library with more simplices than the quick defaults admit.
+    if let Some(bound) = std::env::var("ADMIT").ok().and_then(|v| v.parse().ok()) {
+        spec.complex.admission_lower_bound = bound;
+    }
+    if let Some(episodes) = std::env::var("EPISODES").ok().and_then(|v| v.parse().ok()) {
+        spec.training.learner = spec.training.learner.episodes(episodes);
+    }
+    let library = if path.exists() {
+        CapabilityLibrary::load(&path).expect("library")
+    } else {
+        let clock = Instant::now();
+        let observations = collect_observations(&spec, &|| {}).expect("explore");
+        let perception = learn_contexts(&spec, &observations).expect("contexts");
+        let trained = train_library(&spec, &perception.contexts, &()).expect("train");
+        trained.library.save(&path, false).expect("save");
+        eprintln!("trained in {:.1} s", clock.elapsed().as_secs_f64());
+        trained.library
+    };
+    eprintln!(
+        "landmarks {} capabilities {} simplices {:?}",
+        library.contexts.len(),
+        library.capabilities.len(),
+        library.complex.f_vector()
+    );
+    let worlds: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(100);
+    let library = Arc::new(library);
+    let nav = spec.nav();
+    let make = |k: usize| -> Box<dyn Controller + Send> {
+        match k {
+            0 => Box::new(
+                CapabilityAgent::new(library.clone(), &spec, CapabilityParams::default()).unwrap(),
+            ),
+            1 => Box::new(
+                CapabilityAgent::new(
+                    library.clone(),
+                    &spec,
+                    CapabilityParams {
+                        commit: false,
+                        ..CapabilityParams::default()
+                    },
+                )
+                .unwrap(),
+            ),
+            _ => Box::new(
+                ComplexAgent::new(library.clone(), &spec, ComplexParams::from_spec(&spec)).unwrap(),
+            ),
+        }
+    };
+    if std::env::var("DIAG").is_ok() {
+        for i in 0..15u64 {
+            let seed = streams::world_seed(spec.seed, WorldKind::Test, i);
+            let world = World::generate(&nav, seed).expect("world");
+            let plan = WorldPlan::new(&nav, &world).expect("plan");
+            let mut agent =
+                ComplexAgent::new(library.clone(), &spec, ComplexParams::from_spec(&spec)).unwrap();
+            let record =
+                run_episode_with(&plan, &nav, &world, &mut agent, &EpisodeOptions::default());
+            let mut cap =
+                CapabilityAgent::new(library.clone(), &spec, CapabilityParams::default()).unwrap();
+            let other = run_episode_with(&plan, &nav, &world, &mut cap, &EpisodeOptions::default());
+            println!(
+                "world {i} steps {} err {:?} cap_err {:?} {:?} cap {:?}",
+                record.steps,
+                record.path_error,
+                other.path_error,
+                agent.counters(),
+                cap.counters()
+            );
+        }
+    }
+    let labels = ["capability", "capability-no-commit", "complex"];
+    let results: Vec<Vec<(EpisodeRecord, f64)>> = (0..worlds)
+        .into_par_iter()
+        .map(|i| {
+            let seed = streams::world_seed(spec.seed, WorldKind::Test, i as u64);
+            let world = World::generate(&nav, seed).expect("world");
+            let plan = WorldPlan::new(&nav, &world).expect("plan");
+            (0..labels.len())
+                .map(|k| {
+                    let mut agent = Timed {
+                        inner: make(k),
+                        seconds: 0.0,
+                    };
+                    let record = run_episode_with(
+                        &plan,
+                        &nav,
+                        &world,
+                        &mut agent,
+                        &EpisodeOptions::default(),
+                    );
+                    (record, agent.seconds)
+                })
+                .collect()
+        })
+        .collect();
+    for (k, label) in labels.iter().enumerate() {
+        let records: Vec<&(EpisodeRecord, f64)> = results.iter().map(|r| &r[k]).collect();
+        let n = records.len() as f64;
+        let success = records.iter().filter(|r| r.0.success).count() as f64 / n;
+        let free = records.iter().filter(|r| r.0.collision_free).count() as f64 / n;
+        let mut errors: Vec<f32> = records.iter().filter_map(|r| r.0.path_error).collect();
+        errors.sort_by(f32::total_cmp);
+        let median = errors.get(errors.len() / 2).copied().unwrap_or(f32::NAN);
+        let steps: usize = records.iter().map(|r| r.0.steps).sum();
+        let seconds: f64 = records.iter().map(|r| r.1).sum();
+        let unfamiliar: u64 = records.iter().map(|r| r.0.stats.unfamiliar_steps).sum();
+        println!(
+            "{label:22} success {:.3} median_error {:.4} collision_free {:.3} steps {} decision_time_per_step {:.2} us unfamiliar {:.3}",
+            success,
+            median,
+            free,
+            steps,
+            1e6 * seconds / steps.max(1) as f64,
+            unfamiliar as f64 / steps.max(1) as f64
+        );
+    }
+}
