@@ -51,7 +51,10 @@ fn the_explorer_moves_around() {
     let distinct = (1..obs.rows())
         .filter(|&i| obs.row(i) != obs.row(i - 1))
         .count();
-    assert!(distinct > 100, "only {distinct} of 149 steps changed the view");
+    assert!(
+        distinct > 100,
+        "only {distinct} of 149 steps changed the view"
+    );
 }
 
 #[test]
