@@ -19,10 +19,15 @@ use polyanya::Triangulation;
 
 use crate::episode::{Action, Controller, Percept, Privileged};
 use crate::planning::{
-    Path, bake, checked_boundary, mesh_path, obstacle_shapes, walls_triangulation,
+    Path, bake, checked_boundary, mesh_path, obstacle_shapes_with, walls_triangulation,
 };
 use crate::spec::AgentSpec;
 use crate::world::{Disc, World};
+
+/// Sides of the circumscribed polygons `replan` plans around: fewer than the 32 of `L*` because
+/// the mesh is rebuilt every step; still collision-free (circumscribed), at most
+/// `(k / pi) tan(pi / k) - 1` = 2.3% longer on the wrapped arcs for `k = 12`.
+pub const REPLAN_SIDES: usize = 12;
 
 /// The replanning baseline (privileged: it reads every obstacle's current position).
 #[derive(Debug, Clone)]
@@ -53,7 +58,7 @@ impl Replan {
     /// the walls triangulation prepared by `reset`; `None` before `reset` or if disconnected.
     pub fn plan(&self, position: Vec2, goal: Vec2, obstacles: &[Disc]) -> Option<Path> {
         let walls = self.walls.as_ref()?;
-        let shapes = obstacle_shapes(obstacles, self.agent_radius).ok()?;
+        let shapes = obstacle_shapes_with(obstacles, self.agent_radius, REPLAN_SIDES).ok()?;
         let mut triangulation = walls.clone();
         triangulation.add_obstacles(shapes.into_iter().map(|s| s.vertices));
         let mesh = bake(&triangulation);
@@ -97,7 +102,7 @@ impl Controller for Replan {
         self.walls = checked_boundary(world, self.agent_radius)
             .ok()
             .map(|boundary| {
-                let mut walls = walls_triangulation(&boundary, self.agent_radius);
+                let mut walls = walls_triangulation(&boundary, self.agent_radius, REPLAN_SIDES);
                 walls.prebuild();
                 walls
             });
@@ -186,11 +191,14 @@ mod tests {
             velocities: &velocities,
         };
         let action = replan.act(&percept(world.start, world.goal), Some(&privileged));
-        // Tangent to the disc of radius 1.15 at distance 4: asin(1.15 / 4) off the straight line.
-        let expected = (1.15f32 / 4.0).asin();
+        // Tangent to the disc of radius 1.15 at distance 4 (asin(1.15 / 4) off the straight line),
+        // or at most to the circumscribed polygon's corners at 1.15 / cos(pi / k).
+        let low = (1.15f32 / 4.0).asin();
+        let high = (1.15 / (std::f32::consts::PI / REPLAN_SIDES as f32).cos() / 4.0).asin();
+        let heading = action.heading.abs();
         assert!(
-            (action.heading.abs() - expected).abs() < 0.01,
-            "{action:?} vs {expected}"
+            heading > low - 2e-3 && heading < high + 2e-3,
+            "{action:?} vs [{low}, {high}]"
         );
         assert!(replan.last_path().unwrap().length > 8.0);
     }

@@ -97,22 +97,13 @@ impl Guidance {
             }
         }
         loop {
-            let mut best: Option<usize> = None;
-            for i in 0..n {
-                if !done[i]
-                    && self.nodes[i].distance.is_finite()
-                    && best.is_none_or(|b| self.nodes[i].distance < self.nodes[b].distance)
-                {
-                    best = Some(i);
-                }
-            }
+            let best = (0..n)
+                .filter(|&i| !done[i] && self.nodes[i].distance.is_finite())
+                .min_by(|&a, &b| self.nodes[a].distance.total_cmp(&self.nodes[b].distance));
             let Some(u) = best else { break };
             done[u] = true;
             let from = self.nodes[u];
-            for v in 0..n {
-                if done[v] {
-                    continue;
-                }
+            for v in (0..n).filter(|&v| !done[v]) {
                 let to = self.nodes[v];
                 let candidate = from.distance + from.position.distance(to.position);
                 if candidate < to.distance

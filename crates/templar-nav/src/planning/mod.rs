@@ -110,14 +110,24 @@ pub(crate) fn obstacle_shapes(
     obstacles: &[Disc],
     agent_radius: f32,
 ) -> Result<Vec<ConvexShape>, PlanError> {
+    obstacle_shapes_with(obstacles, agent_radius, CIRCLE_SIDES)
+}
+
+/// [`obstacle_shapes`] with polygons of `sides` sides.
+pub(crate) fn obstacle_shapes_with(
+    obstacles: &[Disc],
+    agent_radius: f32,
+    sides: usize,
+) -> Result<Vec<ConvexShape>, PlanError> {
     obstacles
         .iter()
         .enumerate()
         .map(|(i, disc)| {
             if disc.center.is_finite() && disc.radius.is_finite() && disc.radius >= 0.0 {
-                Ok(ConvexShape::circumscribing(
+                Ok(ConvexShape::circumscribing_with(
                     disc.center,
                     disc.radius + agent_radius,
+                    sides,
                 ))
             } else {
                 Err(PlanError::Obstacle(i))
@@ -134,10 +144,14 @@ pub(crate) fn is_free(boundary: &[Vec2], shapes: &[ConvexShape], point: Vec2) ->
 }
 
 /// The walls-only triangulation (bands and vertex discs as obstacles), ready to take more.
-pub(crate) fn walls_triangulation(boundary: &[Vec2], agent_radius: f32) -> Triangulation {
+pub(crate) fn walls_triangulation(
+    boundary: &[Vec2],
+    agent_radius: f32,
+    sides: usize,
+) -> Triangulation {
     let mut triangulation = Triangulation::from_outer_edges(boundary);
     triangulation.add_obstacles(
-        wall_shapes(boundary, agent_radius)
+        shapes::wall_shapes_with(boundary, agent_radius, sides)
             .into_iter()
             .map(|s| s.vertices),
     );
@@ -202,7 +216,7 @@ pub fn static_path(world: &World, agent_radius: f32) -> Result<Option<Path>, Pla
     if !is_free(&boundary, &shapes, world.goal) {
         return Err(PlanError::GoalBlocked(world.goal));
     }
-    let mesh = bake(&walls_triangulation(&boundary, agent_radius));
+    let mesh = bake(&walls_triangulation(&boundary, agent_radius, CIRCLE_SIDES));
     Ok(mesh_path(&mesh, world.start, world.goal))
 }
 

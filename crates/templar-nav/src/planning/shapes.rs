@@ -50,7 +50,12 @@ impl ConvexShape {
 
     /// The regular polygon of [`CIRCLE_SIDES`] sides circumscribing the disc `(center, radius)`.
     pub fn circumscribing(center: Vec2, radius: f32) -> Self {
-        let k = CIRCLE_SIDES;
+        Self::circumscribing_with(center, radius, CIRCLE_SIDES)
+    }
+
+    /// The regular polygon of `sides` sides (at least 3) circumscribing the disc.
+    pub fn circumscribing_with(center: Vec2, radius: f32, sides: usize) -> Self {
+        let k = sides.max(3);
         let step = std::f32::consts::TAU / k as f32;
         let corner = radius / (step * 0.5).cos();
         // Rotate by half a step so that the polygon's edges (not corners) face the axes.
@@ -155,13 +160,18 @@ pub fn counter_clockwise(boundary: &[Vec2]) -> Vec<Vec2> {
 /// The configuration-space obstacles of the walls for an agent of `agent_radius`: one band per
 /// edge and one circumscribed disc per vertex.
 pub fn wall_shapes(boundary: &[Vec2], agent_radius: f32) -> Vec<ConvexShape> {
+    wall_shapes_with(boundary, agent_radius, CIRCLE_SIDES)
+}
+
+/// [`wall_shapes`] with corner discs of `sides` sides.
+pub fn wall_shapes_with(boundary: &[Vec2], agent_radius: f32, sides: usize) -> Vec<ConvexShape> {
     let n = boundary.len();
     let mut shapes = Vec::with_capacity(2 * n);
     for i in 0..n {
         let a = boundary[i];
         let b = boundary[(i + 1) % n];
         shapes.extend(ConvexShape::edge_band(a, b, agent_radius));
-        shapes.push(ConvexShape::circumscribing(a, agent_radius));
+        shapes.push(ConvexShape::circumscribing_with(a, agent_radius, sides));
     }
     shapes
 }
