@@ -9,6 +9,7 @@ use crate::errors::GngParamsError;
 /// Names follow Fritzke (1995): `eps_b`, `eps_n`, `lambda`, `alpha`, `d` (here `error_decay`),
 /// `a_max` (here `max_edge_age`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct GngValidParams {
     pub(crate) max_nodes: usize,
     pub(crate) lambda: usize,

@@ -30,6 +30,7 @@ pub const DEFAULT_PERSISTENCE_FRACTION: f32 = 0.2;
 
 /// Parameters of the mode analysis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct LandmarkParams {
     /// Prominence threshold as a fraction of the maximum density, in [0, 1].
     pub persistence_fraction: f32,

@@ -1,6 +1,6 @@
 //! Writing results: atomic file writes and progress bars that stay out of scripts' way.
 
-use std::io::{IsTerminal as _, Write as _};
+use std::io::IsTerminal as _;
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
@@ -18,28 +18,13 @@ pub enum Overwrite {
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, then a rename,
 /// so a reader never sees a half-written file and a crash leaves the old one intact.
 pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: Overwrite) -> Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    if overwrite == Overwrite::Refuse && path.exists() {
-        bail!(
+    match templar::library::write_atomic(path, bytes, overwrite == Overwrite::Allow) {
+        Err(templar::library::LibraryError::Exists { .. }) => bail!(
             "{} exists already; not overwriting it (pass --force to replace it)",
             path.display()
-        );
+        ),
+        other => other.with_context(|| format!("cannot write {}", path.display())),
     }
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)
-        .with_context(|| format!("cannot create a file in {}", dir.display()))?;
-    tmp.write_all(bytes)
-        .and_then(|()| tmp.as_file().sync_all())
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    match overwrite {
-        Overwrite::Allow => tmp.persist(path).map(drop),
-        // No-clobber rename: another process creating the file meanwhile is not overwritten.
-        Overwrite::Refuse => tmp.persist_noclobber(path).map(drop),
-    }
-    .map_err(|e| e.error)
-    .with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// A progress bar on stderr, hidden with `--quiet` or when stderr is not a terminal (so logs

@@ -391,6 +391,14 @@ mod tests {
     }
 
     #[test]
+    fn a_partial_table_keeps_the_other_defaults() {
+        let spec = ExperimentSpec::from_toml_str("[gng]\nmax_nodes = 80\n").unwrap();
+        assert_eq!(spec.gng.clone().check().unwrap().max_nodes(), 80);
+        let paper = ExperimentSpec::default().gng.check().unwrap();
+        assert_eq!(spec.gng.check().unwrap().lambda(), paper.lambda());
+    }
+
+    #[test]
     fn a_bad_field_is_named() {
         let err = ExperimentSpec::from_toml_str("[training]\ncone_degrees = 120.0\n").unwrap_err();
         assert!(err.to_string().contains("training.cone_degrees"), "{err}");

@@ -10,7 +10,6 @@
 //! world order: every world uses only its own streams, so the result is bit-identical whatever
 //! the number of threads.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use rand::Rng;
@@ -379,28 +378,12 @@ fn read(path: &Path) -> Result<Vec<u8>, ExploreError> {
     })
 }
 
-/// Temporary file next to `path`, then rename: a reader never sees half a file.
+/// Atomic (temporary file, then rename), so a reader never sees half a file.
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExploreError> {
-    let io = |source| ExploreError::Io {
+    templar::library::write_atomic(path, bytes, true).map_err(|e| ExploreError::Io {
         path: path.to_owned(),
-        source,
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| io(std::io::Error::other("not a file path")))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".tmp{}", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-    let written = std::fs::File::create(&tmp).and_then(|mut f| {
-        f.write_all(bytes)?;
-        f.sync_all()
-    });
-    if let Err(e) = written.and_then(|()| std::fs::rename(&tmp, path)) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io(e));
-    }
-    Ok(())
+        source: std::io::Error::other(e.to_string()),
+    })
 }
 
 #[cfg(test)]

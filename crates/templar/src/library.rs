@@ -110,11 +110,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<(), Librar
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let mut temp = tempfile::Builder::new()
-        .prefix(".templar-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(io_error(path))?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".templar-").suffix(".tmp");
+    // tempfile creates 0600 files; results are meant to be shared, so give them the usual 0644.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o644));
+    let mut temp = builder.tempfile_in(dir).map_err(io_error(path))?;
     temp.write_all(bytes).map_err(io_error(path))?;
     temp.as_file().sync_all().map_err(io_error(path))?;
     let persisted = if force {

@@ -19,7 +19,7 @@ use polyanya::Triangulation;
 
 use crate::episode::{Action, Controller, Percept, Privileged};
 use crate::planning::{
-    Path, bake, checked_boundary, mesh_path, obstacle_shapes_with, walls_triangulation,
+    Path, bake, checked_boundary, guarded, mesh_path, obstacle_shapes_with, walls_triangulation,
 };
 use crate::spec::AgentSpec;
 use crate::world::{Disc, World};
@@ -59,9 +59,12 @@ impl Replan {
     pub fn plan(&self, position: Vec2, goal: Vec2, obstacles: &[Disc]) -> Option<Path> {
         let walls = self.walls.as_ref()?;
         let shapes = obstacle_shapes_with(obstacles, self.agent_radius, REPLAN_SIDES).ok()?;
-        let mut triangulation = walls.clone();
-        triangulation.add_obstacles(shapes.into_iter().map(|s| s.vertices));
-        let mesh = bake(&triangulation);
+        let mesh = guarded(|| {
+            let mut triangulation = walls.clone();
+            triangulation.add_obstacles(shapes.into_iter().map(|s| s.vertices));
+            bake(&triangulation)
+        })
+        .ok()?;
         // The circumscribed shapes are slightly larger than the true forbidden region and the
         // dynamics are noisy, so the agent may stand just outside the mesh: plan from the
         // closest mesh point then (the first leg still starts at `position`).
@@ -102,10 +105,14 @@ impl Controller for Replan {
         self.walls = checked_boundary(world, self.agent_radius)
             .ok()
             .map(|boundary| {
-                let mut walls = walls_triangulation(&boundary, self.agent_radius, REPLAN_SIDES);
-                walls.prebuild();
-                walls
-            });
+                guarded(|| {
+                    let mut walls = walls_triangulation(&boundary, self.agent_radius, REPLAN_SIDES);
+                    walls.prebuild();
+                    walls
+                })
+                .ok()
+            })
+            .flatten();
     }
 
     fn act(&mut self, percept: &Percept<'_>, privileged: Option<&Privileged<'_>>) -> Action {

@@ -80,6 +80,32 @@ pub enum PlanError {
     /// The goal is not a free position of the agent's centre.
     #[error("goal {0} is not a free position for the agent")]
     GoalBlocked(Vec2),
+    /// The triangulation below polyanya (spade) failed on this geometry: it panics on some
+    /// near-degenerate inputs (about 1% of generated worlds). World generation treats it as a
+    /// rejected draw; elsewhere it is reported, never a crash.
+    #[error("the navmesh triangulation failed on this geometry")]
+    Triangulation,
+}
+
+/// Runs a triangulation step, turning a panic inside spade/polyanya into
+/// [`PlanError::Triangulation`] so that one degenerate world cannot abort a parallel run.
+pub(crate) fn guarded<T>(step: impl FnOnce() -> T) -> Result<T, PlanError> {
+    thread_local!(static GUARDED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) });
+    // A panic caught here is an expected, handled outcome: keep the default hook from printing
+    // it (once, process-wide; panics elsewhere still print as usual).
+    static QUIET_HOOK: std::sync::Once = std::sync::Once::new();
+    QUIET_HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !GUARDED.with(|g| g.get()) {
+                previous(info);
+            }
+        }));
+    });
+    GUARDED.with(|g| g.set(true));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(step));
+    GUARDED.with(|g| g.set(false));
+    result.map_err(|_| PlanError::Triangulation)
 }
 
 /// A polyline from start to goal (both included) and its length.
@@ -193,9 +219,11 @@ pub fn optimal_path(world: &World, agent_radius: f32) -> Result<Option<Path>, Pl
     if !is_free(&boundary, &shapes, world.goal) {
         return Err(PlanError::GoalBlocked(world.goal));
     }
-    let mut triangulation = Triangulation::from_outer_edges(&boundary);
-    triangulation.add_obstacles(shapes.into_iter().map(|s| s.vertices));
-    let mesh = bake(&triangulation);
+    let mesh = guarded(|| {
+        let mut triangulation = Triangulation::from_outer_edges(&boundary);
+        triangulation.add_obstacles(shapes.into_iter().map(|s| s.vertices));
+        bake(&triangulation)
+    })?;
     if !mesh.point_in_mesh(world.start) {
         return Err(PlanError::StartBlocked(world.start));
     }
@@ -216,8 +244,10 @@ pub fn static_path(world: &World, agent_radius: f32) -> Result<Option<Path>, Pla
     if !is_free(&boundary, &shapes, world.goal) {
         return Err(PlanError::GoalBlocked(world.goal));
     }
-    let mesh = bake(&walls_triangulation(&boundary, agent_radius, CIRCLE_SIDES));
-    Ok(mesh_path(&mesh, world.start, world.goal))
+    guarded(|| {
+        let mesh = bake(&walls_triangulation(&boundary, agent_radius, CIRCLE_SIDES));
+        mesh_path(&mesh, world.start, world.goal)
+    })
 }
 
 #[cfg(test)]
