@@ -13,7 +13,7 @@ pub mod metrics;
 pub mod summary;
 
 pub use harness::{
-    AgentEntry, DecisionTiming, EpisodeResult, EvalError, Evaluation, OPTIMAL, evaluate,
-    evaluate_worlds, sample_episode, test_world, test_world_seed,
+    AgentEntry, DecisionTiming, EpisodeResult, EvalError, Evaluation, OPTIMAL, SkippedWorld,
+    evaluate, evaluate_worlds, sample_episode, test_world, test_world_seed,
 };
 pub use summary::{AgentSummary, PaperReference, PipelineSummary, Summary, summarise};

@@ -105,6 +105,8 @@ pub struct EpisodeResult {
     pub unfamiliar_steps: u64,
     /// Decisions the controller counted.
     pub decisions: u64,
+    /// The controller panicked mid-episode: counted as a failure, not a crash of the run.
+    pub aborted: bool,
 }
 
 impl EpisodeResult {
@@ -124,6 +126,7 @@ impl EpisodeResult {
             step_cap: record.step_cap,
             unfamiliar_steps: record.stats.unfamiliar_steps,
             decisions: record.stats.decisions,
+            aborted: false,
         }
     }
 
@@ -147,6 +150,38 @@ impl EpisodeResult {
             step_cap: plan.step_cap(&nav, world),
             unfamiliar_steps: 0,
             decisions: 0,
+            aborted: false,
+        }
+    }
+}
+
+impl EpisodeResult {
+    /// A controller that panicked: a failure at the cap, with nothing travelled recorded.
+    fn aborted(
+        spec: &ExperimentSpec,
+        world: &World,
+        plan: &WorldPlan,
+        world_index: usize,
+        entry: &AgentEntry,
+    ) -> Self {
+        let nav = spec.nav();
+        let step_cap = plan.step_cap(&nav, world);
+        Self {
+            world_seed: world.seed,
+            world_index,
+            agent: entry.display_name.clone(),
+            privileged: registry::is_privileged(&entry.agent),
+            success: false,
+            path_length: 0.0,
+            optimal_length: plan.optimal.as_ref().map(|p| p.length),
+            path_error: None,
+            collisions: 0,
+            collision_free: true,
+            steps: step_cap,
+            step_cap,
+            unfamiliar_steps: 0,
+            decisions: 0,
+            aborted: true,
         }
     }
 }
@@ -205,6 +240,22 @@ impl Controller for Timed<'_> {
     }
 }
 
+/// A test world left out of the evaluation, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkippedWorld {
+    /// Index among the test worlds.
+    pub index: usize,
+    /// Its seed.
+    pub seed: u64,
+    /// The error.
+    pub reason: String,
+}
+
+enum WorldOutcome {
+    Done(Vec<EpisodeResult>, Vec<DecisionTiming>),
+    Skipped(SkippedWorld),
+}
+
 /// Why an evaluation could not run.
 #[derive(Debug, Error)]
 pub enum EvalError {
@@ -235,6 +286,14 @@ pub enum EvalError {
         /// Why.
         source: WorldError,
     },
+    /// Generating or planning a test world panicked (in the triangulation).
+    #[error("test world {index} (seed {seed}): world generation or planning panicked")]
+    Panicked {
+        /// Index among the test worlds.
+        index: usize,
+        /// Its seed.
+        seed: u64,
+    },
     /// A test world could not be planned.
     #[error("test world {index} (seed {seed}): planning: {source}")]
     Plan {
@@ -254,6 +313,8 @@ pub struct Evaluation {
     pub agents: Vec<String>,
     /// Every episode, world by world, agents in the order given within a world.
     pub episodes: Vec<EpisodeResult>,
+    /// Test worlds that could not be generated or planned (not counted in any row).
+    pub skipped: Vec<SkippedWorld>,
     /// Decision timings per row (display name).
     pub timings: BTreeMap<String, DecisionTiming>,
     /// Wall seconds of the whole evaluation.
@@ -313,16 +374,22 @@ pub fn test_world_seed(spec: &ExperimentSpec, index: usize) -> u64 {
 pub fn test_world(spec: &ExperimentSpec, index: usize) -> Result<(World, WorldPlan), EvalError> {
     let nav = spec.nav();
     let seed = test_world_seed(spec, index);
-    let world = World::generate(&nav, seed).map_err(|source| EvalError::World {
-        index,
-        seed,
-        source,
-    })?;
-    let plan = WorldPlan::new(&nav, &world).map_err(|source| EvalError::Plan {
-        index,
-        seed,
-        source,
-    })?;
+    // The navmesh triangulation can panic on rare geometry; one such world must be reported,
+    // not abort the run from a rayon worker.
+    let world = std::panic::catch_unwind(|| World::generate(&nav, seed))
+        .map_err(|_| EvalError::Panicked { index, seed })?
+        .map_err(|source| EvalError::World {
+            index,
+            seed,
+            source,
+        })?;
+    let plan = std::panic::catch_unwind(|| WorldPlan::new(&nav, &world))
+        .map_err(|_| EvalError::Panicked { index, seed })?
+        .map_err(|source| EvalError::Plan {
+            index,
+            seed,
+            source,
+        })?;
     Ok((world, plan))
 }
 
@@ -350,9 +417,18 @@ fn evaluate_world(
     spec: &ExperimentSpec,
     agents: &[AgentEntry],
     index: usize,
-) -> Result<(Vec<EpisodeResult>, Vec<DecisionTiming>), EvalError> {
+) -> Result<WorldOutcome, EvalError> {
     let nav = spec.nav();
-    let (world, plan) = test_world(spec, index)?;
+    let (world, plan) = match test_world(spec, index) {
+        Ok(ok) => ok,
+        Err(e) => {
+            return Ok(WorldOutcome::Skipped(SkippedWorld {
+                index,
+                seed: test_world_seed(spec, index),
+                reason: e.to_string(),
+            }));
+        }
+    };
     let mut results = Vec::with_capacity(agents.len());
     let mut timings = Vec::with_capacity(agents.len());
     for entry in agents {
@@ -369,15 +445,17 @@ fn evaluate_world(
             inner: controller.as_mut(),
             timing: DecisionTiming::default(),
         };
-        let record = run_episode_with(&plan, &nav, &world, &mut timed, &EpisodeOptions::default());
-        results.push(EpisodeResult::from_record(
-            &record,
-            index,
-            &entry.display_name,
-        ));
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            run_episode_with(&plan, &nav, &world, &mut timed, &EpisodeOptions::default())
+        }));
+        let result = match outcome {
+            Ok(record) => EpisodeResult::from_record(&record, index, &entry.display_name),
+            Err(_) => EpisodeResult::aborted(spec, &world, &plan, index, entry),
+        };
+        results.push(result);
         timings.push(timed.timing);
     }
-    Ok((results, timings))
+    Ok(WorldOutcome::Done(results, timings))
 }
 
 /// Runs every agent of `agents` on each of the spec's `eval.worlds` test worlds
@@ -401,7 +479,7 @@ pub fn evaluate_worlds(
     spec.validate()?;
     check_entries(spec, agents)?;
     let clock = Instant::now();
-    let per_world: Vec<(Vec<EpisodeResult>, Vec<DecisionTiming>)> = indices
+    let per_world: Vec<WorldOutcome> = indices
         .into_par_iter()
         .map(|index| {
             let out = evaluate_world(spec, agents, index);
@@ -414,7 +492,15 @@ pub fn evaluate_worlds(
         .map(|a| (a.display_name.clone(), DecisionTiming::default()))
         .collect();
     let mut episodes = Vec::with_capacity(per_world.len() * agents.len());
-    for (results, times) in per_world {
+    let mut skipped = Vec::new();
+    for outcome in per_world {
+        let (results, times) = match outcome {
+            WorldOutcome::Done(results, times) => (results, times),
+            WorldOutcome::Skipped(s) => {
+                skipped.push(s);
+                continue;
+            }
+        };
         for (entry, t) in agents.iter().zip(&times) {
             if let Some(total) = timings.get_mut(&entry.display_name) {
                 total.merge(t);
@@ -425,6 +511,7 @@ pub fn evaluate_worlds(
     Ok(Evaluation {
         agents: agents.iter().map(|a| a.display_name.clone()).collect(),
         episodes,
+        skipped,
         timings,
         seconds: clock.elapsed().as_secs_f64(),
     })

@@ -107,6 +107,8 @@ pub struct Summary {
     pub seed: u64,
     /// Test worlds evaluated.
     pub test_worlds: usize,
+    /// Test worlds left out (generation or planning failed), with why.
+    pub skipped_worlds: Vec<super::harness::SkippedWorld>,
     /// Rows in the order they were given.
     pub agent_order: Vec<String>,
     /// Each row by display name.
@@ -211,6 +213,7 @@ pub fn summarise(
         version: env!("CARGO_PKG_VERSION").to_owned(),
         seed: spec.seed,
         test_worlds: worlds.len(),
+        skipped_worlds: evaluation.skipped.clone(),
         agent_order: evaluation.agents.clone(),
         agents,
         gng: pipeline.gng,

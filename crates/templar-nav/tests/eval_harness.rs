@@ -1,0 +1,229 @@
+//! The evaluation harness: determinism across thread counts, every episode within its cap,
+//! the reference row, and the summary's keys.
+
+use std::collections::BTreeMap;
+
+use glam::Vec2;
+use templar_nav::agents::registry;
+use templar_nav::episode::{EpisodeOptions, WorldPlan, run_episode_with};
+use templar_nav::eval::{self, AgentEntry, PipelineSummary};
+use templar_nav::experiment::ExperimentSpec;
+use templar_nav::world::{Disc, World};
+
+const BASELINES: [&str; 4] = ["replan", "dwa", "potential-field", "orca"];
+
+fn spec(worlds: usize) -> ExperimentSpec {
+    let mut spec = ExperimentSpec::default();
+    spec.seed = 41;
+    spec.eval.worlds = worlds;
+    spec.eval.bootstrap = 50;
+    spec
+}
+
+fn entries(names: &[&str]) -> Vec<AgentEntry> {
+    names.iter().map(|n| AgentEntry::new(n, None)).collect()
+}
+
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+#[test]
+fn episodes_file_is_byte_identical_on_one_and_two_threads() {
+    let spec = spec(6);
+    let agents = entries(&["optimal", "dwa", "potential-field", "orca"]);
+    let one = in_pool(1, || eval::evaluate(&spec, &agents, &|| {}).unwrap());
+    let two = in_pool(2, || eval::evaluate(&spec, &agents, &|| {}).unwrap());
+    assert_eq!(one.episodes_jsonl(), two.episodes_jsonl());
+    assert_eq!(one.episodes.len(), 6 * 4);
+    // World order, then agent order within a world.
+    let order: Vec<(usize, &str)> = one
+        .episodes
+        .iter()
+        .map(|e| (e.world_index, e.agent.as_str()))
+        .take(5)
+        .collect();
+    assert_eq!(
+        order,
+        [
+            (0, "optimal"),
+            (0, "dwa"),
+            (0, "potential-field"),
+            (0, "orca"),
+            (1, "optimal")
+        ]
+    );
+}
+
+#[test]
+fn every_agent_meets_the_same_world_and_optimal_is_the_reference() {
+    let spec = spec(3);
+    let run = eval::evaluate(&spec, &entries(&["optimal", "dwa", "replan"]), &|| {}).unwrap();
+    for world in 0..3 {
+        let rows: Vec<_> = run
+            .episodes
+            .iter()
+            .filter(|e| e.world_index == world)
+            .collect();
+        assert_eq!(rows.len(), 3);
+        let seed = eval::test_world_seed(&spec, world);
+        assert!(rows.iter().all(|e| e.world_seed == seed));
+        assert!(
+            rows.iter()
+                .all(|e| e.optimal_length == rows[0].optimal_length)
+        );
+        let optimal = rows[0];
+        assert!(optimal.success && optimal.path_error == Some(0.0));
+        assert_eq!(Some(optimal.path_length), optimal.optimal_length);
+    }
+    assert!(run.timings["dwa"].calls > 0);
+    assert_eq!(run.timings["optimal"].calls, 0);
+}
+
+#[test]
+fn every_baseline_ends_every_episode_within_the_cap_on_200_worlds() {
+    let spec = spec(200);
+    let run = eval::evaluate(&spec, &entries(&BASELINES), &|| {}).unwrap();
+    // A world whose generation fails is skipped and listed, never silently dropped.
+    assert!(run.skipped.len() <= 4, "{:?}", run.skipped);
+    assert_eq!(
+        run.episodes.len() + run.skipped.len() * BASELINES.len(),
+        200 * BASELINES.len()
+    );
+    for e in &run.episodes {
+        assert!(e.steps <= e.step_cap, "{e:?}");
+        assert!(e.success || e.steps == e.step_cap, "{e:?}");
+        assert!(!e.aborted, "{e:?}");
+        assert_eq!(e.path_error.is_some(), e.success, "{e:?}");
+    }
+    // The privileged planner should reach nearly every goal.
+    let replan = run.of("replan").filter(|e| e.success).count();
+    assert!(replan >= 180, "replan reached {replan} of 200");
+    eprintln!("skipped worlds: {:?}", run.skipped);
+}
+
+/// Two 4 x 4 rooms joined by a corridor of 0.6 m (two agent diameters), the goal in the far
+/// room: the corridor is the only way.
+fn narrow_passage() -> World {
+    let boundary = [
+        (0.0, 0.0),
+        (4.0, 0.0),
+        (4.0, 1.7),
+        (6.0, 1.7),
+        (6.0, 0.0),
+        (10.0, 0.0),
+        (10.0, 4.0),
+        (6.0, 4.0),
+        (6.0, 2.3),
+        (4.0, 2.3),
+        (4.0, 4.0),
+        (0.0, 4.0),
+    ]
+    .map(|(x, y)| Vec2::new(x, y))
+    .to_vec();
+    World {
+        seed: 99,
+        boundary,
+        obstacles: vec![
+            Disc {
+                center: Vec2::new(2.0, 3.2),
+                radius: 0.2,
+            },
+            Disc {
+                center: Vec2::new(8.0, 0.8),
+                radius: 0.2,
+            },
+        ],
+        start: Vec2::new(1.0, 1.0),
+        goal: Vec2::new(9.0, 3.0),
+    }
+}
+
+#[test]
+fn a_goal_behind_a_narrow_passage_ends_within_the_cap() {
+    let spec = spec(1);
+    let nav = spec.nav();
+    let world = narrow_passage();
+    let plan = WorldPlan::new(&nav, &world).unwrap();
+    let optimal = plan.optimal.as_ref().unwrap().length;
+    // The path must go through the corridor: longer than the straight line.
+    assert!(optimal > world.start.distance(world.goal), "{optimal}");
+    for name in BASELINES {
+        let mut agent = registry::build(name, &spec, None).unwrap();
+        let record = run_episode_with(
+            &plan,
+            &nav,
+            &world,
+            agent.as_mut(),
+            &EpisodeOptions::default(),
+        );
+        assert!(record.steps <= record.step_cap, "{name}: {record:?}");
+        if name == "replan" {
+            assert!(record.success, "replan failed the corridor: {record:?}");
+        }
+    }
+}
+
+#[test]
+fn summary_has_every_row_and_its_intervals() {
+    let spec = spec(8);
+    let run = eval::evaluate(&spec, &entries(&["optimal", "dwa", "orca"]), &|| {}).unwrap();
+    let stages = BTreeMap::from([("evaluate".to_owned(), run.seconds)]);
+    let summary = eval::summarise(&spec, &run, PipelineSummary::default(), stages);
+    let optimal = &summary.agents["optimal"];
+    assert_eq!(optimal.episodes, 8);
+    assert_eq!(optimal.success_rate, Some(1.0));
+    assert_eq!(optimal.median_path_error, Some(0.0));
+    assert_eq!(optimal.success_rate_ci, Some([1.0, 1.0]));
+    assert!(summary.agents["orca"].privileged && !summary.agents["dwa"].privileged);
+    let dwa = &summary.agents["dwa"];
+    if let (Some(m), Some([lo, hi])) = (dwa.mean_path_error, dwa.mean_path_error_ci) {
+        assert!(lo <= m && m <= hi, "{lo} {m} {hi}");
+    }
+    let json: serde_json::Value = serde_json::to_value(&summary).unwrap();
+    for key in [
+        "episodes",
+        "success_rate",
+        "success_rate_ci",
+        "collision_free_rate",
+        "median_path_error",
+        "mean_path_error",
+        "p90_path_error",
+        "mean_steps",
+        "mean_decision_us",
+        "unfamiliar_rate",
+    ] {
+        assert!(json["agents"]["dwa"].get(key).is_some(), "missing {key}");
+    }
+    for key in [
+        "gng",
+        "landmarks",
+        "capabilities",
+        "stage_seconds",
+        "spec",
+        "seed",
+        "version",
+        "paper",
+    ] {
+        assert!(json.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(json["paper"]["gng_nodes"], 593);
+    let table = summary.table();
+    assert!(
+        table.contains("orca *") && table.contains("paper"),
+        "{table}"
+    );
+}
+
+#[test]
+fn unknown_and_duplicate_agents_are_rejected_before_running() {
+    let spec = spec(2);
+    let err = eval::evaluate(&spec, &entries(&["dwa", "teleport"]), &|| {}).unwrap_err();
+    assert!(err.to_string().contains("teleport"), "{err}");
+    let err = eval::evaluate(&spec, &entries(&["dwa", "dwa"]), &|| {}).unwrap_err();
+    assert!(matches!(err, eval::EvalError::Duplicate(_)), "{err}");
+}
