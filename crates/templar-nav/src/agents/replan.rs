@@ -36,7 +36,16 @@ pub struct Replan {
     step_length: f32,
     walls: Option<Triangulation>,
     last_path: Option<Path>,
+    /// Reused buffer of the obstacles grown by their reach.
+    grown: Vec<Disc>,
 }
+
+/// Steps of obstacle motion the planner keeps clear of.
+const REACH_STEPS: f32 = 2.0;
+
+/// Extra clearance (metres) around walls and obstacles: the dynamics add heading noise, so a
+/// path that only grazes a corner touches it on a fraction of the steps.
+const CLEARANCE: f32 = 0.05;
 
 impl Replan {
     /// A replanner for an agent of this body and speed.
@@ -46,6 +55,7 @@ impl Replan {
             step_length: agent.step_length,
             walls: None,
             last_path: None,
+            grown: Vec::new(),
         }
     }
 
@@ -58,7 +68,8 @@ impl Replan {
     /// the walls triangulation prepared by `reset`; `None` before `reset` or if disconnected.
     pub fn plan(&self, position: Vec2, goal: Vec2, obstacles: &[Disc]) -> Option<Path> {
         let walls = self.walls.as_ref()?;
-        let shapes = obstacle_shapes_with(obstacles, self.agent_radius, REPLAN_SIDES).ok()?;
+        let shapes =
+            obstacle_shapes_with(obstacles, self.agent_radius + CLEARANCE, REPLAN_SIDES).ok()?;
         let mesh = guarded(|| {
             let mut triangulation = walls.clone();
             triangulation.add_obstacles(shapes.into_iter().map(|s| s.vertices));
@@ -106,7 +117,8 @@ impl Controller for Replan {
             .ok()
             .map(|boundary| {
                 guarded(|| {
-                    let mut walls = walls_triangulation(&boundary, self.agent_radius, REPLAN_SIDES);
+                    let mut walls =
+                        walls_triangulation(&boundary, self.agent_radius + CLEARANCE, REPLAN_SIDES);
                     walls.prebuild();
                     walls
                 })
@@ -118,7 +130,21 @@ impl Controller for Replan {
     fn act(&mut self, percept: &Percept<'_>, privileged: Option<&Privileged<'_>>) -> Action {
         let position = percept.position;
         let obstacles = privileged.map_or(&[][..], |p| p.obstacles);
-        self.last_path = self.plan(position, percept.goal, obstacles);
+        // Plan around where each obstacle can be by the time the agent gets there: its disc
+        // grown by two steps of its own motion (a frozen snapshot alone lets the obstacles walk
+        // into a path that only grazes them).
+        let velocities = privileged.map_or(&[][..], |p| p.velocities);
+        self.grown.clear();
+        self.grown
+            .extend(obstacles.iter().enumerate().map(|(i, disc)| Disc {
+                center: disc.center,
+                radius: disc.radius + REACH_STEPS * velocities.get(i).map_or(0.0, |v| v.length()),
+            }));
+        let grown = std::mem::take(&mut self.grown);
+        self.last_path = self
+            .plan(position, percept.goal, &grown)
+            .or_else(|| self.plan(position, percept.goal, obstacles));
+        self.grown = grown;
         if let Some(path) = &self.last_path {
             // The first corner that is not where the agent already stands.
             if let Some(target) = path.points.iter().find(|p| p.distance(position) > 1e-6) {
