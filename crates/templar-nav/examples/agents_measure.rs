@@ -86,7 +86,11 @@ fn main() {
     );
     let worlds: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(100);
     let library = Arc::new(library);
-    let nav = spec.nav();
+    let mut nav = spec.nav();
+    if std::env::var("NOOBS").is_ok() {
+        nav.world.obstacles_min = 0;
+        nav.world.obstacles_max = 0;
+    }
     let make = |k: usize| -> Box<dyn Controller + Send> {
         match k {
             0 => Box::new(
@@ -103,9 +107,16 @@ fn main() {
                 )
                 .unwrap(),
             ),
-            _ => Box::new(
-                ComplexAgent::new(library.clone(), &spec, ComplexParams::from_spec(&spec)).unwrap(),
-            ),
+            _ => Box::new({
+                let mut params = ComplexParams::from_spec(&spec);
+                if std::env::var("NOCONE").is_ok() {
+                    params.cone_degrees = None;
+                }
+                if std::env::var("NOCLEAR").is_ok() {
+                    params.clearance = None;
+                }
+                ComplexAgent::new(library.clone(), &spec, params).unwrap()
+            }),
         }
     };
     if std::env::var("DIAG").is_ok() {

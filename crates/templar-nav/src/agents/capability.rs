@@ -147,7 +147,7 @@ pub fn final_capability(percept: &Percept<'_>, max_range: f32, step_length: f32)
         return None;
     }
     // The walls-only path must be the straight line, or a corner is in the way.
-    if !(percept.static_distance <= distance * 1.001 + 1e-4) {
+    if percept.static_distance.is_nan() || percept.static_distance > distance * 1.001 + 1e-4 {
         return None;
     }
     if distance > 1e-6 {

@@ -73,6 +73,9 @@ pub const NAME: &str = "complex";
 /// Largest number of places along one side of the grid, so a huge world cannot exhaust memory.
 pub const MAX_CELLS_PER_SIDE: usize = 400;
 
+/// Clearance kept beside a move from the points the rays see (metres beyond the radius).
+pub const SIDE_MARGIN: f32 = 0.03;
+
 /// Options of the complex agent.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ComplexParams {
@@ -92,6 +95,9 @@ pub struct ComplexParams {
     /// choose: the actions that can make the conjunction of the simplex's predicates hold
     /// (the bag of goals' cone). `None`: every action.
     pub cone_degrees: Option<f32>,
+    /// Clearance (metres, beyond the agent's radius) the rays along a heading must read for the
+    /// blend to choose it; `None`: no clearance filter.
+    pub clearance: Option<f32>,
 }
 
 impl ComplexParams {
@@ -114,6 +120,7 @@ impl Default for ComplexParams {
             blocked_steps: 6,
             blocked_success_factor: 0.3,
             cone_degrees: Some(67.5),
+            clearance: Some(0.3),
         }
     }
 }
@@ -135,7 +142,7 @@ pub fn direction_vector(d: usize) -> Vec2 {
 /// The world predicates a direction holds: one for an axis, two adjacent ones for a diagonal.
 pub fn direction_predicates(d: usize) -> ([usize; 2], usize) {
     let d = d % 8;
-    if d % 2 == 0 {
+    if d.is_multiple_of(2) {
         ([d / 2, d / 2], 1)
     } else {
         ([d / 2, (d / 2 + 1) % PREDICATES], 2)
@@ -425,6 +432,72 @@ impl ComplexAgent {
         }
     }
 
+    /// The canonical actions the blend may choose: world heading within the cone around
+    /// `desired` and rays along it reading at least the clearance; the cone is dropped first,
+    /// then the clearance, when nothing is left (wait stays possible through `blend_among`).
+    fn admissible(
+        &self,
+        ranges: &[f32],
+        group: &templar::symmetry::SymmetryGroup,
+        element: usize,
+        desired: Vec2,
+    ) -> [bool; ACTIONS] {
+        let n = ranges.len();
+        let max_range = self.spec.sensors.max_range.max(1e-6);
+        let need = self
+            .params
+            .clearance
+            .map(|c| (self.spec.agent.radius + self.spec.agent.step_length + c) / max_range);
+        let cosine = self
+            .params
+            .cone_degrees
+            .map(|c| c.to_radians().cos() - 1e-4);
+        let mut safe = [true; ACTIONS];
+        let mut both = [true; ACTIONS];
+        for a in 0..ACTIONS {
+            let world = world_action(group, element, a).unwrap_or(WAIT);
+            let heading = heading_vector(world);
+            if world >= crate::ring::HEADINGS {
+                safe[a] = false;
+                both[a] = false;
+                continue;
+            }
+            if let Some(need) = need
+                && n > 0
+            {
+                // Ahead: the ray along the heading and its two neighbours (the disc's width).
+                let centre = world * n / crate::ring::HEADINGS;
+                let ahead = [n - 1, 0, 1]
+                    .iter()
+                    .all(|&o| ranges[(centre + o) % n] >= need);
+                // Beside: no seen point within the radius (plus a margin) of the move, so the
+                // disc does not clip a corner it passes.
+                let reach = self.spec.agent.radius + SIDE_MARGIN;
+                let end = heading * self.spec.agent.step_length * 1.2;
+                let beside = (0..n).all(|j| {
+                    ranges[j] >= 1.0 || {
+                        let angle = std::f32::consts::TAU * j as f32 / n as f32;
+                        let point = Vec2::from_angle(angle) * ranges[j] * max_range;
+                        geometry::distance_to_segment(point, Vec2::ZERO, end) >= reach
+                    }
+                });
+                safe[a] = ahead && beside;
+            }
+            both[a] = safe[a] && cosine.is_none_or(|c| heading.dot(desired) >= c);
+        }
+        if both.iter().any(|&b| b) {
+            both
+        } else if safe.iter().any(|&b| b) {
+            safe
+        } else {
+            let mut wait = [false; ACTIONS];
+            if let Some(a) = (0..ACTIONS).find(|&a| world_action(group, element, a) == Some(WAIT)) {
+                wait[a] = true;
+            }
+            wait
+        }
+    }
+
     fn desired(&mut self, percept: &Percept<'_>, id: &Identification) -> Vec2 {
         let guidance = if percept.guidance.length_squared() > 0.0 {
             percept.guidance
@@ -536,14 +609,7 @@ impl Controller for ComplexAgent {
             .iter()
             .filter_map(|&(c, w)| library.capabilities.get(c).map(|c| (&c.policy, w)))
             .collect();
-        let mut allowed = [true; ACTIONS];
-        if let Some(cone) = self.params.cone_degrees {
-            let cosine = cone.to_radians().cos();
-            for (a, allow) in allowed.iter_mut().enumerate() {
-                let world = world_action(group, id.element, a).unwrap_or(WAIT);
-                *allow = heading_vector(world).dot(desired) >= cosine - 1e-4;
-            }
-        }
+        let allowed = self.admissible(percept.ranges, group, id.element, desired);
         let canonical = blend_among(&members, state, &allowed);
         command(&library, &id, canonical)
     }
