@@ -50,6 +50,10 @@ pub enum Command {
     Explore(commands::explore::ExploreArgs),
     /// Learn the landmark contexts (exploration, GNG, landmarks, symmetry, tau) into a file.
     Contexts(commands::contexts::ContextsArgs),
+    /// Evaluate agents side by side on fresh test worlds (summary, Fig. 4, Fig. 5, report).
+    Eval(commands::eval::EvalArgs),
+    /// Run the whole paper experiment with embedded defaults into one folder.
+    Reproduce(commands::reproduce::ReproduceArgs),
     /// Print the summary of a file templar wrote (contexts, ...).
     Show(commands::show::ShowArgs),
 }

@@ -15,6 +15,7 @@ pub mod commands;
 pub mod config;
 pub mod figures;
 pub mod output;
+pub mod report;
 pub mod world_file;
 
 use cli::{Cli, Command, UsageError};
@@ -40,6 +41,8 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Explore(args) => commands::explore::run(&env, args)?,
         Command::Contexts(args) => commands::contexts::run(&env, args)?,
         Command::Show(args) => commands::show::run(&env, args)?,
+        Command::Eval(args) => commands::eval::run(&env, args)?,
+        Command::Reproduce(args) => commands::reproduce::run(&env, args)?,
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -13,7 +13,9 @@ use templar_nav::world::World;
 
 pub mod contexts;
 pub mod episode;
+pub mod eval;
 pub mod explore;
+pub mod reproduce;
 pub mod show;
 pub mod train;
 pub mod world;

@@ -1,6 +1,8 @@
 //! Figures as SVG (a small builder) and PNG (resvg with an embedded font).
 
 pub mod landmarks;
+pub mod histogram;
 pub mod png;
 pub mod svg;
 pub mod world;
+pub mod worlds;

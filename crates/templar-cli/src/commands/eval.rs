@@ -1,0 +1,207 @@
+//! `templar eval`: agents side by side on fresh test worlds; writes the episodes, timings,
+//! summary, Fig. 4, Fig. 5 and report.html into one folder.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use templar::library::CapabilityLibrary;
+use templar_nav::agents::registry::{self, RegistryError};
+use templar_nav::eval::{self, AgentEntry, Evaluation, PipelineSummary, Summary};
+use templar_nav::experiment::ExperimentSpec;
+
+use super::Env;
+use super::contexts::experiment_spec;
+use crate::cli::UsageError;
+use crate::figures::histogram::draw_histogram;
+use crate::figures::worlds::{Panel, draw_worlds};
+use crate::figures::{png, svg::Svg};
+use crate::output::{Overwrite, progress, write_atomic};
+use crate::report;
+
+/// Sample worlds in Fig. 4.
+pub const FIG4_WORLDS: usize = 6;
+
+/// Options of `templar eval`.
+#[derive(Debug, Clone, Args)]
+pub struct EvalArgs {
+    /// The capability library the capability agents act from.
+    #[arg(long, value_name = "FILE")]
+    pub library: Option<PathBuf>,
+    /// Comma-separated agents (`optimal` is the L* reference row).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "optimal,dwa,potential-field,orca,replan"
+    )]
+    pub agents: Vec<String>,
+    /// Test worlds (default: the spec's `eval.worlds`).
+    #[arg(long)]
+    pub worlds: Option<usize>,
+    /// The output folder (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// The small evaluation of `reproduce --quick`.
+    #[arg(long)]
+    pub quick: bool,
+}
+
+/// Writes a figure document as `<stem>.svg` and `<stem>.png` in `dir`.
+pub fn write_document(dir: &Path, stem: &str, document: &str) -> Result<()> {
+    write_atomic(
+        &dir.join(format!("{stem}.svg")),
+        document.as_bytes(),
+        Overwrite::Allow,
+    )?;
+    let bytes = png::to_png(document, super::PNG_SCALE)?;
+    write_atomic(&dir.join(format!("{stem}.png")), &bytes, Overwrite::Allow)
+}
+
+/// Writes an [`Svg`] figure as `<stem>.svg` and `<stem>.png` in `dir`.
+pub fn write_svg(dir: &Path, stem: &str, figure: &Svg) -> Result<()> {
+    write_document(dir, stem, &figure.finish())
+}
+
+/// The row Fig. 4 shows: the complex agent if evaluated, else a capability agent, else the
+/// first controller.
+fn fig4_entry(agents: &[AgentEntry]) -> Option<&AgentEntry> {
+    ["complex", "capability"]
+        .iter()
+        .find_map(|name| agents.iter().find(|a| a.display_name == *name))
+        .or_else(|| agents.iter().find(|a| !a.is_optimal()))
+}
+
+/// Runs the evaluation with a progress bar.
+pub fn run_evaluation(
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    quiet: bool,
+) -> Result<Evaluation> {
+    let bar = progress(spec.eval.worlds as u64, "evaluate", quiet);
+    let evaluation = eval::evaluate(spec, agents, &|| bar.inc(1)).context("evaluation failed")?;
+    bar.finish_and_clear();
+    Ok(evaluation)
+}
+
+/// Writes episodes.jsonl, timings.json, summary.json, Fig. 4, Fig. 5 and report.html into
+/// `dir`, and returns the summary.
+pub fn write_outputs(
+    dir: &Path,
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    evaluation: &Evaluation,
+    pipeline: PipelineSummary,
+    mut stage_seconds: BTreeMap<String, f64>,
+) -> Result<Summary> {
+    write_atomic(
+        &dir.join("episodes.jsonl"),
+        evaluation.episodes_jsonl().as_bytes(),
+        Overwrite::Allow,
+    )?;
+    write_atomic(
+        &dir.join("timings.json"),
+        evaluation.timings_json().as_bytes(),
+        Overwrite::Allow,
+    )?;
+    let clock = Instant::now();
+    let summary = eval::summarise(spec, evaluation, pipeline, stage_seconds.clone());
+    write_svg(
+        dir,
+        "fig5-histogram",
+        &draw_histogram(&summary, &evaluation.episodes),
+    )?;
+    if let Some(entry) = fig4_entry(agents) {
+        let mut panels = Vec::new();
+        for index in 0..spec.eval.worlds {
+            if panels.len() == FIG4_WORLDS {
+                break;
+            }
+            if let Ok((world, Some(record))) = eval::sample_episode(spec, entry, index) {
+                panels.push(Panel { world, record });
+            }
+        }
+        let title = format!(
+            "Fig. 4: {} sample test worlds, {} agent (obstacle traces, trajectory, goal)",
+            panels.len(),
+            entry.display_name
+        );
+        write_document(dir, "fig4-worlds", &draw_worlds(&panels, &title))?;
+    }
+    stage_seconds.insert("figures".into(), clock.elapsed().as_secs_f64());
+    let summary = Summary {
+        stage_seconds,
+        ..summary
+    };
+    write_atomic(
+        &dir.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+        Overwrite::Allow,
+    )?;
+    let html = report::render(&summary, dir)?;
+    write_atomic(&dir.join("report.html"), html.as_bytes(), Overwrite::Allow)?;
+    Ok(summary)
+}
+
+/// The rows for `names`, with `library` for the agents that need one.
+pub fn entries(
+    names: &[String],
+    spec: &ExperimentSpec,
+    library: Option<&Arc<CapabilityLibrary>>,
+) -> Result<Vec<AgentEntry>> {
+    let mut out = Vec::new();
+    for name in names {
+        let name = name.trim();
+        if name == eval::OPTIMAL {
+            out.push(AgentEntry::new(name, None));
+            continue;
+        }
+        match registry::build(name, spec, library) {
+            Ok(_) => out.push(AgentEntry::new(name, library.cloned())),
+            Err(e @ (RegistryError::Unknown { .. } | RegistryError::NeedsLibrary { .. })) => {
+                return Err(UsageError(e.to_string()).into());
+            }
+            Err(e) => return Err(anyhow::Error::from(e).context(format!("agent `{name}`"))),
+        }
+    }
+    Ok(out)
+}
+
+/// Runs `templar eval`.
+pub fn run(env: &Env, args: &EvalArgs) -> Result<()> {
+    let mut spec = experiment_spec(env, args.quick);
+    if let Some(worlds) = args.worlds {
+        if worlds == 0 {
+            return Err(UsageError("--worlds must be at least 1".into()).into());
+        }
+        spec.eval.worlds = worlds;
+    }
+    let library = match &args.library {
+        Some(path) => Some(Arc::new(
+            CapabilityLibrary::load(path)
+                .with_context(|| format!("cannot load {}", path.display()))?,
+        )),
+        None => None,
+    };
+    let agents = entries(&args.agents, &spec, library.as_ref())?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let quiet = env.global.quiet || env.global.json;
+    let evaluation = run_evaluation(&spec, &agents, quiet)?;
+    let pipeline = PipelineSummary {
+        landmarks: library.as_ref().map(|l| l.contexts.len()),
+        capabilities: library.as_ref().map(|l| l.capabilities.len()),
+        ..PipelineSummary::default()
+    };
+    let stages = BTreeMap::from([("evaluate".to_owned(), evaluation.seconds)]);
+    let summary = write_outputs(&args.out, &spec, &agents, &evaluation, pipeline, stages)?;
+    if env.global.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else if !env.global.quiet {
+        print!("{}", summary.table());
+        println!("wrote {}", args.out.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,298 @@
+//! `templar reproduce`: the whole experiment of the paper with embedded defaults, every
+//! artefact into one folder: explore -> GNG -> landmarks -> capabilities -> robustness ->
+//! complex -> the ablation libraries -> evaluation of every agent -> figures -> report.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::ProgressBar;
+use templar::library::CapabilityLibrary;
+use templar_nav::agents::registry::{self, RegistryError};
+use templar_nav::eval::{AgentEntry, PipelineSummary, summary::GngSummary};
+use templar_nav::experiment::ExperimentSpec;
+use templar_nav::explore::collect_observations;
+use templar_nav::perception::{Perception, learn_contexts_with};
+use templar_nav::training::{Progress, Stage, train_library};
+
+use super::Env;
+use super::contexts::{ContextsFile, KIND, SCHEMA_VERSION, experiment_spec};
+use super::eval::{run_evaluation, write_outputs, write_svg};
+use crate::figures::landmarks::draw_landmarks;
+use crate::output::{Overwrite, progress, write_atomic};
+
+/// Options of `templar reproduce`.
+#[derive(Debug, Clone, Args)]
+pub struct ReproduceArgs {
+    /// The output folder (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "templar-reproduce")]
+    pub out: PathBuf,
+    /// The small pipeline (CI, smoke runs): see `ExperimentSpec::quick`.
+    #[arg(long)]
+    pub quick: bool,
+    /// Replace an existing library in the folder.
+    #[arg(long)]
+    pub force: bool,
+    /// Worker threads (default: one per core); results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// The ablation libraries: the same pipeline with one part of the spec changed.
+pub const ABLATIONS: &[&str] = &["no-symmetry", "raw-nodes", "10-worlds"];
+
+/// The spec of ablation `name`.
+pub fn ablation_spec(spec: &ExperimentSpec, name: &str) -> ExperimentSpec {
+    let mut s = spec.clone();
+    match name {
+        "no-symmetry" => s.contexts.symmetry = false,
+        "raw-nodes" => s.contexts.raw_units = true,
+        "10-worlds" => s.explore.worlds = 10,
+        _ => {}
+    }
+    s
+}
+
+/// One progress bar per training stage.
+struct Bars {
+    quiet: bool,
+    prefix: String,
+    bar: Mutex<Option<ProgressBar>>,
+}
+
+impl Bars {
+    fn finish(&self) {
+        if let Ok(mut bar) = self.bar.lock()
+            && let Some(b) = bar.take()
+        {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl Progress for Bars {
+    fn stage(&self, stage: Stage, total: u64) {
+        self.finish();
+        let name = format!("{}{}", self.prefix, stage_name(stage));
+        if let Ok(mut bar) = self.bar.lock() {
+            *bar = Some(progress(total, &name, self.quiet));
+        }
+    }
+
+    fn tick(&self) {
+        if let Ok(bar) = self.bar.lock()
+            && let Some(b) = bar.as_ref()
+        {
+            b.inc(1);
+        }
+    }
+}
+
+fn stage_name(stage: Stage) -> &'static str {
+    match stage {
+        Stage::Starts => "starts",
+        Stage::Learning => "capabilities",
+        Stage::Robustness => "robustness",
+        Stage::Joint => "complex",
+    }
+}
+
+/// What one pipeline run learned.
+struct Learned {
+    perception: Perception,
+    library: CapabilityLibrary,
+}
+
+/// Explore, perceive, train; stage times go into `stages` under `prefix`.
+fn learn(
+    spec: &ExperimentSpec,
+    prefix: &str,
+    quiet: bool,
+    stages: &mut BTreeMap<String, f64>,
+) -> Result<Learned> {
+    let clock = Instant::now();
+    let bar = progress(
+        spec.explore.worlds as u64,
+        &format!("{prefix}explore"),
+        quiet,
+    );
+    let observations = collect_observations(spec, &|| bar.inc(1)).context("exploration failed")?;
+    bar.finish_and_clear();
+    stages.insert(format!("{prefix}explore"), clock.elapsed().as_secs_f64());
+    let bar = progress(5, &format!("{prefix}perception"), quiet);
+    let perception = learn_contexts_with(spec, &observations, &|stage| {
+        bar.set_message(format!("{prefix}{stage}"));
+        bar.inc(1);
+    })
+    .context("perception failed")?;
+    bar.finish_and_clear();
+    let t = perception.times;
+    stages.insert(format!("{prefix}gng"), t.gng + t.metrics);
+    stages.insert(
+        format!("{prefix}landmarks"),
+        t.skeleton + t.landmarks + t.contexts,
+    );
+    let bars = Bars {
+        quiet,
+        prefix: prefix.to_owned(),
+        bar: Mutex::new(None),
+    };
+    let trained = train_library(spec, &perception.contexts, &bars).context("training failed")?;
+    bars.finish();
+    let t = trained.times;
+    for (stage, seconds) in [
+        (Stage::Starts, t.starts),
+        (Stage::Learning, t.learning),
+        (Stage::Robustness, t.robustness),
+        (Stage::Joint, t.joint),
+    ] {
+        stages.insert(format!("{prefix}{}", stage_name(stage)), seconds);
+    }
+    Ok(Learned {
+        perception,
+        library: trained.library,
+    })
+}
+
+/// Adds `entry` if its controller can be built; an agent not in this build is reported and
+/// left out rather than failing the whole run.
+fn push_entry(spec: &ExperimentSpec, out: &mut Vec<AgentEntry>, entry: AgentEntry, quiet: bool) {
+    if entry.is_optimal() {
+        out.push(entry);
+        return;
+    }
+    match registry::build(&entry.agent, spec, entry.library.as_ref()) {
+        Ok(_) => out.push(entry),
+        Err(e @ RegistryError::NotAvailable { .. }) | Err(e) => {
+            if !quiet {
+                eprintln!("templar: warning: leaving out {}: {e}", entry.display_name);
+            }
+        }
+    }
+}
+
+fn save_library(library: &CapabilityLibrary, path: &Path, force: bool) -> Result<()> {
+    library
+        .save(path, force)
+        .with_context(|| format!("cannot save {}", path.display()))
+}
+
+/// Runs `templar reproduce`.
+pub fn run(env: &Env, args: &ReproduceArgs) -> Result<()> {
+    let spec = experiment_spec(env, args.quick);
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let library_path = args.out.join("library.json");
+    if library_path.exists() && !args.force {
+        anyhow::bail!(
+            "{} exists already; not overwriting it (pass --force to replace it)",
+            library_path.display()
+        );
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .context("cannot start the worker threads")?;
+    pool.install(|| pipeline(env, args, &spec))
+}
+
+fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()> {
+    let quiet = env.global.quiet || env.global.json;
+    let dir = &args.out;
+    let total = Instant::now();
+    let mut stages = BTreeMap::new();
+    let main = learn(spec, "", quiet, &mut stages)?;
+    let contexts_file = ContextsFile {
+        schema_version: SCHEMA_VERSION,
+        kind: KIND.to_owned(),
+        spec: spec.clone(),
+        stats: main.perception.stats.clone(),
+        model: main.perception.model.clone(),
+        contexts: main.perception.contexts.clone(),
+    };
+    write_atomic(
+        &dir.join("contexts.json"),
+        &serde_json::to_vec(&contexts_file)?,
+        Overwrite::Allow,
+    )?;
+    let gallery = draw_landmarks(
+        &main.perception.contexts,
+        &format!("Fig. 1: landmark contexts, seed {}", spec.seed),
+    );
+    write_svg(dir, "fig1-landmarks", &gallery)?;
+    save_library(&main.library, &dir.join("library.json"), true)?;
+    let library = Arc::new(main.library);
+
+    let mut ablations = Vec::new();
+    for name in ABLATIONS {
+        let ablation = ablation_spec(spec, name);
+        match learn(&ablation, &format!("{name}/"), quiet, &mut stages) {
+            Ok(learned) => {
+                save_library(
+                    &learned.library,
+                    &dir.join(format!("library-{name}.json")),
+                    true,
+                )?;
+                ablations.push((*name, Arc::new(learned.library)));
+            }
+            Err(e) if !quiet => eprintln!("templar: warning: ablation {name} failed: {e:#}"),
+            Err(_) => {}
+        }
+    }
+
+    let mut agents = Vec::new();
+    let mut names = spec.eval.agents.clone();
+    if !names.iter().any(|n| n == "capability-no-delta") {
+        names.push("capability-no-delta".into());
+    }
+    for name in &names {
+        let lib = registry::NEEDS_LIBRARY
+            .contains(&name.as_str())
+            .then(|| Arc::clone(&library));
+        push_entry(spec, &mut agents, AgentEntry::new(name, lib), quiet);
+    }
+    for (name, lib) in &ablations {
+        let display = format!("capability-{name}");
+        push_entry(
+            spec,
+            &mut agents,
+            AgentEntry::renamed(&display, "capability", Some(Arc::clone(lib))),
+            quiet,
+        );
+    }
+    let evaluation = run_evaluation(spec, &agents, quiet)?;
+    stages.insert("evaluate".into(), evaluation.seconds);
+    let stats = &main.perception.stats;
+    let pipeline = PipelineSummary {
+        gng: Some(GngSummary {
+            nodes: stats.nodes,
+            edges: stats.edges,
+            quantisation_error: f64::from(stats.quantisation_error),
+        }),
+        landmarks: Some(library.contexts.len()),
+        capabilities: Some(library.capabilities.len()),
+    };
+    let mut summary = write_outputs(dir, spec, &agents, &evaluation, pipeline, stages)?;
+    summary
+        .stage_seconds
+        .insert("total".into(), total.elapsed().as_secs_f64());
+    write_atomic(
+        &dir.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+        Overwrite::Allow,
+    )?;
+    if env.global.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else if !env.global.quiet {
+        print!("{}", summary.table());
+        println!("stage times (s):");
+        for (stage, seconds) in &summary.stage_seconds {
+            println!("  {stage:<28} {seconds:8.2}");
+        }
+        println!("wrote {}", dir.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,190 @@
+//! Fig. 5: the histogram of the path-length error `(L - L*) / L*` over successful episodes,
+//! one panel per agent on the same x axis, the median marked.
+
+use templar_nav::eval::{EpisodeResult, OPTIMAL, Summary};
+
+use super::svg::{Anchor, Style, Svg};
+
+const WIDTH: f32 = 720.0;
+const PANEL: f32 = 120.0;
+const TOP: f32 = 56.0;
+const LEFT: f32 = 170.0;
+const RIGHT: f32 = 24.0;
+const BOTTOM: f32 = 44.0;
+/// Bins across the shared axis.
+pub const BINS: usize = 25;
+
+/// The shared x range: from 0 to the largest 0.95 quantile of any row (at least 0.1), so one
+/// outlier does not squash every panel; larger errors fall in the last bin.
+fn x_max(rows: &[(&str, Vec<f64>)]) -> f64 {
+    rows.iter()
+        .filter_map(|(_, e)| templar_nav::eval::metrics::quantile(e, 0.95))
+        .fold(0.1, f64::max)
+}
+
+/// The path errors of every row but the reference, in the summary's order.
+pub fn path_errors<'a>(
+    summary: &'a Summary,
+    episodes: &[EpisodeResult],
+) -> Vec<(&'a str, Vec<f64>)> {
+    summary
+        .agent_order
+        .iter()
+        .filter(|name| name.as_str() != OPTIMAL)
+        .map(|name| {
+            let errors = episodes
+                .iter()
+                .filter(|e| &e.agent == name)
+                .filter_map(|e| e.path_error.map(f64::from))
+                .collect();
+            (name.as_str(), errors)
+        })
+        .collect()
+}
+
+/// Counts per bin of `[0, max)`; values beyond go to the last bin, negative ones (noise can
+/// make `L` a hair shorter than `L*`) to the first.
+pub fn bin_counts(values: &[f64], max: f64, bins: usize) -> Vec<usize> {
+    let mut counts = vec![0; bins];
+    if bins == 0 || max <= 0.0 {
+        return counts;
+    }
+    for &v in values {
+        let b = ((v / max) * bins as f64).floor();
+        let b = if b.is_finite() {
+            b.clamp(0.0, (bins - 1) as f64)
+        } else {
+            (bins - 1) as f64
+        };
+        counts[b as usize] += 1;
+    }
+    counts
+}
+
+/// Draws Fig. 5 for the rows of `summary`.
+pub fn draw_histogram(summary: &Summary, episodes: &[EpisodeResult]) -> Svg {
+    let rows = path_errors(summary, episodes);
+    let height = TOP + PANEL * rows.len().max(1) as f32 + BOTTOM;
+    let mut svg = Svg::new(WIDTH, height);
+    svg.text(
+        WIDTH / 2.0,
+        22.0,
+        15.0,
+        Anchor::Middle,
+        "black",
+        &format!(
+            "Fig. 5: path length error (L - L*) / L* over successful episodes, {} test worlds",
+            summary.test_worlds
+        ),
+    );
+    svg.text(
+        WIDTH / 2.0,
+        40.0,
+        11.0,
+        Anchor::Middle,
+        "#555",
+        "red line: median; the last bin holds everything beyond the axis",
+    );
+    let max = x_max(&rows);
+    let plot_w = WIDTH - LEFT - RIGHT;
+    let x_of = |v: f64| LEFT + (v / max).clamp(0.0, 1.0) as f32 * plot_w;
+    let bar = Style::fill("#4c72b0").with_stroke("white", 0.5);
+    for (i, (name, errors)) in rows.iter().enumerate() {
+        let top = TOP + PANEL * i as f32;
+        let base = top + PANEL - 18.0;
+        let counts = bin_counts(errors, max, BINS);
+        let peak = counts.iter().copied().max().unwrap_or(0).max(1) as f32;
+        let bin_w = plot_w / BINS as f32;
+        for (b, &c) in counts.iter().enumerate() {
+            let h = (PANEL - 30.0) * c as f32 / peak;
+            svg.rect(LEFT + bin_w * b as f32, base - h, bin_w, h, &bar);
+        }
+        svg.line(
+            (LEFT, base),
+            (LEFT + plot_w, base),
+            &Style::stroke("black", 1.0),
+        );
+        let privileged = summary.agents.get(*name).is_some_and(|a| a.privileged);
+        let label = if privileged {
+            format!("{name} *")
+        } else {
+            (*name).to_owned()
+        };
+        svg.text(
+            LEFT - 10.0,
+            top + PANEL / 2.0 - 6.0,
+            13.0,
+            Anchor::End,
+            "black",
+            &label,
+        );
+        let info = match templar_nav::eval::metrics::median(errors) {
+            Some(m) => {
+                let x = x_of(m);
+                svg.line((x, top + 6.0), (x, base), &Style::stroke("#d62728", 2.0));
+                format!("n = {}, median {:.1}%", errors.len(), 100.0 * m)
+            }
+            None => "no successes".to_owned(),
+        };
+        svg.text(
+            LEFT - 10.0,
+            top + PANEL / 2.0 + 10.0,
+            10.0,
+            Anchor::End,
+            "#555",
+            &info,
+        );
+        svg.text(
+            LEFT - 10.0,
+            top + PANEL / 2.0 + 24.0,
+            10.0,
+            Anchor::End,
+            "#555",
+            &format!("peak bin {}", peak as usize),
+        );
+    }
+    let axis_y = TOP + PANEL * rows.len().max(1) as f32 - 18.0;
+    for k in 0..=5 {
+        let v = max * f64::from(k) / 5.0;
+        let x = x_of(v);
+        svg.line((x, axis_y), (x, axis_y + 5.0), &Style::stroke("black", 1.0));
+        svg.text(
+            x,
+            axis_y + 18.0,
+            10.0,
+            Anchor::Middle,
+            "black",
+            &format!("{:.0}%", 100.0 * v),
+        );
+    }
+    svg.text(
+        LEFT + plot_w / 2.0,
+        axis_y + 34.0,
+        11.0,
+        Anchor::Middle,
+        "black",
+        "path length error (L - L*) / L*",
+    );
+    if !summary.agent_order.is_empty() {
+        svg.text(
+            8.0,
+            height - 8.0,
+            9.0,
+            Anchor::Start,
+            "#555",
+            "* privileged: sees the true obstacle states",
+        );
+    }
+    svg
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bins_clamp_outliers_to_the_ends() {
+        let counts = bin_counts(&[-0.01, 0.0, 0.05, 0.15, 5.0, f64::NAN], 0.2, 4);
+        assert_eq!(counts, vec![2, 1, 0, 3]);
+    }
+}

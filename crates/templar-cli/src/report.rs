@@ -1,0 +1,154 @@
+//! `report.html`: one self-contained page (inline CSS, inline SVG) with the summary table, the
+//! stage times and every figure of the output folder; it opens from disk with no network.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use templar_nav::eval::{OPTIMAL, Summary};
+
+use crate::figures::svg::escape;
+
+const CSS: &str = "body{font-family:'DejaVu Sans',Helvetica,Arial,sans-serif;margin:2em auto;max-width:1100px;color:#222}\
+table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:4px 8px;text-align:right}\
+th{background:#f0f0f0}td:first-child,th:first-child{text-align:left}.ci{color:#777;font-size:85%}\
+figure{margin:2em 0}figure svg{max-width:100%;height:auto;border:1px solid #eee}figcaption{color:#555}";
+
+fn pct(v: Option<f64>, ci: Option<[f64; 2]>) -> String {
+    match (v, ci) {
+        (Some(v), Some([lo, hi])) => format!(
+            "{:.1}<span class=\"ci\"> [{:.1}, {:.1}]</span>",
+            100.0 * v,
+            100.0 * lo,
+            100.0 * hi
+        ),
+        (Some(v), None) => format!("{:.1}", 100.0 * v),
+        _ => "&ndash;".to_owned(),
+    }
+}
+
+/// The summary table as HTML.
+pub fn table(summary: &Summary) -> String {
+    let mut out = String::from(
+        "<table><tr><th>agent</th><th>episodes</th><th>success %</th><th>collision-free %</th>\
+         <th>median error %</th><th>mean error %</th><th>p90 error %</th><th>mean steps</th>\
+         <th>&micro;s / decision</th><th>unfamiliar %</th></tr>\n",
+    );
+    for name in &summary.agent_order {
+        let Some(a) = summary.agents.get(name) else {
+            continue;
+        };
+        let mark = if a.privileged && name != OPTIMAL {
+            " *"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            out,
+            "<tr><td>{}{mark}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            escape(name),
+            a.episodes,
+            pct(a.success_rate, a.success_rate_ci),
+            pct(a.collision_free_rate, a.collision_free_rate_ci),
+            pct(a.median_path_error, a.median_path_error_ci),
+            pct(a.mean_path_error, a.mean_path_error_ci),
+            pct(a.p90_path_error, a.p90_path_error_ci),
+            a.mean_steps.map_or("&ndash;".into(), |s| format!("{s:.1}")),
+            a.mean_decision_us
+                .map_or("&ndash;".into(), |s| format!("{s:.1}")),
+            pct(a.unfamiliar_rate, None),
+        );
+    }
+    let _ = writeln!(
+        out,
+        "<tr><td>paper (myopic agent)</td><td>{}</td><td>&ndash;</td><td>&ndash;</td><td>{}</td><td colspan=\"5\"></td></tr></table>",
+        summary.paper.test_worlds,
+        escape(&summary.paper.path_error)
+    );
+    out
+}
+
+/// The inline form of an SVG file: without its XML declaration.
+fn inline_svg(text: &str) -> &str {
+    text.find("<svg").map_or(text, |i| &text[i..])
+}
+
+/// The page for `summary` with every `*.svg` of `dir` inlined (sorted by name).
+pub fn render(summary: &Summary, dir: &Path) -> Result<String> {
+    let mut html = format!(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>templar report, seed {}</title><style>{CSS}</style></head><body>\n\
+         <h1>templar: reusable local policy templates</h1>\n<p>Rosman &amp; Ramamoorthy (2012), section 5. Version {}, seed {}, {} test worlds.</p>\n",
+        summary.seed,
+        escape(&summary.version),
+        summary.seed,
+        summary.test_worlds
+    );
+    html.push_str("<h2>Agents side by side</h2>\n");
+    html.push_str(&table(summary));
+    html.push_str("<p>Intervals: 95% bootstrap percentile. Path error over successes. * privileged: sees the true obstacle states.</p>\n");
+    html.push_str(
+        "<h2>Pipeline</h2>\n<table><tr><th>quantity</th><th>this run</th><th>paper</th></tr>\n",
+    );
+    let gng = summary.gng;
+    let _ = writeln!(
+        html,
+        "<tr><td>GNG nodes</td><td>{}</td><td>{}</td></tr><tr><td>landmarks</td><td>{}</td><td>{}</td></tr><tr><td>capabilities</td><td>{}</td><td>&ndash;</td></tr></table>",
+        gng.map_or("&ndash;".into(), |g| g.nodes.to_string()),
+        summary.paper.gng_nodes,
+        summary
+            .landmarks
+            .map_or("&ndash;".into(), |l| l.to_string()),
+        summary.paper.landmarks,
+        summary
+            .capabilities
+            .map_or("&ndash;".into(), |c| c.to_string()),
+    );
+    html.push_str("<h2>Stage times</h2>\n<table><tr><th>stage</th><th>seconds</th></tr>\n");
+    for (stage, seconds) in &summary.stage_seconds {
+        let _ = writeln!(
+            html,
+            "<tr><td>{}</td><td>{seconds:.2}</td></tr>",
+            escape(stage)
+        );
+    }
+    html.push_str("</table>\n<h2>Figures</h2>\n");
+    let mut figures: Vec<_> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "svg"))
+        .collect();
+    figures.sort();
+    for path in figures {
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy())
+            .unwrap_or_default();
+        let _ = writeln!(
+            html,
+            "<figure>{}<figcaption>{}</figcaption></figure>",
+            inline_svg(&text),
+            escape(&name)
+        );
+    }
+    if !summary.skipped_worlds.is_empty() {
+        let _ = writeln!(
+            html,
+            "<p>{} test worlds could not be generated and were left out (listed in summary.json).</p>",
+            summary.skipped_worlds.len()
+        );
+    }
+    html.push_str("</body></html>\n");
+    Ok(html)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inline_svg_drops_the_declaration() {
+        assert_eq!(inline_svg("<?xml version=\"1.0\"?>\n<svg/>"), "<svg/>");
+    }
+}
