@@ -1,0 +1,119 @@
+//! `templar reproduce --quick` end to end in a fresh folder: every artefact, every summary key.
+
+use std::process::Command;
+
+const ARTEFACTS: &[&str] = &[
+    "contexts.json",
+    "library.json",
+    "episodes.jsonl",
+    "timings.json",
+    "summary.json",
+    "fig1-landmarks.svg",
+    "fig1-landmarks.png",
+    "fig4-worlds.svg",
+    "fig4-worlds.png",
+    "fig5-histogram.svg",
+    "fig5-histogram.png",
+    "report.html",
+];
+
+const AGENT_KEYS: &[&str] = &[
+    "episodes",
+    "success_rate",
+    "success_rate_ci",
+    "collision_free_rate",
+    "median_path_error",
+    "mean_path_error",
+    "p90_path_error",
+    "mean_steps",
+    "mean_decision_us",
+    "unfamiliar_rate",
+];
+
+#[test]
+fn reproduce_quick_writes_every_artefact_and_summary_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let output = Command::new(env!("CARGO_BIN_EXE_templar"))
+        .args(["reproduce", "--quick", "--quiet", "--seed", "3", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for name in ARTEFACTS {
+        let path = out.join(name);
+        let len = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        assert!(len > 0, "{name} missing or empty");
+    }
+    let png = std::fs::read(out.join("fig5-histogram.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for key in [
+        "agents",
+        "gng",
+        "landmarks",
+        "capabilities",
+        "stage_seconds",
+        "spec",
+        "seed",
+        "version",
+        "paper",
+    ] {
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+    }
+    for key in ["nodes", "edges", "quantisation_error"] {
+        assert!(summary["gng"][key].is_number(), "gng.{key}");
+    }
+    assert_eq!(summary["seed"], 3);
+    assert_eq!(summary["paper"]["landmarks"], 9);
+    let agents = summary["agents"].as_object().unwrap();
+    for name in [
+        "optimal",
+        "capability",
+        "dwa",
+        "potential-field",
+        "orca",
+        "replan",
+    ] {
+        let row = agents.get(name).unwrap_or_else(|| panic!("no row {name}"));
+        for key in AGENT_KEYS {
+            assert!(row.get(*key).is_some(), "agents.{name}.{key}");
+        }
+        assert_eq!(row["episodes"], 40, "{name}");
+    }
+    for stage in [
+        "explore",
+        "gng",
+        "capabilities",
+        "robustness",
+        "evaluate",
+        "total",
+    ] {
+        assert!(summary["stage_seconds"][stage].is_number(), "stage {stage}");
+    }
+    // One line per (world, agent), nothing machine-dependent in it.
+    let episodes = std::fs::read_to_string(out.join("episodes.jsonl")).unwrap();
+    assert_eq!(episodes.lines().count(), 40 * agents.len());
+    assert!(!episodes.contains("_us"));
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("<svg") && html.contains("fig5-histogram.svg"));
+    assert!(
+        !html.contains("src=\"http"),
+        "report must not load anything"
+    );
+
+    // A second run refuses to overwrite the library without --force.
+    let again = Command::new(env!("CARGO_BIN_EXE_templar"))
+        .args(["reproduce", "--quick", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+}
