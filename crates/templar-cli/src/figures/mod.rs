@@ -1,5 +1,6 @@
 //! Figures as SVG (a small builder) and PNG (resvg with an embedded font).
 
+pub mod complex;
 pub mod landmarks;
 pub mod histogram;
 pub mod png;
