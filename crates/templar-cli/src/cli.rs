@@ -32,9 +32,10 @@ pub struct GlobalArgs {
     /// `[episode]` tables); unset fields keep the paper's values.
     #[arg(long, global = true, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// The master seed: every random stream derives from it.
-    #[arg(long, global = true, default_value_t = 0)]
-    pub seed: u64,
+    /// The master seed: every random stream derives from it. Without it the config file's
+    /// `seed` (pipeline commands) or 0 (a single world) is used.
+    #[arg(long, global = true)]
+    pub seed: Option<u64>,
 }
 
 /// The subcommands.
@@ -76,7 +77,7 @@ mod tests {
     #[test]
     fn global_options_go_after_the_subcommand() {
         let cli = Cli::try_parse_from(["templar", "world", "--seed", "5", "--json"]).unwrap();
-        assert_eq!(cli.global.seed, 5);
+        assert_eq!(cli.global.seed, Some(5));
         assert!(cli.global.json);
         assert!(matches!(cli.command, Command::World(_)));
     }

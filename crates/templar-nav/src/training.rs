@@ -6,7 +6,7 @@
 //!
 //! 1. **Start pools.** In every training world, `starts_per_world` random free positions at a
 //!    random obstacle time are scanned and identified; each landmark gets the pool of starts
-//!    identified as it, with the group element `g` of the identification.
+//!    familiarly identified as it, with the group element `g` of the identification.
 //! 2. **Local tasks.** For each landmark `L` and canonical predicate `p~`, a [`RolloutTask`]
 //!    whose episodes start from `L`'s pool in the start's own world (moving obstacles, real
 //!    dynamics noise). The state is `L`'s fine unit nearest to the canonical observation `g.o`
@@ -157,21 +157,37 @@ pub struct StartPools {
 
 impl StartPools {
     /// Samples `per_world` starts in each world (stream `ROLLOUTS` of the world) and sorts them
-    /// by landmark. Deterministic whatever the thread count: each world has its own stream and
-    /// the results are concatenated in world order.
+    /// by landmark, keeping only the familiarly identified ones (an unfamiliar start belongs to
+    /// no landmark's local task). Deterministic whatever the thread count: each world has its
+    /// own stream and the results are concatenated in world order.
     pub fn sample(
         nav: &NavSpec,
         contexts: &ContextSet,
         worlds: Vec<World>,
         per_world: usize,
     ) -> Result<Self, TrainingError> {
+        Self::sample_with_progress(nav, contexts, worlds, per_world, &())
+    }
+
+    /// [`StartPools::sample`], ticking `progress` once per world.
+    pub fn sample_with_progress(
+        nav: &NavSpec,
+        contexts: &ContextSet,
+        worlds: Vec<World>,
+        per_world: usize,
+        progress: &dyn Progress,
+    ) -> Result<Self, TrainingError> {
         let per: Vec<Vec<Start>> = worlds
             .par_iter()
             .enumerate()
-            .map(|(index, world)| sample_world(nav, contexts, world, index, per_world))
+            .map(|(index, world)| {
+                let starts = sample_world(nav, contexts, world, index, per_world);
+                progress.tick();
+                starts
+            })
             .collect::<Result<_, TrainingError>>()?;
         let mut pools = vec![Vec::new(); contexts.len()];
-        for start in per.into_iter().flatten() {
+        for start in per.into_iter().flatten().filter(|s| s.familiar) {
             if let Some(pool) = pools.get_mut(start.landmark) {
                 pool.push(start);
             }
@@ -343,6 +359,11 @@ impl<'a> RolloutTask<'a> {
             .map_or(&[], |r| r.world_predicates.as_slice())
     }
 
+    /// The displacement of the current rollout from its start (world frame).
+    pub fn displacement(&self) -> Option<Vec2> {
+        self.rollout.as_ref().map(|r| r.sim.position() - r.origin)
+    }
+
     /// The element `g` of the current rollout's start.
     pub fn element(&self) -> Option<usize> {
         self.rollout.as_ref().map(|r| r.element)
@@ -473,10 +494,109 @@ impl LocalTask for RolloutTask<'_> {
     }
 }
 
-/// The blended action of several policies on one fine state: the argmax of the sum of their
-/// action values, each normalised to [0, 1] over the state's actions (so no member dominates by
-/// scale); ties to the lowest action.
-pub fn blended_action(policies: &[&TabularPolicy], state: usize) -> usize {
+/// Counts the (state, action) pairs a learner tried, so that the optimism it gave untried pairs
+/// can be removed from the executed policy ([`settle_untried`]).
+pub struct VisitCounting<'t, T: LocalTask> {
+    task: &'t mut T,
+    state: usize,
+    /// `visits[s * actions + a]`: times action `a` was taken in state `s`.
+    pub visits: Vec<u32>,
+}
+
+impl<'t, T: LocalTask> VisitCounting<'t, T> {
+    /// Wraps `task` with zero counts.
+    pub fn new(task: &'t mut T) -> Self {
+        let n = task.states() * task.actions();
+        Self {
+            task,
+            state: 0,
+            visits: vec![0; n],
+        }
+    }
+}
+
+impl<T: LocalTask> LocalTask for VisitCounting<'_, T> {
+    fn states(&self) -> usize {
+        self.task.states()
+    }
+
+    fn actions(&self) -> usize {
+        self.task.actions()
+    }
+
+    fn reset(&mut self, rng: &mut dyn RngCore) -> Option<usize> {
+        let state = self.task.reset(rng)?;
+        self.state = state;
+        Some(state)
+    }
+
+    fn step(&mut self, action: usize, rng: &mut dyn RngCore) -> Step {
+        let actions = self.task.actions();
+        if let Some(v) = self.visits.get_mut(self.state * actions + action) {
+            *v += 1;
+        }
+        let step = self.task.step(action, rng);
+        self.state = step.state;
+        step
+    }
+}
+
+/// The executed policy of a learned table: the learner valued untried pairs optimistically (to
+/// explore them), which would make the greedy policy try them in rarely visited states and
+/// dominate the normalised blends of simplices. In a visited state an untried action is valued
+/// as the worst tried one; an unvisited state gets the straight-line prior `cos(heading - p)`
+/// (wait 0), so its greedy action heads along the canonical predicate `predicate`.
+pub fn settle_untried(policy: &TabularPolicy, visits: &[u32], predicate: usize) -> TabularPolicy {
+    let (states, actions) = (policy.states(), policy.actions());
+    let direction = crate::ring::predicate_vector(predicate);
+    let mut table = policy.table().to_vec();
+    for (s, row) in table.chunks_mut(actions.max(1)).enumerate().take(states) {
+        let tried = |a: usize| visits.get(s * actions + a).is_some_and(|&v| v > 0);
+        let worst = (0..actions)
+            .filter(|&a| tried(a))
+            .map(|a| row[a])
+            .fold(f32::INFINITY, f32::min);
+        for (a, v) in row.iter_mut().enumerate() {
+            if tried(a) {
+                continue;
+            }
+            *v = if worst.is_finite() {
+                worst
+            } else {
+                heading_vector(a).dot(direction)
+            };
+        }
+    }
+    // Same shape and finite values as the learned table, so this cannot fail.
+    TabularPolicy::from_table(states, actions, table).unwrap_or_else(|_| policy.clone())
+}
+
+/// The canonical actions a joint rollout of the canonical predicates `set` may take: headings
+/// within `cone_cos` of the conjunction's direction (the normalised sum of the predicates'
+/// directions), as the complex agent restricts its simplex blends; every action if the set has
+/// no direction.
+pub fn conjunction_actions(set: &[usize], cone_cos: f32) -> [bool; ACTIONS] {
+    let direction = set
+        .iter()
+        .map(|&p| crate::ring::predicate_vector(p))
+        .sum::<Vec2>()
+        .normalize_or_zero();
+    let mut allowed = [true; ACTIONS];
+    if direction == Vec2::ZERO {
+        return allowed;
+    }
+    for (a, ok) in allowed.iter_mut().enumerate() {
+        *ok = a < HEADINGS && heading_vector(a).dot(direction) >= cone_cos - 1e-4;
+    }
+    allowed
+}
+
+/// [`blended_action`] restricted to the actions with `allowed[a]` (all if none is).
+pub fn blended_action_among(
+    policies: &[&TabularPolicy],
+    state: usize,
+    allowed: &[bool; ACTIONS],
+) -> usize {
     let mut total = [0.0f32; ACTIONS];
     for policy in policies {
         let Some(values) = policy.get(state) else {
@@ -489,13 +609,24 @@ pub fn blended_action(policies: &[&TabularPolicy], state: usize) -> usize {
             *t += if span > 0.0 { (v - lo) / span } else { 0.5 };
         }
     }
-    let mut best = 0;
-    for a in 1..ACTIONS {
-        if total[a] > total[best] {
-            best = a;
+    let any = allowed.iter().any(|&a| a);
+    let mut best: Option<usize> = None;
+    for a in 0..ACTIONS {
+        if any && !allowed[a] {
+            continue;
+        }
+        if best.is_none_or(|b| total[a] > total[b]) {
+            best = Some(a);
         }
     }
-    best
+    best.unwrap_or(WAIT)
+}
+
+/// The blended action of several policies on one fine state: the argmax of the sum of their
+/// action values, each normalised to [0, 1] over the state's actions (so no member dominates by
+/// scale); ties to the lowest action.
+pub fn blended_action(policies: &[&TabularPolicy], state: usize) -> usize {
+    blended_action_among(policies, state, &[true; ACTIONS])
 }
 
 /// Training stages, for progress reports.
@@ -617,8 +748,20 @@ pub fn train_in_worlds(
         Stage::Starts,
         (training_worlds.len() + robustness_worlds.len()) as u64,
     );
-    let train_pools = StartPools::sample(&nav, contexts, training_worlds, t.starts_per_world)?;
-    let fresh_pools = StartPools::sample(&nav, contexts, robustness_worlds, t.starts_per_world)?;
+    let train_pools = StartPools::sample_with_progress(
+        &nav,
+        contexts,
+        training_worlds,
+        t.starts_per_world,
+        progress,
+    )?;
+    let fresh_pools = StartPools::sample_with_progress(
+        &nav,
+        contexts,
+        robustness_worlds,
+        t.starts_per_world,
+        progress,
+    )?;
     times.starts = clock.elapsed().as_secs_f64();
 
     // Learning and feasibility, every (landmark, predicate) from its own streams.
@@ -844,7 +987,10 @@ fn learn_pair(
             initial_q: q.initial_q,
             ..templar::policy::ModelBased::default()
         };
-        learner.learn(&mut task, &mut rng).map_err(err)?
+        let mut counting = VisitCounting::new(&mut task);
+        let mut learned = learner.learn(&mut counting, &mut rng).map_err(err)?;
+        learned.policy = settle_untried(&learned.policy, &counting.visits, predicate);
+        learned
     };
 
     // The three policies meet the same starts and noise: fresh tasks from one seed.
@@ -885,7 +1031,8 @@ fn learn_pair(
     }))
 }
 
-/// Runs `trials` rollouts of the blended `policies` (one policy: its greedy action) and returns
+/// Runs `trials` rollouts of the blended `policies` (one policy: its greedy action; several:
+/// their blend among [`conjunction_actions`] of the task's predicates) and returns
 /// the success counts and the context identified at the end of each rollout.
 pub fn run_rollouts(
     task: &mut RolloutTask<'_>,
@@ -896,13 +1043,20 @@ pub fn run_rollouts(
 ) -> (Robustness, Vec<usize>) {
     let mut counts = Robustness::default();
     let mut ends = Vec::new();
+    // A conjunction is executed as the complex agent executes a simplex: the blend restricted
+    // to the headings in the cone of the conjunction's direction.
+    let allowed = if task.canonical.len() > 1 {
+        conjunction_actions(&task.canonical, task.goals.cone_cos)
+    } else {
+        [true; ACTIONS]
+    };
     for _ in 0..trials {
         let Some(mut state) = task.reset(rng) else {
             break;
         };
         let mut success = false;
         for _ in 0..budget {
-            let step = task.step(blended_action(policies, state), rng);
+            let step = task.step(blended_action_among(policies, state, &allowed), rng);
             state = step.state;
             if step.done {
                 success = step.success;

@@ -57,10 +57,10 @@ pub struct ContextsFile {
 }
 
 /// The experiment spec of a pipeline command: the config's, with `--seed` as master seed
-/// (the global flag wins over the file's `seed`), made small by `--quick`.
+/// when given (the global flag wins over the file's `seed`), made small by `--quick`.
 pub fn experiment_spec(env: &Env, quick: bool) -> ExperimentSpec {
     let mut spec = env.spec.experiment().clone();
-    spec.seed = env.global.seed;
+    spec.seed = env.global.seed.unwrap_or(spec.seed);
     if quick { spec.quick() } else { spec }
 }
 

@@ -34,8 +34,8 @@ pub struct Env {
 pub fn obtain_world(env: &Env, file: Option<&Path>) -> Result<World> {
     let spec = env.spec.spec();
     match file {
-        Some(path) => Ok(world_file::load(path, spec, env.global.seed)?),
-        None => world::generate(spec, env.global.seed),
+        Some(path) => Ok(world_file::load(path, spec, env.global.seed.unwrap_or(0))?),
+        None => world::generate(spec, env.global.seed.unwrap_or(0)),
     }
 }
 

@@ -18,7 +18,8 @@ use templar_nav::explore::collect_observations;
 use templar_nav::perception::learn_contexts_with;
 use templar_nav::training::{Progress, Stage, train_library};
 
-use super::Env;
+use super::{Env, write_figure};
+use crate::figures::policies::draw_policies;
 use crate::output::progress;
 
 /// `templar train`.
@@ -39,10 +40,10 @@ pub struct TrainArgs {
     pub force: bool,
 }
 
-/// The experiment spec of this run: the config's, `--seed`, `--quick`.
+/// The experiment spec of this run: the config's, `--seed` (only when given), `--quick`.
 pub fn experiment(env: &Env, quick: bool) -> ExperimentSpec {
     let mut spec = env.spec.experiment().clone();
-    spec.seed = env.global.seed;
+    spec.seed = env.global.seed.unwrap_or(spec.seed);
     if quick { spec.quick() } else { spec }
 }
 
@@ -139,6 +140,18 @@ pub fn run(env: &Env, args: &TrainArgs) -> Result<()> {
         .save(&args.out, args.force)
         .with_context(|| format!("cannot save {}", args.out.display()))?;
     let library = &trained.library;
+    let figure = draw_policies(
+        library,
+        &format!(
+            "Greedy canonical actions per fine state, seed {}",
+            spec.seed
+        ),
+    );
+    write_figure(
+        &figure,
+        Some(&args.out.with_file_name("policies.svg")),
+        Some(&args.out.with_file_name("policies.png")),
+    )?;
     if env.global.json {
         let times: serde_json::Map<String, serde_json::Value> = stage_times
             .iter()

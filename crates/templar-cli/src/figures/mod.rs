@@ -4,6 +4,7 @@ pub mod complex;
 pub mod landmarks;
 pub mod histogram;
 pub mod png;
+pub mod policies;
 pub mod svg;
 pub mod world;
 pub mod worlds;
