@@ -101,7 +101,7 @@ fn main() {
                     library.clone(),
                     &spec,
                     CapabilityParams {
-                        commit: false,
+                        commit: true,
                         ..CapabilityParams::default()
                     },
                 )
@@ -111,6 +111,9 @@ fn main() {
                 let mut params = ComplexParams::from_spec(&spec);
                 if std::env::var("NOCONE").is_ok() {
                     params.cone_degrees = None;
+                }
+                if let Some(cone) = std::env::var("CONE").ok().and_then(|v| v.parse().ok()) {
+                    params.cone_degrees = Some(cone);
                 }
                 if std::env::var("NOCLEAR").is_ok() {
                     params.clearance = None;
@@ -141,7 +144,7 @@ fn main() {
             );
         }
     }
-    let labels = ["capability", "capability-no-commit", "complex"];
+    let labels = ["capability", "capability-commit", "complex"];
     let results: Vec<Vec<(EpisodeRecord, f64)>> = (0..worlds)
         .into_par_iter()
         .map(|i| {

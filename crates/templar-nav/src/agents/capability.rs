@@ -8,12 +8,14 @@
 //!
 //! # Commitment (option semantics)
 //!
-//! With `commit` on (the default) a chosen world predicate is kept, re-served each step by the
+//! With `commit` on a chosen world predicate is kept, re-served each step by the
 //! capability of the current context, until one of: its predicate holds (displacement `D` along
 //! it since the choice), its step budget runs out, the current context does not serve it, or its
 //! heuristic score is no longer positive. Committing to the *world* predicate rather than to one
 //! capability is what makes it an option: the context changes almost every step as the agent
-//! moves, so a commitment that ended with the context would end at once.
+//! moves, so a commitment that ended with the context would end at once. It is off by default:
+//! on 100 test worlds with a quick-size library it did not help (median path error 0.270 with,
+//! 0.268 without; 0.306 vs 0.260 on a second library; success and collisions equal).
 //!
 //! # Final capability
 //!
@@ -107,7 +109,7 @@ pub struct CapabilityParams {
     /// Score without the `(1 - delta)` weight (the `capability-no-delta` ablation).
     pub without_delta: bool,
     /// Keep a chosen predicate as an option (see the module docs) instead of re-choosing every
-    /// step.
+    /// step; off by default (it did not measurably help).
     pub commit: bool,
 }
 
@@ -115,7 +117,7 @@ impl Default for CapabilityParams {
     fn default() -> Self {
         Self {
             without_delta: false,
-            commit: true,
+            commit: false,
         }
     }
 }

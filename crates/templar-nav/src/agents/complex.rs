@@ -39,7 +39,10 @@
 //!    ([`templar::complex::SimplicialComplex::highest_in`]) is executed as the blend
 //!    `argmax_a~ sum_i w_i (1 - delta_i) Q~_i(fine state, a~)` (normalised action values), so a
 //!    1-simplex {E, N} moves at any angle between East and North. With no simplex the best single
-//!    capability by `w (1 - delta)`; with none, straight along the desired direction.
+//!    capability by `w (1 - delta)`; with none, straight along the desired direction. The argmax
+//!    runs over the *admissible* canonical actions only: world heading within `cone_degrees` of
+//!    the desired direction, and, from the rays, nothing within `clearance` ahead nor within the
+//!    radius beside the move (dropping the cone first, then the clearance, if nothing is left).
 //! 4. Replanning: the universal plan gives a direction everywhere, so an unexpected context (the
 //!    identified landmark differs from the place's predicted one; counted) simply re-derives the
 //!    choice from the current context. When the agent stays blocked (moves less than a quarter
@@ -92,8 +95,9 @@ pub struct ComplexParams {
     /// Factor applied to the success of the planned edge of a place where the agent is blocked.
     pub blocked_success_factor: f32,
     /// Half-angle (degrees) around the desired direction of the world headings the blend may
-    /// choose: the actions that can make the conjunction of the simplex's predicates hold
-    /// (the bag of goals' cone). `None`: every action.
+    /// choose: for a 1-simplex, the quadrant between its two predicates, the headings that make
+    /// progress on both at once. 45 measured better than 67.5 (the bag of goals' cone) and 30
+    /// on 100 test worlds. `None`: every action.
     pub cone_degrees: Option<f32>,
     /// Clearance (metres, beyond the agent's radius) the rays along a heading must read for the
     /// blend to choose it; `None`: no clearance filter.
@@ -119,7 +123,7 @@ impl Default for ComplexParams {
             unserved_success: 0.1,
             blocked_steps: 6,
             blocked_success_factor: 0.3,
-            cone_degrees: Some(67.5),
+            cone_degrees: Some(45.0),
             clearance: Some(0.3),
         }
     }
