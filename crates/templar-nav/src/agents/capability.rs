@@ -104,22 +104,13 @@ pub fn check_library(library: &CapabilityLibrary, spec: &ExperimentSpec) -> Resu
 }
 
 /// Options of the capability agent.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct CapabilityParams {
     /// Score without the `(1 - delta)` weight (the `capability-no-delta` ablation).
     pub without_delta: bool,
     /// Keep a chosen predicate as an option (see the module docs) instead of re-choosing every
     /// step; off by default (it did not measurably help).
     pub commit: bool,
-}
-
-impl Default for CapabilityParams {
-    fn default() -> Self {
-        Self {
-            without_delta: false,
-            commit: false,
-        }
-    }
 }
 
 /// Counters beyond [`ControllerStats`], for diagnostics and reports.
