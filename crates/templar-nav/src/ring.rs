@@ -77,7 +77,7 @@ fn direction_map(n: usize, quarter_turns: usize, mirrored: bool) -> Vec<usize> {
 /// The dihedral group of the square acting on `rays` sensors, the [`ACTIONS`] actions and the
 /// [`PREDICATES`] predicates; element names as in the table above ("rot90", "mirror-x", ...).
 pub fn square_ring(rays: usize) -> Result<SymmetryGroup, RingError> {
-    if rays == 0 || rays % 4 != 0 {
+    if rays == 0 || !rays.is_multiple_of(4) {
         return Err(RingError::Rays(rays));
     }
     let elements = ELEMENTS
@@ -161,7 +161,7 @@ mod tests {
         for (g, &(name, turns, mirrored)) in ELEMENTS.iter().enumerate() {
             assert_eq!(group.name(g), Some(name));
             // A wall at 30 degrees, 0.5 away; its normal transforms like any direction.
-            let normal = Vec2::from_angle(0.5236);
+            let normal = Vec2::from_angle(std::f32::consts::FRAC_PI_6);
             let image = rotate(normal, turns, mirrored);
             let scan = wall_scan(32, normal.to_angle(), 0.5);
             let expected = wall_scan(32, image.to_angle(), 0.5);

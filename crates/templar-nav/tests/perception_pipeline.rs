@@ -6,8 +6,10 @@ use templar_nav::explore::{Observations, collect_observations};
 use templar_nav::perception::learn_contexts;
 
 fn small_spec(worlds: usize, steps: usize) -> ExperimentSpec {
-    let mut spec = ExperimentSpec::default();
-    spec.seed = 3;
+    let mut spec = ExperimentSpec {
+        seed: 3,
+        ..ExperimentSpec::default()
+    };
     spec.explore.worlds = worlds;
     spec.explore.steps = steps;
     spec.gng = spec.gng.max_nodes(80);

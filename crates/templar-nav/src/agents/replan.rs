@@ -115,7 +115,7 @@ impl Controller for Replan {
         self.last_path = None;
         self.walls = checked_boundary(world, self.agent_radius)
             .ok()
-            .map(|boundary| {
+            .and_then(|boundary| {
                 guarded(|| {
                     let mut walls =
                         walls_triangulation(&boundary, self.agent_radius + CLEARANCE, REPLAN_SIDES);
@@ -123,8 +123,7 @@ impl Controller for Replan {
                     walls
                 })
                 .ok()
-            })
-            .flatten();
+            });
     }
 
     fn act(&mut self, percept: &Percept<'_>, privileged: Option<&Privileged<'_>>) -> Action {
