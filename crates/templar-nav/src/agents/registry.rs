@@ -9,6 +9,8 @@ use std::sync::Arc;
 use templar::library::CapabilityLibrary;
 use thiserror::Error;
 
+use crate::agents::capability::{AgentError, CapabilityAgent, CapabilityParams};
+use crate::agents::complex::{ComplexAgent, ComplexParams};
 use crate::agents::dwa::{Dwa, DwaParams, DwaParamsError};
 use crate::agents::orca::{Orca, OrcaParams, OrcaParamsError};
 use crate::agents::potential_field::{
@@ -53,6 +55,14 @@ pub enum RegistryError {
         /// The agent.
         name: String,
     },
+    /// The library does not fit the domain of the spec.
+    #[error("{name}: {source}")]
+    Library {
+        /// The agent.
+        name: String,
+        /// Why.
+        source: AgentError,
+    },
     /// The DWA defaults do not fit the spec.
     #[error("dwa: {0}")]
     Dwa(#[from] DwaParamsError),
@@ -86,10 +96,27 @@ pub fn build(
         )?)),
         "orca" => Ok(Box::new(Orca::new(&nav, OrcaParams::default())?)),
         "capability" | "capability-no-delta" | "complex" => {
-            let Some(_library) = library else {
+            let Some(library) = library else {
                 return Err(RegistryError::NeedsLibrary { name: name.into() });
             };
-            Err(RegistryError::NotAvailable { name: name.into() })
+            let params = CapabilityParams {
+                without_delta: name == "capability-no-delta",
+                ..CapabilityParams::default()
+            };
+            match name {
+                "complex" => ComplexAgent::new(Arc::clone(library), spec, ComplexParams::default())
+                    .map(|a| Box::new(a) as Box<dyn Controller + Send>)
+                    .map_err(|source| RegistryError::Library {
+                        name: name.into(),
+                        source,
+                    }),
+                _ => CapabilityAgent::new(Arc::clone(library), spec, params)
+                    .map(|a| Box::new(a) as Box<dyn Controller + Send>)
+                    .map_err(|source| RegistryError::Library {
+                        name: name.into(),
+                        source,
+                    }),
+            }
         }
         _ => Err(RegistryError::Unknown { name: name.into() }),
     }
