@@ -56,6 +56,26 @@ pub fn ablation_spec(spec: &ExperimentSpec, name: &str) -> ExperimentSpec {
     s
 }
 
+/// `spec` with its per-capability experience scaled by `reference / landmarks` when a run has
+/// more landmarks than the reference (see [`learn`]).
+pub fn equal_experience(
+    spec: &ExperimentSpec,
+    reference: Option<usize>,
+    landmarks: usize,
+) -> ExperimentSpec {
+    let mut s = spec.clone();
+    let Some(reference) = reference.filter(|&r| r > 0 && landmarks > r) else {
+        return s;
+    };
+    let factor = reference as f64 / landmarks as f64;
+    let scale = |n: usize, floor: usize| ((n as f64 * factor).round() as usize).max(floor);
+    let episodes = scale(s.training.learner.episodes as usize, 50);
+    s.training.learner = s.training.learner.episodes(episodes as u64);
+    s.training.robustness_rollouts = scale(s.training.robustness_rollouts, 20);
+    s.complex.joint_rollouts = scale(s.complex.joint_rollouts, 20);
+    s
+}
+
 /// One progress bar per training stage.
 struct Bars {
     quiet: bool,
@@ -107,11 +127,18 @@ struct Learned {
 }
 
 /// Explore, perceive, train; stage times go into `stages` under `prefix`.
+///
+/// With `reference` (the main library's landmark count), a run that finds more contexts (the
+/// no-symmetry and raw-nodes ablations) gets the same total experience as the main run, spread
+/// over its contexts: per-capability learning episodes and rollouts shrink by the ratio of
+/// landmark counts (down to a floor). That keeps the ablation a comparison of representations at
+/// equal experience, and keeps `reproduce` affordable (raw GNG nodes are hundreds of contexts).
 fn learn(
     spec: &ExperimentSpec,
     prefix: &str,
     quiet: bool,
     stages: &mut BTreeMap<String, f64>,
+    reference: Option<usize>,
 ) -> Result<Learned> {
     let clock = Instant::now();
     let bar = progress(
@@ -140,6 +167,7 @@ fn learn(
         prefix: prefix.to_owned(),
         bar: Mutex::new(None),
     };
+    let spec = &equal_experience(spec, reference, perception.contexts.len());
     let trained = train_library(spec, &perception.contexts, &bars).context("training failed")?;
     bars.finish();
     let t = trained.times;
@@ -204,7 +232,8 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
     let dir = &args.out;
     let total = Instant::now();
     let mut stages = BTreeMap::new();
-    let main = learn(spec, "", quiet, &mut stages)?;
+    let main = learn(spec, "", quiet, &mut stages, None)?;
+    let reference = Some(main.perception.contexts.len());
     let contexts_file = ContextsFile {
         schema_version: SCHEMA_VERSION,
         kind: KIND.to_owned(),
@@ -229,7 +258,13 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
     let mut ablations = Vec::new();
     for name in ABLATIONS {
         let ablation = ablation_spec(spec, name);
-        match learn(&ablation, &format!("{name}/"), quiet, &mut stages) {
+        match learn(
+            &ablation,
+            &format!("{name}/"),
+            quiet,
+            &mut stages,
+            reference,
+        ) {
             Ok(learned) => {
                 save_library(
                     &learned.library,
@@ -295,4 +330,28 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
         println!("wrote {}", dir.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ablations_with_more_contexts_get_the_same_total_experience() {
+        let spec = ExperimentSpec::default();
+        let episodes = spec.training.learner.episodes;
+        // Ten times the contexts: a tenth of the episodes and rollouts per capability.
+        let scaled = equal_experience(&spec, Some(8), 80);
+        assert_eq!(scaled.training.learner.episodes, episodes / 10);
+        assert_eq!(
+            scaled.training.robustness_rollouts,
+            spec.training.robustness_rollouts / 10
+        );
+        // Never below the floors, and nothing changes without more contexts.
+        let floored = equal_experience(&spec, Some(1), 10_000);
+        assert_eq!(floored.training.learner.episodes, 50);
+        assert_eq!(floored.training.robustness_rollouts, 20);
+        assert_eq!(equal_experience(&spec, Some(8), 5), spec);
+        assert_eq!(equal_experience(&spec, None, 500), spec);
+    }
 }
