@@ -11,6 +11,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use templar_nav::agents::capability::{CapabilityAgent, CapabilityParams};
 use templar_nav::agents::complex::{ComplexAgent, ComplexParams};
+use templar_nav::agents::registry;
 use templar_nav::episode::{
     Controller, EpisodeOptions, EpisodeRecord, WorldPlan, run_episode_with,
 };
@@ -107,6 +108,8 @@ fn main() {
                 )
                 .unwrap(),
             ),
+            3 => registry::build("dwa", &spec, None).expect("dwa"),
+            4 => registry::build("potential-field", &spec, None).expect("potential-field"),
             _ => Box::new({
                 let mut params = ComplexParams::from_spec(&spec);
                 if std::env::var("NOCONE").is_ok() {
@@ -114,6 +117,12 @@ fn main() {
                 }
                 if let Some(cone) = std::env::var("CONE").ok().and_then(|v| v.parse().ok()) {
                     params.cone_degrees = Some(cone);
+                }
+                if let Some(m) = std::env::var("MARGIN").ok().and_then(|v| v.parse().ok()) {
+                    params.closing_margin_steps = m;
+                }
+                if let Some(c) = std::env::var("CLEAR").ok().and_then(|v| v.parse().ok()) {
+                    params.clearance = Some(c);
                 }
                 if std::env::var("NOCLEAR").is_ok() {
                     params.clearance = None;
@@ -144,7 +153,13 @@ fn main() {
             );
         }
     }
-    let labels = ["capability", "capability-commit", "complex"];
+    let labels = [
+        "capability",
+        "capability-commit",
+        "complex",
+        "dwa",
+        "potential-field",
+    ];
     let results: Vec<Vec<(EpisodeRecord, f64)>> = (0..worlds)
         .into_par_iter()
         .map(|i| {

@@ -79,6 +79,17 @@ pub const MAX_CELLS_PER_SIDE: usize = 400;
 /// Clearance kept beside a move from the points the rays see (metres beyond the radius).
 pub const SIDE_MARGIN: f32 = 0.03;
 
+/// Largest angle (radians) between the plan's string-pulled direction and the guidance for the
+/// route to count as the static shortest path's, whose exact direction is then followed.
+pub const GUIDANCE_AGREEMENT: f32 = std::f32::consts::FRAC_PI_4;
+
+/// Shrinkage of a reading (metres) below what a static scene explains that counts as noise.
+pub const CLOSING_NOISE: f32 = 0.03;
+
+/// Longest gap (in steps) between the previous scan's neighbouring points that still counts as
+/// one surface when predicting the static reading.
+pub const CLOSING_BRIDGE_STEPS: f32 = 2.0;
+
 /// Options of the complex agent.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ComplexParams {
@@ -94,14 +105,16 @@ pub struct ComplexParams {
     pub blocked_steps: usize,
     /// Factor applied to the success of the planned edge of a place where the agent is blocked.
     pub blocked_success_factor: f32,
-    /// Half-angle (degrees) around the desired direction of the world headings the blend may
-    /// choose: for a 1-simplex, the quadrant between its two predicates, the headings that make
-    /// progress on both at once. 45 measured better than 67.5 (the bag of goals' cone) and 30
-    /// on 100 test worlds. `None`: every action.
+    /// Widest half-angle (degrees) around the desired direction the blend's headings widen to
+    /// while the nearest ones are blocked, before every safe heading is admitted; the blend
+    /// starts from the two neighbours of the desired angle. `None`: widen up to every heading.
     pub cone_degrees: Option<f32>,
     /// Clearance (metres, beyond the agent's radius) the rays along a heading must read for the
     /// blend to choose it; `None`: no clearance filter.
     pub clearance: Option<f32>,
+    /// Steps of its estimated closing speed added to the clearance kept from a seen point that
+    /// approaches (a moving obstacle), and to the reading needed ahead.
+    pub closing_margin_steps: f32,
 }
 
 impl ComplexParams {
@@ -123,8 +136,9 @@ impl Default for ComplexParams {
             unserved_success: 0.1,
             blocked_steps: 6,
             blocked_success_factor: 0.3,
-            cone_degrees: Some(45.0),
+            cone_degrees: Some(90.0),
             clearance: Some(0.3),
+            closing_margin_steps: 2.5,
         }
     }
 }
@@ -164,6 +178,8 @@ pub struct PlaceModel {
     places: Vec<Place>,
     planner: Option<Planner>,
     goal_node: Option<usize>,
+    boundary: Vec<Vec2>,
+    radius: f32,
 }
 
 impl PlaceModel {
@@ -215,6 +231,8 @@ impl PlaceModel {
             places,
             planner: None,
             goal_node: None,
+            boundary: world.boundary.clone(),
+            radius,
         };
         let edges = model.edges(library, world, radius, params);
         model.goal_node = model.node_at(world.goal).or_else(|| {
@@ -347,6 +365,39 @@ impl PlaceModel {
         planner.graph().edges().get(edge).map(|e| e.label)
     }
 
+    /// The any-angle direction of the plan from `position` (string pulling): towards the
+    /// farthest place of the planned chain from `node`, within `reach` metres, that the disc can
+    /// reach straight from `position` on the static map; `None` where no plan leaves `node`.
+    pub fn pulled_direction(&self, node: usize, position: Vec2, reach: f32) -> Option<Vec2> {
+        let planner = self.planner.as_ref()?;
+        let edges = planner.graph().edges();
+        let mut current = node;
+        let mut aim = None;
+        // The chain is acyclic (a shortest-path tree), the bound only guards the cost.
+        let limit = ((reach / self.cell).ceil() as usize + 2).min(self.places.len());
+        for _ in 0..limit {
+            let Some(edge) = planner.next_edge(current) else {
+                break;
+            };
+            current = edges.get(edge)?.to;
+            let centre = self.places[current].centre;
+            if centre.distance(position) > reach {
+                break;
+            }
+            if !geometry::swept_disc_clear_of_walls(position, centre, self.radius, &self.boundary) {
+                break;
+            }
+            aim = Some(centre);
+        }
+        let aim = aim.or_else(|| {
+            // Not even the next place is in line of sight: its direction.
+            let edge = planner.next_edge(node)?;
+            Some(self.places[edges.get(edge)?.to].centre)
+        })?;
+        let direction = (aim - position).normalize_or_zero();
+        (direction.length_squared() > 0.0).then_some(direction)
+    }
+
     /// The planned cost-to-go at `node` (infinite if unreachable).
     pub fn cost_to_go(&self, node: usize) -> f64 {
         self.planner
@@ -375,6 +426,8 @@ pub struct ComplexAgent {
     params: ComplexParams,
     model: Option<PlaceModel>,
     last_position: Option<Vec2>,
+    previous_scan: Vec<Option<Vec2>>,
+    closing: Vec<f32>,
     still: usize,
     detour: usize,
     stats: ControllerStats,
@@ -395,6 +448,8 @@ impl ComplexAgent {
             params,
             model: None,
             last_position: None,
+            previous_scan: Vec::new(),
+            closing: Vec::new(),
             still: 0,
             detour: 0,
             stats: ControllerStats::default(),
@@ -410,6 +465,64 @@ impl ComplexAgent {
     /// The counters of the current episode.
     pub fn counters(&self) -> AgentCounters {
         self.counters
+    }
+
+    /// Estimates, per ray, how fast what it sees approaches (metres per step, 0 when nothing
+    /// does), from this scan and the previous one: the previous scan's points (world frame)
+    /// joined into a polyline are what a static scene would show; a ray reading shorter than
+    /// that polyline along it, by more than noise, sees something that moved towards the agent.
+    /// A reading where the previous scan saw nothing within range, nearer than the agent's own
+    /// motion explains, is something that came into view.
+    fn estimate_closing(&mut self, percept: &Percept<'_>) {
+        let n = percept.ranges.len();
+        let max_range = self.spec.sensors.max_range;
+        let step = self.spec.agent.step_length;
+        let cap = step;
+        let bridge = CLOSING_BRIDGE_STEPS * step;
+        let direction = |j: usize| Vec2::from_angle(std::f32::consts::TAU * j as f32 / n as f32);
+        self.closing.clear();
+        self.closing.resize(n, 0.0);
+        if self.previous_scan.len() == n
+            && let Some(origin) = self.last_position
+        {
+            let moved = origin.distance(percept.position);
+            for j in 0..n {
+                if percept.ranges[j] >= 1.0 {
+                    continue;
+                }
+                let reading = percept.ranges[j] * max_range;
+                let u = direction(j);
+                let mut expected: Option<f32> = None;
+                for k in 0..n {
+                    let (Some(a), Some(b)) =
+                        (self.previous_scan[k], self.previous_scan[(k + 1) % n])
+                    else {
+                        continue;
+                    };
+                    if a.distance(b) > bridge {
+                        continue;
+                    }
+                    if let Some(t) = geometry::ray_segment(percept.position, u, a, b) {
+                        expected = Some(expected.map_or(t, |e| e.min(t)));
+                    }
+                }
+                let expected = match expected {
+                    Some(e) => e,
+                    // Unseen before: within range less what the agent's motion brought in.
+                    None if self.previous_scan[j].is_none() => max_range - moved,
+                    None => continue,
+                };
+                let excess = expected - reading - CLOSING_NOISE;
+                if excess > 0.0 {
+                    self.closing[j] = excess.min(cap);
+                }
+            }
+        }
+        self.previous_scan.clear();
+        self.previous_scan.extend((0..n).map(|j| {
+            (percept.ranges[j] < 1.0)
+                .then(|| percept.position + direction(j) * percept.ranges[j] * max_range)
+        }));
     }
 
     fn track_blocking(&mut self, position: Vec2) {
@@ -436,70 +549,102 @@ impl ComplexAgent {
         }
     }
 
-    /// The canonical actions the blend may choose: world heading within the cone around
-    /// `desired` and rays along it reading at least the clearance; the cone is dropped first,
-    /// then the clearance, when nothing is left (wait stays possible through `blend_among`).
+    /// The canonical actions the blend may choose: the safe world headings nearest the desired
+    /// direction (the two neighbours of its exact angle, widened by one heading each side while
+    /// none of them is safe, up to `cone_degrees`, then every safe heading), or wait when none is.
+    /// Safe: the rays along the heading read at least the clearance, and no seen point, moved
+    /// on by its estimated closing speed, is within the radius (grown with that speed) of the
+    /// move.
     fn admissible(
         &self,
         ranges: &[f32],
+        closing: &[f32],
         group: &templar::symmetry::SymmetryGroup,
         element: usize,
         desired: Vec2,
     ) -> [bool; ACTIONS] {
         let n = ranges.len();
         let max_range = self.spec.sensors.max_range.max(1e-6);
+        let step = self.spec.agent.step_length;
+        let radius = self.spec.agent.radius;
         let need = self
             .params
             .clearance
-            .map(|c| (self.spec.agent.radius + self.spec.agent.step_length + c) / max_range);
-        let cosine = self
+            .map(|c| (radius + step + c) / max_range);
+        // The seen points (agent frame), moved on by one step of their closing speed, each with
+        // the distance the move must keep from it.
+        let points: Vec<(Vec2, f32)> = (0..n)
+            .filter(|&j| ranges[j] < 1.0)
+            .map(|j| {
+                let u = Vec2::from_angle(std::f32::consts::TAU * j as f32 / n as f32);
+                let speed = closing.get(j).copied().unwrap_or(0.0);
+                let point = u * (ranges[j] * max_range - speed).max(0.0);
+                (
+                    point,
+                    radius + SIDE_MARGIN + self.params.closing_margin_steps * speed,
+                )
+            })
+            .collect();
+        let mut safe_world = [false; crate::ring::HEADINGS];
+        for (world, safe) in safe_world.iter_mut().enumerate() {
+            let heading = heading_vector(world);
+            let ahead = need.is_none_or(|need| {
+                n == 0 || {
+                    // Ahead: the ray along the heading and its two neighbours (the disc's width).
+                    let centre = world * n / crate::ring::HEADINGS;
+                    [n - 1, 0, 1].iter().all(|&o| {
+                        let j = (centre + o) % n;
+                        let speed = closing.get(j).copied().unwrap_or(0.0);
+                        ranges[j] * max_range - self.params.closing_margin_steps * speed
+                            >= need * max_range
+                    })
+                }
+            });
+            let end = heading * step * 1.2;
+            let beside = need.is_none()
+                || points
+                    .iter()
+                    .all(|&(p, reach)| geometry::distance_to_segment(p, Vec2::ZERO, end) >= reach);
+            *safe = ahead && beside;
+        }
+        // World headings by angular distance from the desired direction.
+        let per = std::f32::consts::TAU / crate::ring::HEADINGS as f32;
+        let angle = desired.y.atan2(desired.x).rem_euclid(std::f32::consts::TAU) / per;
+        let below = (angle.floor() as usize) % crate::ring::HEADINGS;
+        let widest = self
             .params
             .cone_degrees
-            .map(|c| c.to_radians().cos() - 1e-4);
-        let mut safe = [true; ACTIONS];
-        let mut both = [true; ACTIONS];
-        for a in 0..ACTIONS {
+            .map_or(crate::ring::HEADINGS / 2, |c| {
+                ((c.to_radians() / per).ceil() as usize).clamp(1, crate::ring::HEADINGS / 2)
+            });
+        let mut chosen = [false; crate::ring::HEADINGS];
+        let mut any = false;
+        for widen in 0..widest {
+            let h = crate::ring::HEADINGS;
+            for world in [(below + h - widen) % h, (below + 1 + widen) % h] {
+                if safe_world[world] {
+                    chosen[world] = true;
+                    any = true;
+                }
+            }
+            if any {
+                break;
+            }
+        }
+        if !any {
+            chosen = safe_world;
+            any = safe_world.iter().any(|&b| b);
+        }
+        let mut allowed = [false; ACTIONS];
+        for (a, slot) in allowed.iter_mut().enumerate() {
             let world = world_action(group, element, a).unwrap_or(WAIT);
-            let heading = heading_vector(world);
-            if world >= crate::ring::HEADINGS {
-                safe[a] = false;
-                both[a] = false;
-                continue;
-            }
-            if let Some(need) = need
-                && n > 0
-            {
-                // Ahead: the ray along the heading and its two neighbours (the disc's width).
-                let centre = world * n / crate::ring::HEADINGS;
-                let ahead = [n - 1, 0, 1]
-                    .iter()
-                    .all(|&o| ranges[(centre + o) % n] >= need);
-                // Beside: no seen point within the radius (plus a margin) of the move, so the
-                // disc does not clip a corner it passes.
-                let reach = self.spec.agent.radius + SIDE_MARGIN;
-                let end = heading * self.spec.agent.step_length * 1.2;
-                let beside = (0..n).all(|j| {
-                    ranges[j] >= 1.0 || {
-                        let angle = std::f32::consts::TAU * j as f32 / n as f32;
-                        let point = Vec2::from_angle(angle) * ranges[j] * max_range;
-                        geometry::distance_to_segment(point, Vec2::ZERO, end) >= reach
-                    }
-                });
-                safe[a] = ahead && beside;
-            }
-            both[a] = safe[a] && cosine.is_none_or(|c| heading.dot(desired) >= c);
+            *slot = if any {
+                world < crate::ring::HEADINGS && chosen[world]
+            } else {
+                world == WAIT
+            };
         }
-        if both.iter().any(|&b| b) {
-            both
-        } else if safe.iter().any(|&b| b) {
-            safe
-        } else {
-            let mut wait = [false; ACTIONS];
-            if let Some(a) = (0..ACTIONS).find(|&a| world_action(group, element, a) == Some(WAIT)) {
-                wait[a] = true;
-            }
-            wait
-        }
+        allowed
     }
 
     fn desired(&mut self, percept: &Percept<'_>, id: &Identification) -> Vec2 {
@@ -517,16 +662,16 @@ impl ComplexAgent {
         if model.places[node].identification.landmark != id.landmark {
             self.counters.unexpected_contexts += 1;
         }
-        let Some(d) = model.planned_direction(node) else {
+        let reach = self.spec.sensors.max_range;
+        let Some(planned) = model.pulled_direction(node, percept.position, reach) else {
             return guidance;
         };
-        let planned = direction_vector(d);
         if self.detour > 0 {
             self.detour -= 1;
             return planned;
         }
-        // Within 45 degrees (with a little slack for rounding).
-        if guidance.dot(planned) >= std::f32::consts::FRAC_1_SQRT_2 - 1e-3 {
+        // The route agrees with the static shortest path: its exact first leg.
+        if guidance.dot(planned) >= GUIDANCE_AGREEMENT.cos() {
             guidance
         } else {
             planned
@@ -547,6 +692,8 @@ impl Controller for ComplexAgent {
             &self.params,
         ));
         self.last_position = None;
+        self.previous_scan.clear();
+        self.closing.clear();
         self.still = 0;
         self.detour = 0;
         self.stats = ControllerStats::default();
@@ -554,6 +701,7 @@ impl Controller for ComplexAgent {
     }
 
     fn act(&mut self, percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
+        self.estimate_closing(percept);
         self.track_blocking(percept.position);
         let spec = &self.spec;
         if let Some(action) =
@@ -613,7 +761,7 @@ impl Controller for ComplexAgent {
             .iter()
             .filter_map(|&(c, w)| library.capabilities.get(c).map(|c| (&c.policy, w)))
             .collect();
-        let allowed = self.admissible(percept.ranges, group, id.element, desired);
+        let allowed = self.admissible(percept.ranges, &self.closing, group, id.element, desired);
         let canonical = blend_among(&members, state, &allowed);
         command(&library, &id, canonical)
     }
