@@ -1,5 +1,7 @@
 //! Lifelong learning: observations that stay unfamiliar become a new context with capabilities.
 
+// Shared with agents_episodes, which uses the hand-built worlds this test does not.
+#[allow(dead_code)]
 mod agents_support;
 
 use templar_nav::lifelong::{LifelongLearner, LifelongParams};
