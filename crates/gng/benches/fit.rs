@@ -2,7 +2,6 @@
 //!
 //! `adapt_600` times one epoch of `partial_fit` on a network already grown to 600 units (the
 //! steady state of a long fit); `grow_to_600` times a whole fit from two units.
-
 #![allow(missing_docs)] // criterion_group! generates an undocumented public function
 
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};

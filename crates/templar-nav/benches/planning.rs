@@ -1,5 +1,6 @@
 //! Planner costs on generated worlds (paper defaults): one `L*` query (mesh build + query, and
 //! query only), guidance (precomputation and one call), one `replan` step, one `replan` episode.
+#![allow(missing_docs)] // criterion_group! generates undocumented public functions
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::Vec2;

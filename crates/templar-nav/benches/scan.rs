@@ -1,4 +1,5 @@
 //! One 32-ray scan in a 12-gon with 15 obstacle discs (target: <= 2 us).
+#![allow(missing_docs)] // criterion_group! generates undocumented public functions
 
 use criterion::{BenchmarkId, Criterion, black_box, criterion_group, criterion_main};
 use templar_nav::sensors::RangeSensor;

@@ -13,8 +13,10 @@ use templar_nav::world::{Disc, World};
 const BASELINES: [&str; 4] = ["replan", "dwa", "potential-field", "orca"];
 
 fn spec(worlds: usize) -> ExperimentSpec {
-    let mut spec = ExperimentSpec::default();
-    spec.seed = 41;
+    let mut spec = ExperimentSpec {
+        seed: 41,
+        ..ExperimentSpec::default()
+    };
     spec.eval.worlds = worlds;
     spec.eval.bootstrap = 50;
     spec

@@ -1,8 +1,8 @@
 //! Figures as SVG (a small builder) and PNG (resvg with an embedded font).
 
 pub mod complex;
-pub mod landmarks;
 pub mod histogram;
+pub mod landmarks;
 pub mod png;
 pub mod policies;
 pub mod svg;
