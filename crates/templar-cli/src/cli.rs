@@ -28,8 +28,9 @@ pub struct GlobalArgs {
     /// Print machine-readable JSON on stdout instead of text.
     #[arg(long, global = true)]
     pub json: bool,
-    /// A TOML file overriding the navigation spec (`[world]`, `[agent]`, `[sensors]`,
-    /// `[episode]` tables); unset fields keep the paper's values.
+    /// A TOML file overriding the experiment spec (`seed` and the `[world]`, `[agent]`,
+    /// `[sensors]`, `[episode]`, `[explore]`, `[gng]`, `[contexts]`, `[training]`, `[complex]`,
+    /// `[eval]` tables); unset fields keep the paper's values.
     #[arg(long, global = true, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// The master seed: every random stream derives from it. Without it the config file's

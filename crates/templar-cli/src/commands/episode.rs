@@ -1,21 +1,23 @@
 //! `templar episode`: one episode of one agent in one world.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use clap::Args;
 use glam::Vec2;
 use serde::Serialize;
-use templar_nav::agents::replan::Replan;
+use templar::library::CapabilityLibrary;
+use templar_nav::agents::registry::{self, RegistryError};
 use templar_nav::episode::{Controller, EpisodeOptions, EpisodeRecord, run_episode};
-use templar_nav::spec::NavSpec;
+use templar_nav::experiment::ExperimentSpec;
 
 use super::{Env, obtain_world, write_figure};
 use crate::cli::UsageError;
 use crate::figures::world::{WorldLayers, draw_world};
 
-/// The agents `templar episode --agent` knows.
-pub const AGENTS: &[&str] = &["replan"];
+/// The agents `templar episode --agent` knows: every agent of the registry.
+pub const AGENTS: &[&str] = registry::KNOWN;
 
 /// Options of `templar episode`.
 #[derive(Debug, Clone, Args)]
@@ -27,6 +29,10 @@ pub struct EpisodeArgs {
     /// Which agent drives (see the list in the error for an unknown name).
     #[arg(long, value_name = "NAME")]
     pub agent: String,
+    /// The capability library the `capability`, `capability-no-delta` and `complex` agents act
+    /// from (as `templar train` or `templar reproduce` writes it).
+    #[arg(long, value_name = "FILE")]
+    pub library: Option<PathBuf>,
     /// Draw the episode (trajectory, obstacle traces, goal) as SVG.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
@@ -75,14 +81,17 @@ impl From<&EpisodeRecord> for EpisodeSummary {
 }
 
 /// The controller named `name`, or a usage error listing the known ones.
-pub fn controller(name: &str, spec: &NavSpec) -> Result<Box<dyn Controller>> {
-    match name {
-        "replan" => Ok(Box::new(Replan::new(&spec.agent))),
-        _ => Err(UsageError(format!(
-            "unknown agent `{name}`; known agents: {}",
-            AGENTS.join(", ")
-        ))
-        .into()),
+pub fn controller(
+    name: &str,
+    spec: &ExperimentSpec,
+    library: Option<&Arc<CapabilityLibrary>>,
+) -> Result<Box<dyn Controller>> {
+    match registry::build(name, spec, library) {
+        Ok(agent) => Ok(agent),
+        Err(e @ (RegistryError::Unknown { .. } | RegistryError::NeedsLibrary { .. })) => {
+            Err(UsageError(e.to_string()).into())
+        }
+        Err(e) => Err(e.into()),
     }
 }
 
@@ -110,8 +119,12 @@ pub fn summary_line(s: &EpisodeSummary) -> String {
 /// Runs `templar episode`.
 pub fn run(env: &Env, args: &EpisodeArgs) -> Result<()> {
     let spec = env.spec.spec();
+    let library = match &args.library {
+        Some(path) => Some(Arc::new(CapabilityLibrary::load(path)?)),
+        None => None,
+    };
     // Check the agent before the (slower) world generation: a typo fails at once.
-    let mut agent = controller(&args.agent, spec)?;
+    let mut agent = controller(&args.agent, env.spec.experiment(), library.as_ref())?;
     let world = obtain_world(env, args.world.as_deref())?;
     let drawing = args.svg.is_some() || args.png.is_some();
     let options = EpisodeOptions {
@@ -155,7 +168,9 @@ mod tests {
 
     #[test]
     fn unknown_agent_lists_the_known_ones() {
-        let err = controller("teleport", &NavSpec::default()).err().unwrap();
+        let err = controller("teleport", &ExperimentSpec::default(), None)
+            .err()
+            .unwrap();
         assert!(err.is::<UsageError>());
         let msg = err.to_string();
         assert!(msg.contains("teleport") && msg.contains("replan"), "{msg}");
@@ -164,8 +179,14 @@ mod tests {
     #[test]
     fn known_agents_are_constructible_and_named_as_listed() {
         for name in AGENTS {
-            let agent = controller(name, &NavSpec::default()).unwrap();
-            assert_eq!(agent.name(), *name);
+            match controller(name, &ExperimentSpec::default(), None) {
+                Ok(agent) => assert_eq!(agent.name(), *name),
+                // The capability agents need a library; without one it is a usage error.
+                Err(e) => {
+                    assert!(registry::NEEDS_LIBRARY.contains(name), "{name}: {e}");
+                    assert!(e.is::<UsageError>());
+                }
+            }
         }
     }
 
