@@ -127,6 +127,24 @@ fn main() {
                 if std::env::var("NOCLEAR").is_ok() {
                     params.clearance = None;
                 }
+                if let Some(d) = std::env::var("DODGE").ok().and_then(|v| v.parse().ok()) {
+                    params.dodge_margin = Some(d);
+                }
+                if std::env::var("NODODGE").is_ok() {
+                    params.dodge_margin = None;
+                }
+                if std::env::var("DODGE_ANY").is_ok() {
+                    params.dodge_closing_only = false;
+                }
+                if std::env::var("RETREAT").is_ok() {
+                    params.dodge_retreat = true;
+                }
+                if let Some(s) = std::env::var("RETREAT_SPEED")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                {
+                    params.retreat_speed = s;
+                }
                 ComplexAgent::new(library.clone(), &spec, params).unwrap()
             }),
         }
@@ -160,6 +178,14 @@ fn main() {
         "dwa",
         "potential-field",
     ];
+    // AGENTS=complex,dwa measures only those (the others print nothing).
+    let only: Option<Vec<String>> = std::env::var("AGENTS")
+        .ok()
+        .map(|v| v.split(',').map(str::to_owned).collect());
+    let wanted = |k: usize| {
+        only.as_ref()
+            .is_none_or(|o| o.iter().any(|n| n == labels[k]))
+    };
     let results: Vec<Vec<(EpisodeRecord, f64)>> = (0..worlds)
         .into_par_iter()
         .map(|i| {
@@ -167,6 +193,7 @@ fn main() {
             let world = World::generate(&nav, seed).expect("world");
             let plan = WorldPlan::new(&nav, &world).expect("plan");
             (0..labels.len())
+                .filter(|&k| wanted(k))
                 .map(|k| {
                     let mut agent = Timed {
                         inner: make(k),
@@ -184,7 +211,11 @@ fn main() {
                 .collect()
         })
         .collect();
-    for (k, label) in labels.iter().enumerate() {
+    let measured: Vec<&str> = (0..labels.len())
+        .filter(|&k| wanted(k))
+        .map(|k| labels[k])
+        .collect();
+    for (k, label) in measured.iter().enumerate() {
         let records: Vec<&(EpisodeRecord, f64)> = results.iter().map(|r| &r[k]).collect();
         let n = records.len() as f64;
         let success = records.iter().filter(|r| r.0.success).count() as f64 / n;
@@ -195,11 +226,13 @@ fn main() {
         let steps: usize = records.iter().map(|r| r.0.steps).sum();
         let seconds: f64 = records.iter().map(|r| r.1).sum();
         let unfamiliar: u64 = records.iter().map(|r| r.0.stats.unfamiliar_steps).sum();
+        let collisions: u64 = records.iter().map(|r| r.0.collisions).sum();
         println!(
-            "{label:22} success {:.3} median_error {:.4} collision_free {:.3} steps {} decision_time_per_step {:.2} us unfamiliar {:.3}",
+            "{label:22} success {:.3} median_error {:.4} collision_free {:.3} collision_steps {} steps {} decision_time_per_step {:.2} us unfamiliar {:.3}",
             success,
             median,
             free,
+            collisions,
             steps,
             1e6 * seconds / steps.max(1) as f64,
             unfamiliar as f64 / steps.max(1) as f64

@@ -66,7 +66,7 @@ use crate::agents::capability::{
 use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
 use crate::experiment::ExperimentSpec;
 use crate::geometry;
-use crate::ring::{ACTIONS, PREDICATES, WAIT, heading_vector, predicate_vector};
+use crate::ring::{ACTIONS, HEADINGS, PREDICATES, WAIT, heading_vector, predicate_vector};
 use crate::sensors::RangeSensor;
 use crate::world::World;
 
@@ -115,6 +115,20 @@ pub struct ComplexParams {
     /// Steps of its estimated closing speed added to the clearance kept from a seen point that
     /// approaches (a moving obstacle), and to the reading needed ahead.
     pub closing_margin_steps: f32,
+    /// Margin (metres) beyond the radius plus two obstacle steps within which a reading puts the
+    /// agent in danger: it then never waits, and moves along a heading that keeps clear of what
+    /// it sees over the next steps (see [`ComplexAgent`]); `None`: no dodging.
+    pub dodge_margin: Option<f32>,
+    /// Whether only an approaching obstacle point (positive closing speed) puts the agent in
+    /// danger; otherwise any obstacle point within the danger distance does.
+    pub dodge_closing_only: bool,
+    /// Whether, in danger with no safe heading of non-negative progress, the agent retreats
+    /// along the safe heading of most progress (else of greatest clearance) instead of keeping
+    /// the admissible headings: on 200 test worlds it doubles the collision-free episodes but
+    /// makes the median path error ~0.25, so it is off by default.
+    pub dodge_retreat: bool,
+    /// Fraction of a full step a retreat moves (a shorter retreat adds less path length).
+    pub retreat_speed: f32,
 }
 
 impl ComplexParams {
@@ -139,6 +153,10 @@ impl Default for ComplexParams {
             cone_degrees: Some(90.0),
             clearance: Some(0.3),
             closing_margin_steps: 2.5,
+            dodge_margin: Some(0.08),
+            dodge_closing_only: true,
+            dodge_retreat: false,
+            retreat_speed: 1.0,
         }
     }
 }
@@ -428,6 +446,8 @@ pub struct ComplexAgent {
     last_position: Option<Vec2>,
     previous_scan: Vec<Option<Vec2>>,
     closing: Vec<f32>,
+    map_sensor: Option<RangeSensor>,
+    map_ranges: Vec<f32>,
     still: usize,
     detour: usize,
     stats: ControllerStats,
@@ -450,6 +470,8 @@ impl ComplexAgent {
             last_position: None,
             previous_scan: Vec::new(),
             closing: Vec::new(),
+            map_sensor: None,
+            map_ranges: Vec::new(),
             still: 0,
             detour: 0,
             stats: ControllerStats::default(),
@@ -647,6 +669,116 @@ impl ComplexAgent {
         allowed
     }
 
+    /// The clearance (metres between the disc's centre and the nearest seen point, less the
+    /// radius) of a full step along each world heading: the seen points move on by their
+    /// estimated closing speed (one step for the swept move, two for its end, where the agent
+    /// waits for the next decision); `None` when nothing is within the danger distance (the
+    /// radius, two obstacle steps and the dodge margin).
+    fn dodge_clearances(&self, percept: &Percept<'_>) -> Option<[f32; HEADINGS]> {
+        let margin = self.params.dodge_margin?;
+        let ranges = percept.ranges;
+        let n = ranges.len();
+        let max_range = self.spec.sensors.max_range;
+        let step = self.spec.agent.step_length;
+        let radius = self.spec.agent.radius;
+        let obstacle_step = self.spec.world.obstacle_speed_ratio * step;
+        let danger = radius + 2.0 * obstacle_step + margin;
+        if self.map_ranges.len() != n {
+            return None;
+        }
+        // Obstacles: what reads nearer than the static map explains (walls are kept by the
+        // admissible headings and by the swept test below).
+        let obstacle: Vec<usize> = (0..n)
+            .filter(|&j| {
+                ranges[j] < 1.0 && (self.map_ranges[j] - ranges[j]) * max_range > CLOSING_NOISE
+            })
+            .collect();
+        let closing_only = self.params.dodge_closing_only;
+        if !obstacle.iter().any(|&j| {
+            ranges[j] * max_range < danger
+                && (!closing_only || self.closing.get(j).copied().unwrap_or(0.0) > 0.0)
+        }) {
+            return None;
+        }
+        let boundary = self.model.as_ref().map(|m| m.boundary.as_slice());
+        let mut clearances = [f32::INFINITY; HEADINGS];
+        for (world, clearance) in clearances.iter_mut().enumerate() {
+            let end = heading_vector(world) * step;
+            if let Some(boundary) = boundary
+                && !geometry::swept_disc_clear_of_walls(
+                    percept.position,
+                    percept.position + end * 1.2,
+                    radius,
+                    boundary,
+                )
+            {
+                *clearance = f32::NEG_INFINITY;
+                continue;
+            }
+            for &j in &obstacle {
+                let u = Vec2::from_angle(std::f32::consts::TAU * j as f32 / n as f32);
+                let reading = ranges[j] * max_range;
+                let speed = self.closing.get(j).copied().unwrap_or(0.0);
+                let swept =
+                    geometry::distance_to_segment(u * (reading - speed).max(0.0), Vec2::ZERO, end);
+                let after = (u * (reading - 2.0 * speed).max(0.0)).distance(end);
+                *clearance = clearance.min(swept.min(after) - radius);
+            }
+        }
+        Some(clearances)
+    }
+
+    /// In danger (see [`Self::dodge_clearances`]), the headings the blend may take instead of
+    /// `allowed`: those of `allowed` that stay an obstacle step clear; else the headings with
+    /// non-negative progress along `desired` that do; else the one heading of greatest clearance
+    /// (moving away beats waiting, which lets an obstacle walk into the agent). `None` outside
+    /// danger, keeping `allowed`.
+    fn dodge(
+        &self,
+        clearances: &[f32; HEADINGS],
+        allowed: &[bool; ACTIONS],
+        group: &templar::symmetry::SymmetryGroup,
+        element: usize,
+        desired: Vec2,
+    ) -> ([bool; ACTIONS], bool) {
+        let need = self.spec.world.obstacle_speed_ratio * self.spec.agent.step_length + SIDE_MARGIN;
+        let world_of = |a: usize| world_action(group, element, a).unwrap_or(WAIT);
+        let pick = |keep: &dyn Fn(usize) -> bool| {
+            let mut out = [false; ACTIONS];
+            let mut any = false;
+            for (a, slot) in out.iter_mut().enumerate() {
+                let world = world_of(a);
+                if world < HEADINGS && clearances[world] >= need && keep(a) {
+                    *slot = true;
+                    any = true;
+                }
+            }
+            any.then_some(out)
+        };
+        if let Some(out) = pick(&|a| allowed[a]) {
+            return (out, false);
+        }
+        if let Some(out) = pick(&|a| heading_vector(world_of(a)).dot(desired) >= -1e-3) {
+            return (out, false);
+        }
+        if !self.params.dodge_retreat {
+            return (*allowed, false);
+        }
+        // Backwards: the safe heading of most progress (a sidestep rather than a retreat), else
+        // the heading of greatest clearance.
+        let progress = |w: usize| heading_vector(w).dot(desired);
+        let best = (0..HEADINGS)
+            .filter(|&w| clearances[w] >= need)
+            .max_by(|&a, &b| progress(a).total_cmp(&progress(b)))
+            .or_else(|| (0..HEADINGS).max_by(|&a, &b| clearances[a].total_cmp(&clearances[b])))
+            .unwrap_or(0);
+        let mut out = [false; ACTIONS];
+        for (a, slot) in out.iter_mut().enumerate() {
+            *slot = world_of(a) == best;
+        }
+        (out, true)
+    }
+
     fn desired(&mut self, percept: &Percept<'_>, id: &Identification) -> Vec2 {
         let guidance = if percept.guidance.length_squared() > 0.0 {
             percept.guidance
@@ -694,6 +826,12 @@ impl Controller for ComplexAgent {
         self.last_position = None;
         self.previous_scan.clear();
         self.closing.clear();
+        self.map_sensor = Some(RangeSensor::with_rays(
+            &world.boundary,
+            self.spec.sensors.rays,
+            self.spec.sensors.max_range,
+        ));
+        self.map_ranges.clear();
         self.still = 0;
         self.detour = 0;
         self.stats = ControllerStats::default();
@@ -703,6 +841,10 @@ impl Controller for ComplexAgent {
     fn act(&mut self, percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
         self.estimate_closing(percept);
         self.track_blocking(percept.position);
+        if let Some(sensor) = self.map_sensor.as_ref() {
+            self.map_ranges.resize(sensor.rays(), 1.0);
+            sensor.scan(percept.position, &[], &mut self.map_ranges);
+        }
         let spec = &self.spec;
         if let Some(action) =
             final_capability(percept, spec.sensors.max_range, spec.agent.step_length)
@@ -761,9 +903,18 @@ impl Controller for ComplexAgent {
             .iter()
             .filter_map(|&(c, w)| library.capabilities.get(c).map(|c| (&c.policy, w)))
             .collect();
-        let allowed = self.admissible(percept.ranges, &self.closing, group, id.element, desired);
+        let mut allowed =
+            self.admissible(percept.ranges, &self.closing, group, id.element, desired);
+        let mut retreat = false;
+        if let Some(clearances) = self.dodge_clearances(percept) {
+            (allowed, retreat) = self.dodge(&clearances, &allowed, group, id.element, desired);
+        }
         let canonical = blend_among(&members, state, &allowed);
-        command(&library, &id, canonical)
+        let mut action = command(&library, &id, canonical);
+        if retreat {
+            action.speed *= self.params.retreat_speed;
+        }
+        action
     }
 
     fn stats(&self) -> ControllerStats {
