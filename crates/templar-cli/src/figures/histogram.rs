@@ -50,7 +50,9 @@ pub fn bin_counts(values: &[f64], max: f64, bins: usize) -> Vec<usize> {
         return counts;
     }
     for &v in values {
-        let b = ((v / max) * bins as f64).floor();
+        // A value on a decimal bin edge (0.15 of 0.2 in 4 bins) may land a rounding error
+        // below it; the small nudge puts it in the bin it starts, as a reader expects.
+        let b = (v / max * bins as f64 + 1e-9).floor();
         let b = if b.is_finite() {
             b.clamp(0.0, (bins - 1) as f64)
         } else {
