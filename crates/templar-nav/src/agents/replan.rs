@@ -223,10 +223,12 @@ mod tests {
             velocities: &velocities,
         };
         let action = replan.act(&percept(world.start, world.goal), Some(&privileged));
-        // Tangent to the disc of radius 1.15 at distance 4 (asin(1.15 / 4) off the straight line),
-        // or at most to the circumscribed polygon's corners at 1.15 / cos(pi / k).
-        let low = (1.15f32 / 4.0).asin();
-        let high = (1.15 / (std::f32::consts::PI / REPLAN_SIDES as f32).cos() / 4.0).asin();
+        // Tangent to the disc grown by the agent radius and the clearance, r = 1 + 0.15 + 0.05,
+        // at distance 4 (asin(r / 4) off the straight line), or at most to the circumscribed
+        // polygon's corners at r / cos(pi / k).
+        let r = 1.0 + 0.15 + CLEARANCE;
+        let low = (r / 4.0).asin();
+        let high = (r / (std::f32::consts::PI / REPLAN_SIDES as f32).cos() / 4.0).asin();
         let heading = action.heading.abs();
         assert!(
             heading > low - 2e-3 && heading < high + 2e-3,
