@@ -1077,3 +1077,98 @@ pub fn executed_heading(contexts: &ContextSet, element: usize, a: usize) -> Opti
     let world = group.act_action(group.inverse(element)?, a)?;
     Some(heading_vector(world))
 }
+
+/// What [`train_landmarks`] learned for some landmarks.
+#[derive(Debug, Clone, Default)]
+pub struct LandmarkCapabilities {
+    /// The feasible capabilities, with robustness from rollouts in `fresh_pools`' worlds.
+    pub capabilities: Vec<Capability>,
+    /// The infeasible (landmark, predicate) pairs (no starts, or below the feasibility bound).
+    pub infeasible: Vec<templar::capability::Infeasible>,
+}
+
+/// Learns the capabilities of just the landmarks `landmarks` of `contexts` (an extended set, e.g.
+/// with a context identified online: lifelong learning) as [`train_in_worlds`] learns every
+/// landmark's: model-based policy learning and feasibility from starts of `train_pools`,
+/// robustness from rollouts from `fresh_pools`. Both pools must be sampled with `contexts`.
+/// The streams of pair `(l, p)` are those [`train_in_worlds`] gives it (index `l x 4 + p`), so
+/// the result is deterministic for `spec.seed`. No joint evidence or transitions.
+pub fn train_landmarks(
+    spec: &ExperimentSpec,
+    contexts: &ContextSet,
+    landmarks: &[usize],
+    train_pools: &StartPools,
+    fresh_pools: &StartPools,
+) -> Result<LandmarkCapabilities, TrainingError> {
+    spec.validate()?;
+    let nav = spec.nav();
+    let t = &spec.training;
+    let goals = Goals::from_spec(t);
+    let trials = t.robustness_rollouts as u64;
+    let budget = t.step_budget as u64;
+    let rule = Feasibility {
+        min_success: f64::from(t.feasibility_min_success),
+    };
+    let pairs: Vec<(usize, usize)> = landmarks
+        .iter()
+        .filter(|&&l| l < contexts.len())
+        .flat_map(|&l| (0..PREDICATES).map(move |p| (l, p)))
+        .collect();
+    let learned: Vec<Option<LearnedPair>> = pairs
+        .par_iter()
+        .map(|&(landmark, predicate)| {
+            let index = (landmark * PREDICATES + predicate) as u64;
+            learn_pair(
+                spec,
+                &nav,
+                contexts,
+                train_pools,
+                goals,
+                index,
+                landmark,
+                predicate,
+                trials,
+                budget,
+            )
+        })
+        .collect::<Result<_, _>>()?;
+    let mut out = LandmarkCapabilities::default();
+    for (&(landmark, predicate), pair) in pairs.iter().zip(learned) {
+        match pair {
+            Some(pair) if rule.is_feasible(&pair.evaluation.learned) => {
+                let mut capability =
+                    Capability::new(landmark, predicate, pair.policy, Robustness::default());
+                capability.evaluation = pair.evaluation;
+                capability.training = pair.stats;
+                out.capabilities.push(capability);
+            }
+            pair => out.infeasible.push(templar::capability::Infeasible {
+                context: landmark,
+                predicate,
+                success: pair.map_or_else(Robustness::default, |p| p.evaluation.learned),
+            }),
+        }
+    }
+    let robustness: Vec<Robustness> = out
+        .capabilities
+        .par_iter()
+        .map(|c| {
+            let index = (c.context * PREDICATES + c.predicate) as u64;
+            let mut task = RolloutTask::new(
+                &nav,
+                contexts,
+                fresh_pools,
+                c.context,
+                vec![c.predicate],
+                goals,
+                mix(spec.seed, mix(purpose::ROBUSTNESS, index)),
+            );
+            let mut rng = stream(spec.seed, index, purpose::ROBUSTNESS);
+            run_rollouts(&mut task, &[&c.policy], trials, budget, &mut rng).0
+        })
+        .collect();
+    for (c, r) in out.capabilities.iter_mut().zip(robustness) {
+        c.robustness = r;
+    }
+    Ok(out)
+}
