@@ -139,6 +139,9 @@ impl LifelongReport {
     }
 }
 
+/// The training and the robustness worlds.
+type SimulatedWorlds = (Vec<World>, Vec<World>);
+
 #[derive(Debug, Default)]
 struct Tally {
     new_contexts: AtomicU64,
@@ -153,7 +156,7 @@ struct Tally {
 pub struct LifelongTrainer {
     spec: ExperimentSpec,
     params: LifelongParams,
-    worlds: OnceLock<Result<(Vec<World>, Vec<World>), String>>,
+    worlds: OnceLock<Result<SimulatedWorlds, String>>,
     tally: Tally,
 }
 
@@ -229,7 +232,7 @@ impl LifelongTrainer {
         add(&self.tally.failures, report.failures);
     }
 
-    fn worlds(&self) -> Result<&(Vec<World>, Vec<World>), LifelongError> {
+    fn worlds(&self) -> Result<&SimulatedWorlds, LifelongError> {
         let worlds = self.worlds.get_or_init(|| {
             let training = training::generate_worlds(
                 &self.spec,
