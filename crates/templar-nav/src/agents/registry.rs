@@ -19,6 +19,7 @@ use crate::agents::potential_field::{
 use crate::agents::replan::Replan;
 use crate::episode::Controller;
 use crate::experiment::ExperimentSpec;
+use crate::lifelong::LifelongTrainer;
 
 /// Every name [`build`] knows.
 pub const KNOWN: &[&str] = &[
@@ -86,6 +87,17 @@ pub fn build(
     spec: &ExperimentSpec,
     library: Option<&Arc<CapabilityLibrary>>,
 ) -> Result<Box<dyn Controller + Send>, RegistryError> {
+    build_with_lifelong(name, spec, library, None)
+}
+
+/// [`build`], the capability agents (`capability`, `capability-no-delta`) learning new contexts
+/// with a learner of `lifelong` when given (`--lifelong`); the other agents ignore it.
+pub fn build_with_lifelong(
+    name: &str,
+    spec: &ExperimentSpec,
+    library: Option<&Arc<CapabilityLibrary>>,
+    lifelong: Option<&Arc<LifelongTrainer>>,
+) -> Result<Box<dyn Controller + Send>, RegistryError> {
     let nav = spec.nav();
     match name {
         "replan" => Ok(Box::new(Replan::new(&nav.agent))),
@@ -111,6 +123,10 @@ pub fn build(
                         source,
                     }),
                 _ => CapabilityAgent::new(Arc::clone(library), spec, params)
+                    .map(|a| match lifelong {
+                        Some(trainer) => a.with_lifelong(trainer.learner()),
+                        None => a,
+                    })
                     .map(|a| Box::new(a) as Box<dyn Controller + Send>)
                     .map_err(|source| RegistryError::Library {
                         name: name.into(),

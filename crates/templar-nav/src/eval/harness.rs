@@ -15,6 +15,7 @@ use crate::episode::{
     WorldPlan, run_episode_with,
 };
 use crate::experiment::ExperimentSpec;
+use crate::lifelong::{LifelongReport, LifelongTrainer};
 use crate::planning::PlanError;
 use crate::streams::{self, WorldKind};
 use crate::world::{World, WorldError};
@@ -31,6 +32,8 @@ pub struct AgentEntry {
     pub agent: String,
     /// The library the capability agents act from.
     pub library: Option<Arc<CapabilityLibrary>>,
+    /// Lifelong learning of new contexts (`--lifelong`; capability agents only).
+    pub lifelong: Option<Arc<LifelongTrainer>>,
 }
 
 impl AgentEntry {
@@ -40,6 +43,7 @@ impl AgentEntry {
             display_name: name.to_owned(),
             agent: name.to_owned(),
             library,
+            lifelong: None,
         }
     }
 
@@ -53,7 +57,14 @@ impl AgentEntry {
             display_name: display_name.to_owned(),
             agent: agent.to_owned(),
             library,
+            lifelong: None,
         }
+    }
+
+    /// The row learning new contexts with `trainer` (its episodes each get a fresh learner).
+    pub fn with_lifelong(mut self, trainer: Arc<LifelongTrainer>) -> Self {
+        self.lifelong = Some(trainer);
+        self
     }
 
     /// Whether this row is the `optimal` reference.
@@ -69,7 +80,13 @@ impl AgentEntry {
         if self.is_optimal() {
             return Ok(None);
         }
-        registry::build(&self.agent, spec, self.library.as_ref()).map(Some)
+        registry::build_with_lifelong(
+            &self.agent,
+            spec,
+            self.library.as_ref(),
+            self.lifelong.as_ref(),
+        )
+        .map(Some)
     }
 }
 
@@ -319,6 +336,9 @@ pub struct Evaluation {
     pub timings: BTreeMap<String, DecisionTiming>,
     /// Wall seconds of the whole evaluation.
     pub seconds: f64,
+    /// What lifelong learning added during this evaluation, per row that learns (display name),
+    /// summed over its episodes (each episode's learner starts from the row's library).
+    pub lifelong: BTreeMap<String, LifelongReport>,
 }
 
 impl Evaluation {
@@ -479,6 +499,10 @@ pub fn evaluate_worlds(
     spec.validate()?;
     check_entries(spec, agents)?;
     let clock = Instant::now();
+    let lifelong_before: Vec<Option<LifelongReport>> = agents
+        .iter()
+        .map(|a| a.lifelong.as_ref().map(|t| t.tally()))
+        .collect();
     let per_world: Vec<WorldOutcome> = indices
         .into_par_iter()
         .map(|index| {
@@ -508,7 +532,24 @@ pub fn evaluate_worlds(
         }
         episodes.extend(results);
     }
+    let lifelong = agents
+        .iter()
+        .zip(lifelong_before)
+        .filter_map(|(a, before)| {
+            let (trainer, before) = (a.lifelong.as_ref()?, before?);
+            let now = trainer.tally();
+            Some((
+                a.display_name.clone(),
+                LifelongReport {
+                    new_contexts: now.new_contexts - before.new_contexts,
+                    capabilities_added: now.capabilities_added - before.capabilities_added,
+                    failures: now.failures - before.failures,
+                },
+            ))
+        })
+        .collect();
     Ok(Evaluation {
+        lifelong,
         agents: agents.iter().map(|a| a.display_name.clone()).collect(),
         episodes,
         skipped,

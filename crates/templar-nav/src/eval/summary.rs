@@ -50,6 +50,9 @@ pub struct AgentSummary {
     pub mean_decision_us: Option<f64>,
     /// Unfamiliar steps over all steps.
     pub unfamiliar_rate: Option<f64>,
+    /// What lifelong learning added over the row's episodes (`--lifelong`; absent when off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lifelong: Option<crate::lifelong::LifelongReport>,
 }
 
 /// The GNG's size and fit.
@@ -187,6 +190,7 @@ fn row(spec: &ExperimentSpec, evaluation: &Evaluation, name: &str) -> AgentSumma
             evaluation.timings.get(name).and_then(|t| t.mean_us())
         },
         unfamiliar_rate: (total_steps > 0).then(|| unfamiliar as f64 / total_steps as f64),
+        lifelong: evaluation.lifelong.get(name).copied(),
     }
 }
 
@@ -288,6 +292,15 @@ impl Summary {
             out,
             "* privileged: sees the true obstacle states. optimal = L* (stationary snapshot)."
         );
+        for name in &self.agent_order {
+            if let Some(l) = self.agents.get(name).and_then(|a| a.lifelong) {
+                let _ = writeln!(
+                    out,
+                    "lifelong {name}: {} new contexts, {} capabilities added ({} failed attempts)",
+                    l.new_contexts, l.capabilities_added, l.failures
+                );
+            }
+        }
         out
     }
 }
