@@ -11,7 +11,7 @@ use super::svg::{Anchor, Style, Svg};
 /// Panels per row.
 const COLUMNS: usize = 4;
 /// Width of one panel.
-const PANEL_WIDTH: f32 = 230.0;
+const PANEL_WIDTH: f32 = 310.0;
 /// Height of one panel (plot plus three text lines).
 const PANEL_HEIGHT: f32 = 270.0;
 /// Radius of the plot's outer circle (range 1 = nothing within the max range).
@@ -19,7 +19,7 @@ const PLOT_RADIUS: f32 = 80.0;
 /// Height of the title band.
 const TITLE: f32 = 40.0;
 /// Longest operator list printed before it is cut with "...".
-const MAX_LABEL: usize = 40;
+const MAX_LABEL: usize = 50;
 
 fn shorten(text: String) -> String {
     if text.chars().count() <= MAX_LABEL {
@@ -123,7 +123,7 @@ pub fn draw_landmarks(contexts: &ContextSet, title: &str) -> Svg {
             Anchor::Start,
             "#222222",
             &format!(
-                "{units} units, {} observations, {} members",
+                "{units} units, {} observations, {} member(s)",
                 landmark.samples,
                 landmark.members.len()
             ),
