@@ -12,6 +12,7 @@ use templar::library::CapabilityLibrary;
 use templar_nav::agents::registry::{self, RegistryError};
 use templar_nav::eval::{self, AgentEntry, Evaluation, PipelineSummary, Summary};
 use templar_nav::experiment::ExperimentSpec;
+use templar_nav::lifelong::{LifelongParams, LifelongTrainer};
 
 use super::Env;
 use super::contexts::experiment_spec;
@@ -47,6 +48,10 @@ pub struct EvalArgs {
     /// The small evaluation of `reproduce --quick`.
     #[arg(long)]
     pub quick: bool,
+    /// The capability agents learn new contexts from persistently unfamiliar observations,
+    /// their capabilities trained offline in training worlds (off by default).
+    #[arg(long)]
+    pub lifelong: bool,
 }
 
 /// Writes a figure document as `<stem>.svg` and `<stem>.png` in `dir`.
@@ -169,6 +174,26 @@ pub fn entries(
     Ok(out)
 }
 
+/// The capability rows (`capability`, `capability-no-delta`) of `agents` learning new contexts
+/// (`--lifelong`), each with its own trainer of the default lifelong budgets.
+pub fn with_lifelong(agents: Vec<AgentEntry>, spec: &ExperimentSpec) -> Result<Vec<AgentEntry>> {
+    agents
+        .into_iter()
+        .map(|entry| {
+            // By display name: the ablation rows (capability agents too) keep their libraries.
+            if !matches!(
+                entry.display_name.as_str(),
+                "capability" | "capability-no-delta"
+            ) {
+                return Ok(entry);
+            }
+            let trainer = LifelongTrainer::new(spec, LifelongParams::default())
+                .context("lifelong learning")?;
+            Ok(entry.with_lifelong(Arc::new(trainer)))
+        })
+        .collect()
+}
+
 /// Runs `templar eval`.
 pub fn run(env: &Env, args: &EvalArgs) -> Result<()> {
     let mut spec = experiment_spec(env, args.quick);
@@ -185,7 +210,10 @@ pub fn run(env: &Env, args: &EvalArgs) -> Result<()> {
         )),
         None => None,
     };
-    let agents = entries(&args.agents, &spec, library.as_ref())?;
+    let mut agents = entries(&args.agents, &spec, library.as_ref())?;
+    if args.lifelong {
+        agents = with_lifelong(agents, &spec)?;
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let quiet = env.global.quiet || env.global.json;

@@ -11,8 +11,9 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::ProgressBar;
 use templar::library::CapabilityLibrary;
+use templar_nav::agents::complex::{ComplexParams, PlaceModel};
 use templar_nav::agents::registry::{self, RegistryError};
-use templar_nav::eval::{AgentEntry, PipelineSummary, summary::GngSummary};
+use templar_nav::eval::{AgentEntry, PipelineSummary, sample_episode, summary::GngSummary};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::collect_observations;
 use templar_nav::perception::{Perception, learn_contexts_with};
@@ -21,7 +22,9 @@ use templar_nav::training::{Progress, Stage, train_library};
 use super::Env;
 use super::contexts::{ContextsFile, KIND, SCHEMA_VERSION, experiment_spec};
 use super::eval::{run_evaluation, write_outputs, write_svg};
+use crate::figures::complex::{draw_complex, draw_plan};
 use crate::figures::landmarks::draw_landmarks;
+use crate::figures::policies::draw_policies;
 use crate::output::{Overwrite, progress, write_atomic};
 
 /// Options of `templar reproduce`.
@@ -39,6 +42,9 @@ pub struct ReproduceArgs {
     /// Worker threads (default: one per core); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// The capability agents learn new contexts during the evaluation (off by default).
+    #[arg(long)]
+    pub lifelong: bool,
 }
 
 /// The ablation libraries: the same pipeline with one part of the spec changed.
@@ -74,6 +80,31 @@ pub fn equal_experience(
     s.training.robustness_rollouts = scale(s.training.robustness_rollouts, 20);
     s.complex.joint_rollouts = scale(s.complex.joint_rollouts, 20);
     s
+}
+
+/// The learned policies, the capability complex, and a sample plan of the `complex` agent on the
+/// first test world (places coloured by planned direction, the executed trajectory).
+fn write_library_figures(
+    spec: &ExperimentSpec,
+    library: &Arc<CapabilityLibrary>,
+    dir: &Path,
+) -> Result<()> {
+    let title = format!("learned policies, seed {}", spec.seed);
+    write_svg(dir, "policies", &draw_policies(library, &title))?;
+    let title = format!("capability complex, seed {}", spec.seed);
+    write_svg(dir, "complex", &draw_complex(library, &title))?;
+    let entry = AgentEntry::new("complex", Some(Arc::clone(library)));
+    if let Ok((world, Some(record))) = sample_episode(spec, &entry, 0) {
+        let model = PlaceModel::build(library, spec, &world, &ComplexParams::from_spec(spec));
+        let trajectory = record.trajectory.unwrap_or_default();
+        let title = format!("complex agent's plan in test world 0 (seed {})", world.seed);
+        write_svg(
+            dir,
+            "complex-plan",
+            &draw_plan(&world, &model, &trajectory, &title),
+        )?;
+    }
+    Ok(())
 }
 
 /// One progress bar per training stage.
@@ -254,6 +285,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
     write_svg(dir, "fig1-landmarks", &gallery)?;
     save_library(&main.library, &dir.join("library.json"), true)?;
     let library = Arc::new(main.library);
+    write_library_figures(spec, &library, dir)?;
 
     let mut ablations = Vec::new();
     for name in ABLATIONS {
@@ -297,6 +329,9 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
             AgentEntry::renamed(&display, "capability", Some(Arc::clone(lib))),
             quiet,
         );
+    }
+    if args.lifelong {
+        agents = super::eval::with_lifelong(agents, spec)?;
     }
     let evaluation = run_evaluation(spec, &agents, quiet)?;
     stages.insert("evaluate".into(), evaluation.seconds);
