@@ -52,6 +52,48 @@ impl Controller for Timed {
     }
 }
 
+/// Prints every decision.
+struct Traced {
+    inner: Box<dyn Controller + Send>,
+}
+
+impl Controller for Traced {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn reset(&mut self, world: &World, seed: u64) {
+        self.inner.reset(world, seed);
+    }
+    fn act(
+        &mut self,
+        percept: &templar_nav::episode::Percept<'_>,
+        privileged: Option<&templar_nav::episode::Privileged<'_>>,
+    ) -> templar_nav::episode::Action {
+        let action = self.inner.act(percept, privileged);
+        let (ray, nearest) = percept
+            .ranges
+            .iter()
+            .copied()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or((0, 1.0));
+        println!(
+            "step {} at ({:.3}, {:.3}) guidance ({:.2}, {:.2}) heading {:.1} deg speed {:.2} nearest ray {ray} {nearest:.3}",
+            percept.step,
+            percept.position.x,
+            percept.position.y,
+            percept.guidance.x,
+            percept.guidance.y,
+            action.heading.to_degrees(),
+            action.speed,
+        );
+        action
+    }
+    fn stats(&self) -> templar_nav::episode::ControllerStats {
+        self.inner.stats()
+    }
+}
+
 fn main() {
     let mut args = std::env::args().skip(1);
     let path = PathBuf::from(args.next().unwrap_or_else(|| "/tmp/library.json".into()));
@@ -92,18 +134,30 @@ fn main() {
         nav.world.obstacles_min = 0;
         nav.world.obstacles_max = 0;
     }
+    // CAP_NOESCAPE, CAP_NOFORWARD, CAP_WATCHDOG=steps (0 = off): the capability agent's fixes.
+    let mut capability_params = CapabilityParams::default();
+    if std::env::var("CAP_NOESCAPE").is_ok() {
+        capability_params.escape_stuck = false;
+    }
+    if std::env::var("CAP_NOFORWARD").is_ok() {
+        capability_params.forward_only = false;
+    }
+    if let Some(w) = std::env::var("CAP_WATCHDOG")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        capability_params.watchdog_steps = (w > 0).then_some(w);
+    }
     let make = |k: usize| -> Box<dyn Controller + Send> {
         match k {
-            0 => Box::new(
-                CapabilityAgent::new(library.clone(), &spec, CapabilityParams::default()).unwrap(),
-            ),
+            0 => Box::new(CapabilityAgent::new(library.clone(), &spec, capability_params).unwrap()),
             1 => Box::new(
                 CapabilityAgent::new(
                     library.clone(),
                     &spec,
                     CapabilityParams {
                         commit: true,
-                        ..CapabilityParams::default()
+                        ..capability_params
                     },
                 )
                 .unwrap(),
@@ -149,6 +203,34 @@ fn main() {
             }),
         }
     };
+    // TRACE=i (with AGENTS=one agent) prints every step of world i: position, action, nearest
+    // reading and its ray.
+    if let Some(i) = std::env::var("TRACE")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+    {
+        let k = [
+            "capability",
+            "capability-commit",
+            "complex",
+            "dwa",
+            "potential-field",
+        ]
+        .iter()
+        .position(|l| std::env::var("AGENTS").is_ok_and(|a| a == *l))
+        .unwrap_or(0);
+        let seed = streams::world_seed(spec.seed, WorldKind::Test, i);
+        let world = World::generate(&nav, seed).expect("world");
+        let plan = WorldPlan::new(&nav, &world).expect("plan");
+        println!(
+            "boundary {:?} start {:?} goal {:?}",
+            world.boundary, world.start, world.goal
+        );
+        let mut agent = Traced { inner: make(k) };
+        let record = run_episode_with(&plan, &nav, &world, &mut agent, &EpisodeOptions::default());
+        println!("success {} steps {}", record.success, record.steps);
+        return;
+    }
     if std::env::var("DIAG").is_ok() {
         for i in 0..15u64 {
             let seed = streams::world_seed(spec.seed, WorldKind::Test, i);
@@ -186,6 +268,8 @@ fn main() {
         only.as_ref()
             .is_none_or(|o| o.iter().any(|n| n == labels[k]))
     };
+    // FAILS=1 records trajectories and prints every failed episode (world index, where it ended).
+    let fails = std::env::var("FAILS").is_ok();
     let results: Vec<Vec<(EpisodeRecord, f64)>> = (0..worlds)
         .into_par_iter()
         .map(|i| {
@@ -199,13 +283,39 @@ fn main() {
                         inner: make(k),
                         seconds: 0.0,
                     };
-                    let record = run_episode_with(
-                        &plan,
-                        &nav,
-                        &world,
-                        &mut agent,
-                        &EpisodeOptions::default(),
-                    );
+                    let options = EpisodeOptions {
+                        record_trajectory: fails,
+                        ..EpisodeOptions::default()
+                    };
+                    let record = run_episode_with(&plan, &nav, &world, &mut agent, &options);
+                    if fails && !record.success {
+                        let last = record
+                            .trajectory
+                            .as_ref()
+                            .and_then(|t| t.last().copied())
+                            .unwrap_or(world.start);
+                        let recent = record.trajectory.as_ref().map_or(0.0, |t| {
+                            let k = t.len().saturating_sub(40);
+                            t[k..].windows(2).map(|w| w[0].distance(w[1])).sum::<f32>()
+                        });
+                        let net = record.trajectory.as_ref().map_or(0.0, |t| {
+                            let k = t.len().saturating_sub(40);
+                            t[k].distance(last)
+                        });
+                        println!(
+                            "FAIL {} world {i} steps {}/{} collisions {} goal_distance {:.2} static {:.2} last40 travelled {:.2} net {:.2} at {:?} goal {:?}",
+                            labels[k],
+                            record.steps,
+                            record.step_cap,
+                            record.collisions,
+                            last.distance(world.goal),
+                            plan.guidance.at(last).map_or(f32::NAN, |(_, d)| d),
+                            recent,
+                            net,
+                            last,
+                            world.goal
+                        );
+                    }
                     (record, agent.seconds)
                 })
                 .collect()

@@ -23,7 +23,7 @@ fn agents(spec: &ExperimentSpec, simplices: bool) -> Vec<Box<dyn Controller + Se
                 spec,
                 CapabilityParams {
                     without_delta: true,
-                    commit: false,
+                    ..CapabilityParams::default()
                 },
             )
             .unwrap(),

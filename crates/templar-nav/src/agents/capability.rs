@@ -41,7 +41,7 @@ use thiserror::Error;
 use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
 use crate::experiment::ExperimentSpec;
 use crate::lifelong::{LifelongLearner, LifelongReport};
-use crate::ring::{ACTIONS, PREDICATES, WAIT, predicate_vector};
+use crate::ring::{ACTIONS, HEADINGS, PREDICATES, WAIT, heading_vector, predicate_vector};
 use crate::training::action_command;
 use crate::world::World;
 
@@ -104,14 +104,38 @@ pub fn check_library(library: &CapabilityLibrary, spec: &ExperimentSpec) -> Resu
 }
 
 /// Options of the capability agent.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct CapabilityParams {
     /// Score without the `(1 - delta)` weight (the `capability-no-delta` ablation).
     pub without_delta: bool,
     /// Keep a chosen predicate as an option (see the module docs) instead of re-choosing every
     /// step; off by default (it did not measurably help).
     pub commit: bool,
+    /// Mask the world actions that left the agent where it was (blocked moves, and waits after
+    /// [`WAIT_PATIENCE`] steps) until it moves again (see the module docs).
+    pub escape_stuck: bool,
+    /// Execute only the capability's actions that do not move against its world predicate.
+    pub forward_only: bool,
+    /// Steps without a new best static-map distance to the goal after which the agent follows
+    /// the guidance directly for as many steps (see the module docs); `None`: never.
+    pub watchdog_steps: Option<usize>,
 }
+
+impl Default for CapabilityParams {
+    fn default() -> Self {
+        Self {
+            without_delta: false,
+            commit: false,
+            escape_stuck: true,
+            forward_only: true,
+            watchdog_steps: Some(40),
+        }
+    }
+}
+
+/// Consecutive steps a capability may wait in place before waiting is masked too.
+pub const WAIT_PATIENCE: usize = 3;
 
 /// Counters beyond [`ControllerStats`], for diagnostics and reports.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -162,6 +186,15 @@ pub fn final_capability(percept: &Percept<'_>, max_range: f32, step_length: f32)
             1.0
         },
     })
+}
+
+/// The world action nearest `action`: [`WAIT`] at zero speed, else the nearest of the headings.
+pub fn world_index(action: &Action) -> usize {
+    if action.speed <= 0.0 || !action.heading.is_finite() {
+        return WAIT;
+    }
+    let per = std::f32::consts::TAU / HEADINGS as f32;
+    (action.heading.rem_euclid(std::f32::consts::TAU) / per).round() as usize % HEADINGS
 }
 
 /// Full speed along `direction` (the fallback when no capability applies).
@@ -219,6 +252,44 @@ pub fn command(library: &CapabilityLibrary, id: &Identification, canonical: usiz
     action_command(world)
 }
 
+/// World actions that left the agent where it was, since it last moved.
+#[derive(Debug, Clone, Copy, Default)]
+struct StuckMemory {
+    last_position: Option<Vec2>,
+    last_action: Option<usize>,
+    waits: usize,
+    masked: [bool; ACTIONS],
+}
+
+impl StuckMemory {
+    /// Records where the previous action led: masks it when the agent stayed (a wait only after
+    /// [`WAIT_PATIENCE`] of them), clears the mask when it moved a quarter step or more.
+    fn observe(&mut self, position: Vec2, step_length: f32) {
+        let moved = self
+            .last_position
+            .is_none_or(|p| p.distance(position) >= 0.25 * step_length);
+        self.last_position = Some(position);
+        if moved {
+            self.masked = [false; ACTIONS];
+            self.waits = 0;
+            return;
+        }
+        match self.last_action {
+            Some(WAIT) => {
+                self.waits += 1;
+                if self.waits >= WAIT_PATIENCE {
+                    self.masked[WAIT] = true;
+                }
+            }
+            Some(a) if a < ACTIONS => self.masked[a] = true,
+            _ => {}
+        }
+        if self.masked.iter().all(|&m| m) {
+            self.masked = [false; ACTIONS];
+        }
+    }
+}
+
 struct Commitment {
     predicate: usize,
     origin: Vec2,
@@ -234,6 +305,10 @@ pub struct CapabilityAgent {
     displacement: f32,
     budget: usize,
     commitment: Option<Commitment>,
+    stuck: StuckMemory,
+    best_distance: f32,
+    since_best: usize,
+    watchdog_left: usize,
     stats: ControllerStats,
     counters: AgentCounters,
     lifelong: Option<LifelongLearner>,
@@ -255,6 +330,10 @@ impl CapabilityAgent {
             displacement: spec.training.displacement,
             budget: spec.training.step_budget,
             commitment: None,
+            stuck: StuckMemory::default(),
+            best_distance: f32::INFINITY,
+            since_best: 0,
+            watchdog_left: 0,
             stats: ControllerStats::default(),
             counters: AgentCounters::default(),
             lifelong: None,
@@ -336,6 +415,128 @@ impl CapabilityAgent {
         }
     }
 
+    /// Whether the static-map distance to the goal stopped improving for `watchdog_steps`;
+    /// then (and for as many steps after) the agent follows the guidance directly.
+    fn watchdog(&mut self, static_distance: f32) -> bool {
+        let Some(limit) = self.params.watchdog_steps.filter(|&l| l > 0) else {
+            return false;
+        };
+        if self.watchdog_left > 0 {
+            self.watchdog_left -= 1;
+            return true;
+        }
+        if static_distance.is_finite() && static_distance < self.best_distance - 1e-3 {
+            self.best_distance = static_distance;
+            self.since_best = 0;
+            return false;
+        }
+        self.since_best += 1;
+        if self.since_best >= limit {
+            self.since_best = 0;
+            // The guidance leg counts as the new reference, so the watchdog can fire again.
+            self.best_distance = f32::INFINITY;
+            self.watchdog_left = limit;
+            return true;
+        }
+        false
+    }
+
+    /// Full speed along `direction`, or along the unmasked world heading nearest it.
+    fn guided(&self, direction: Vec2) -> Action {
+        let action = heading_action(direction);
+        let index = world_index(&action);
+        if !self.stuck.masked[index] {
+            return action;
+        }
+        (0..HEADINGS)
+            .filter(|&h| !self.stuck.masked[h])
+            .max_by(|&a, &b| {
+                heading_vector(a)
+                    .dot(direction)
+                    .total_cmp(&heading_vector(b).dot(direction))
+            })
+            .map_or(action, action_command)
+    }
+
+    fn decide(&mut self, percept: &Percept<'_>) -> Action {
+        if let Some(action) = final_capability(percept, self.max_range, self.step_length)
+            && !self.stuck.masked[world_index(&action)]
+        {
+            self.counters.final_steps += 1;
+            self.commitment = None;
+            return action;
+        }
+        let guidance = if percept.guidance.length_squared() > 0.0 {
+            percept.guidance
+        } else {
+            (percept.goal - percept.position).normalize_or_zero()
+        };
+        if self.watchdog(percept.static_distance) {
+            self.counters.fallback_steps += 1;
+            self.commitment = None;
+            return self.guided(guidance);
+        }
+        let Ok(id) = self.library.contexts.identify(percept.ranges) else {
+            self.counters.fallback_steps += 1;
+            return self.guided(guidance);
+        };
+        if !id.familiar {
+            self.stats.unfamiliar_steps += 1;
+        }
+        self.observe_lifelong(percept.ranges, &id);
+        let continued = if self.params.commit {
+            self.continue_commitment(&id, percept.position, guidance)
+                .zip(self.commitment.as_ref().map(|c| c.predicate))
+        } else {
+            None
+        };
+        let (capability, predicate) = match continued {
+            Some(chosen) => chosen,
+            None => {
+                let Some((p, c)) = self.choose(&id, guidance) else {
+                    self.counters.fallback_steps += 1;
+                    return self.guided(guidance);
+                };
+                self.stats.decisions += 1;
+                self.commitment = Some(Commitment {
+                    predicate: p,
+                    origin: percept.position,
+                    steps: 0,
+                });
+                (c, p)
+            }
+        };
+        if let Some(commitment) = self.commitment.as_mut() {
+            commitment.steps += 1;
+        }
+        let Some(policy) = self.library.capabilities.get(capability).map(|c| &c.policy) else {
+            self.counters.fallback_steps += 1;
+            return self.guided(guidance);
+        };
+        let state = self
+            .library
+            .contexts
+            .fine_state(&id, percept.ranges)
+            .unwrap_or(0)
+            .min(policy.states().saturating_sub(1));
+        let group = self.library.contexts.group();
+        let forward = predicate_vector(predicate);
+        let mut allowed = [true; ACTIONS];
+        for (a, slot) in allowed.iter_mut().enumerate() {
+            let world = world_action(group, id.element, a).unwrap_or(WAIT);
+            let backwards = self.params.forward_only
+                && world < HEADINGS
+                && heading_vector(world).dot(forward) < -1e-3;
+            *slot = !self.stuck.masked[world] && !backwards;
+        }
+        let canonical = if allowed.iter().all(|&a| a) {
+            policy.greedy(state)
+        } else {
+            blend_among(&[(policy, 1.0)], state, &allowed)
+        };
+        command(&self.library, &id, canonical)
+    }
+
     fn observe_lifelong(&mut self, ranges: &[f32], id: &Identification) {
         let Some(learner) = self.lifelong.as_mut() else {
             return;
@@ -358,64 +559,21 @@ impl Controller for CapabilityAgent {
 
     fn reset(&mut self, _world: &World, _seed: u64) {
         self.commitment = None;
+        self.stuck = StuckMemory::default();
+        self.best_distance = f32::INFINITY;
+        self.since_best = 0;
+        self.watchdog_left = 0;
         self.stats = ControllerStats::default();
         self.counters = AgentCounters::default();
     }
 
     fn act(&mut self, percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
-        if let Some(action) = final_capability(percept, self.max_range, self.step_length) {
-            self.counters.final_steps += 1;
-            self.commitment = None;
-            return action;
+        if self.params.escape_stuck {
+            self.stuck.observe(percept.position, self.step_length);
         }
-        let guidance = if percept.guidance.length_squared() > 0.0 {
-            percept.guidance
-        } else {
-            (percept.goal - percept.position).normalize_or_zero()
-        };
-        let Ok(id) = self.library.contexts.identify(percept.ranges) else {
-            self.counters.fallback_steps += 1;
-            return heading_action(guidance);
-        };
-        if !id.familiar {
-            self.stats.unfamiliar_steps += 1;
-        }
-        self.observe_lifelong(percept.ranges, &id);
-        let continued = if self.params.commit {
-            self.continue_commitment(&id, percept.position, guidance)
-        } else {
-            None
-        };
-        let capability = match continued {
-            Some(c) => c,
-            None => {
-                let Some((p, c)) = self.choose(&id, guidance) else {
-                    self.counters.fallback_steps += 1;
-                    return heading_action(guidance);
-                };
-                self.stats.decisions += 1;
-                self.commitment = Some(Commitment {
-                    predicate: p,
-                    origin: percept.position,
-                    steps: 0,
-                });
-                c
-            }
-        };
-        if let Some(commitment) = self.commitment.as_mut() {
-            commitment.steps += 1;
-        }
-        let Some(policy) = self.library.capabilities.get(capability).map(|c| &c.policy) else {
-            self.counters.fallback_steps += 1;
-            return heading_action(guidance);
-        };
-        let state = self
-            .library
-            .contexts
-            .fine_state(&id, percept.ranges)
-            .unwrap_or(0);
-        let canonical = policy.greedy(state.min(policy.states().saturating_sub(1)));
-        command(&self.library, &id, canonical)
+        let action = self.decide(percept);
+        self.stuck.last_action = Some(world_index(&action));
+        action
     }
 
     fn stats(&self) -> ControllerStats {
