@@ -86,6 +86,10 @@ pub const GUIDANCE_AGREEMENT: f32 = std::f32::consts::FRAC_PI_4;
 /// Shrinkage of a reading (metres) below what a static scene explains that counts as noise.
 pub const CLOSING_NOISE: f32 = 0.03;
 
+/// Number of safety levels the admissible headings relax through (see
+/// [`ComplexAgent`]'s `safe_headings`).
+pub const SAFETY_LEVELS: usize = 3;
+
 /// Longest gap (in steps) between the previous scan's neighbouring points that still counts as
 /// one surface when predicting the static reading.
 pub const CLOSING_BRIDGE_STEPS: f32 = 2.0;
@@ -571,6 +575,86 @@ impl ComplexAgent {
         }
     }
 
+    /// The world headings safe at safety `level` (0: the clearance ahead and the margins
+    /// beside; 1: no clearance beyond a full step ahead; 2: half a step ahead and the bare radius
+    /// beside, seen points not moved on). At every level a seen point already nearer than the
+    /// distance to keep only forbids moves that approach it: moving away from a wall the agent
+    /// stands close to is always safe.
+    fn safe_headings(
+        &self,
+        ranges: &[f32],
+        closing: &[f32],
+        level: usize,
+    ) -> [bool; crate::ring::HEADINGS] {
+        let n = ranges.len();
+        let max_range = self.spec.sensors.max_range.max(1e-6);
+        let step = self.spec.agent.step_length;
+        let radius = self.spec.agent.radius;
+        let need = self.params.clearance.map(|c| match level {
+            0 => (radius + step + c) / max_range,
+            1 => (radius + step) / max_range,
+            _ => (radius + 0.5 * step) / max_range,
+        });
+        let margin_steps = if level >= 2 {
+            0.0
+        } else {
+            self.params.closing_margin_steps
+        };
+        // The seen points (agent frame), moved on by one step of their closing speed, each with
+        // the distance the move must keep from it.
+        let points: Vec<(Vec2, f32)> = (0..n)
+            .filter(|&j| ranges[j] < 1.0)
+            .map(|j| {
+                let u = Vec2::from_angle(std::f32::consts::TAU * j as f32 / n as f32);
+                let speed = if level >= 2 {
+                    0.0
+                } else {
+                    closing.get(j).copied().unwrap_or(0.0)
+                };
+                let point = u * (ranges[j] * max_range - speed).max(0.0);
+                let keep = if level >= 2 {
+                    radius
+                } else {
+                    radius + SIDE_MARGIN + margin_steps * speed
+                };
+                // A wall (the static map explains the reading) does not move: once nearer than
+                // the distance to keep, only moves that approach it are unsafe.
+                let wall = self
+                    .map_ranges
+                    .get(j)
+                    .is_some_and(|&m| (m - ranges[j]) * max_range <= CLOSING_NOISE);
+                let keep = if wall || level >= 2 {
+                    keep.min(point.length() - 1e-4)
+                } else {
+                    keep
+                };
+                (point, keep)
+            })
+            .collect();
+        let mut safe_world = [false; crate::ring::HEADINGS];
+        for (world, safe) in safe_world.iter_mut().enumerate() {
+            let heading = heading_vector(world);
+            let ahead = need.is_none_or(|need| {
+                n == 0 || {
+                    // Ahead: the ray along the heading and its two neighbours (the disc's width).
+                    let centre = world * n / crate::ring::HEADINGS;
+                    [n - 1, 0, 1].iter().all(|&o| {
+                        let j = (centre + o) % n;
+                        let speed = closing.get(j).copied().unwrap_or(0.0);
+                        ranges[j] * max_range - margin_steps * speed >= need * max_range
+                    })
+                }
+            });
+            let end = heading * step * 1.2;
+            let beside = need.is_none()
+                || points
+                    .iter()
+                    .all(|&(p, reach)| geometry::distance_to_segment(p, Vec2::ZERO, end) >= reach);
+            *safe = ahead && beside;
+        }
+        safe_world
+    }
+
     /// The canonical actions the blend may choose: the safe world headings nearest the desired
     /// direction (the two neighbours of its exact angle, widened by one heading each side while
     /// none of them is safe, up to `cone_degrees`, then every safe heading), or wait when none is.
@@ -585,50 +669,23 @@ impl ComplexAgent {
         element: usize,
         desired: Vec2,
     ) -> [bool; ACTIONS] {
-        let n = ranges.len();
-        let max_range = self.spec.sensors.max_range.max(1e-6);
-        let step = self.spec.agent.step_length;
-        let radius = self.spec.agent.radius;
-        let need = self
-            .params
-            .clearance
-            .map(|c| (radius + step + c) / max_range);
-        // The seen points (agent frame), moved on by one step of their closing speed, each with
-        // the distance the move must keep from it.
-        let points: Vec<(Vec2, f32)> = (0..n)
-            .filter(|&j| ranges[j] < 1.0)
-            .map(|j| {
-                let u = Vec2::from_angle(std::f32::consts::TAU * j as f32 / n as f32);
-                let speed = closing.get(j).copied().unwrap_or(0.0);
-                let point = u * (ranges[j] * max_range - speed).max(0.0);
-                (
-                    point,
-                    radius + SIDE_MARGIN + self.params.closing_margin_steps * speed,
-                )
-            })
-            .collect();
-        let mut safe_world = [false; crate::ring::HEADINGS];
-        for (world, safe) in safe_world.iter_mut().enumerate() {
-            let heading = heading_vector(world);
-            let ahead = need.is_none_or(|need| {
-                n == 0 || {
-                    // Ahead: the ray along the heading and its two neighbours (the disc's width).
-                    let centre = world * n / crate::ring::HEADINGS;
-                    [n - 1, 0, 1].iter().all(|&o| {
-                        let j = (centre + o) % n;
-                        let speed = closing.get(j).copied().unwrap_or(0.0);
-                        ranges[j] * max_range - self.params.closing_margin_steps * speed
-                            >= need * max_range
-                    })
-                }
-            });
-            let end = heading * step * 1.2;
-            let beside = need.is_none()
-                || points
-                    .iter()
-                    .all(|&(p, reach)| geometry::distance_to_segment(p, Vec2::ZERO, end) >= reach);
-            *safe = ahead && beside;
-        }
+        // Safety levels, strictest first; the first with any safe heading is used, so a narrow
+        // passage or a wall already nearer than the margins never leaves only waiting.
+        // Near a moving obstacle waiting is kept (it lets the obstacle pass, and costs no path
+        // length) until the agent counts as blocked.
+        let max_range = self.spec.sensors.max_range;
+        let obstacle_seen = (0..ranges.len()).any(|j| {
+            ranges[j] < 1.0
+                && self
+                    .map_ranges
+                    .get(j)
+                    .is_none_or(|&m| (m - ranges[j]) * max_range > CLOSING_NOISE)
+        });
+        let levels = if obstacle_seen && self.still < self.params.blocked_steps {
+            1
+        } else {
+            SAFETY_LEVELS
+        };
         // World headings by angular distance from the desired direction.
         let per = std::f32::consts::TAU / crate::ring::HEADINGS as f32;
         let angle = desired.y.atan2(desired.x).rem_euclid(std::f32::consts::TAU) / per;
@@ -639,24 +696,42 @@ impl ComplexAgent {
             .map_or(crate::ring::HEADINGS / 2, |c| {
                 ((c.to_radians() / per).ceil() as usize).clamp(1, crate::ring::HEADINGS / 2)
             });
-        let mut chosen = [false; crate::ring::HEADINGS];
-        let mut any = false;
-        for widen in 0..widest {
-            let h = crate::ring::HEADINGS;
-            for world in [(below + h - widen) % h, (below + 1 + widen) % h] {
-                if safe_world[world] {
-                    chosen[world] = true;
-                    any = true;
+        let within_cone = |safe_world: &[bool; crate::ring::HEADINGS]| {
+            let mut chosen = [false; crate::ring::HEADINGS];
+            for widen in 0..widest {
+                let h = crate::ring::HEADINGS;
+                let mut any = false;
+                for world in [(below + h - widen) % h, (below + 1 + widen) % h] {
+                    if safe_world[world] {
+                        chosen[world] = true;
+                        any = true;
+                    }
+                }
+                if any {
+                    return Some(chosen);
                 }
             }
-            if any {
+            None
+        };
+        // Within the cone at the strictest level that has a safe heading there (so a narrow
+        // passage ahead is taken at a relaxed level rather than turned away from at a strict
+        // one), else any safe heading at the strictest level that has one.
+        let mut first_safe: Option<[bool; crate::ring::HEADINGS]> = None;
+        let mut chosen = None;
+        for level in 0..levels {
+            let safe_world = self.safe_headings(ranges, closing, level);
+            if let Some(c) = within_cone(&safe_world) {
+                chosen = Some(c);
                 break;
             }
+            if first_safe.is_none() && safe_world.iter().any(|&b| b) {
+                first_safe = Some(safe_world);
+            }
         }
-        if !any {
-            chosen = safe_world;
-            any = safe_world.iter().any(|&b| b);
-        }
+        let chosen = chosen
+            .or(first_safe)
+            .unwrap_or([false; crate::ring::HEADINGS]);
+        let any = chosen.iter().any(|&b| b);
         let mut allowed = [false; ACTIONS];
         for (a, slot) in allowed.iter_mut().enumerate() {
             let world = world_action(group, element, a).unwrap_or(WAIT);
