@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use templar_nav::agents::capability::{CapabilityAgent, CapabilityParams};
-use templar_nav::agents::complex::{ComplexAgent, ComplexParams};
+use templar_nav::agents::complex::{ComplexAgent, ComplexParams, TransitionWeighting};
 use templar_nav::agents::registry;
 use templar_nav::episode::{
     Controller, EpisodeOptions, EpisodeRecord, WorldPlan, run_episode_with,
@@ -166,6 +166,13 @@ fn main() {
             4 => registry::build("potential-field", &spec, None).expect("potential-field"),
             _ => Box::new({
                 let mut params = ComplexParams::from_spec(&spec);
+                // TRANS=off|available|predicted: the transition weighting of edge success.
+                match std::env::var("TRANS").as_deref() {
+                    Ok("off") => params.transitions = TransitionWeighting::Off,
+                    Ok("available") => params.transitions = TransitionWeighting::Available,
+                    Ok("predicted") => params.transitions = TransitionWeighting::Predicted,
+                    _ => {}
+                }
                 if std::env::var("NOCONE").is_ok() {
                     params.cone_degrees = None;
                 }

@@ -21,9 +21,25 @@
 //!
 //! Edge cost (the generic planner's `l - w ln p`): `length * (1 - simplex_bonus * k) -
 //! failure_weight * ln(success)` with `k` the simplex dimension (0 for a single capability): the
-//! small bonus prefers the highest-dimensional simplex on ties ("keep options open"). The
-//! transition model is not used as a weight: over a grid of places it would only rescale the
-//! same success probabilities. Backward Dijkstra from the goal's place
+//! small bonus prefers the highest-dimensional simplex on ties ("keep options open").
+//!
+//! *Transition likelihoods* (section 6; [`TransitionWeighting`], default `Available`): each
+//! success above is multiplied by what the library's transition model learned of the option `O`
+//! (capability `c`, or simplex `{c1, c2}`) from landmark `L_u` of the place left, with Laplace
+//! pseudo-count 1 per outcome (`P(L' | L_u, O) = (n(L') + 1) / (N + outcomes)`; factor 1 when
+//! `O` was never tried there):
+//!
+//! - `Available`: `success = (1 - delta_O) * sum_{L' with a capability} P(L' | L_u, O)`: the
+//!   probability that after `O` the agent is in a context where some capability applies (not
+//!   unfamiliar, not a landmark without capabilities), so the plan can be continued;
+//! - `Predicted`: `success = (1 - delta_O) * P(L_v | L_u, O)`, `L_v` the context predicted at the
+//!   place entered.
+//!
+//! Measured on 200 test worlds (default library): `Available` equals `Off` in success (1.000)
+//! and median error (0.042), collision-free 0.330 vs 0.325; `Predicted` adds 9% collision steps
+//! (the rollouts end a displacement of 1 m away, not one place on, so the predicted context is a
+//! coarse target). On 1549 worlds `Available` and `Off`: success 1.000, median error 0.033,
+//! collision-free 0.301. Backward Dijkstra from the goal's place
 //! ([`templar::complex::planner`]) gives a universal plan: a direction at every place.
 //!
 //! # Execution (each step)
@@ -94,9 +110,57 @@ pub const SAFETY_LEVELS: usize = 3;
 /// one surface when predicting the static reading.
 pub const CLOSING_BRIDGE_STEPS: f32 = 2.0;
 
+/// How the learned transition likelihoods `P(next context | context, option)` weight an edge's
+/// success (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TransitionWeighting {
+    /// Success from robustness and joint evidence only.
+    Off,
+    /// Times the probability that the option ends in a context where some capability applies.
+    Available,
+    /// Times the probability that the option ends in the context predicted at the next place.
+    Predicted,
+}
+
+/// Laplace pseudo-count per outcome used when reading the transition model for edge weights, so
+/// an outcome never observed is not impossible.
+pub const TRANSITION_LAPLACE: f64 = 1.0;
+
+/// The transition factor of an edge leaving a place of landmark `from` with the capabilities
+/// `option` (a single one or a simplex) towards a place predicted as landmark `to` (see the
+/// module docs); 1 without evidence or with weighting off.
+pub fn transition_factor(
+    library: &CapabilityLibrary,
+    weighting: TransitionWeighting,
+    from: usize,
+    option: &[usize],
+    to: usize,
+) -> f64 {
+    let model = &library.transitions;
+    let total = model.total(from, option) as f64;
+    if weighting == TransitionWeighting::Off || total <= 0.0 {
+        return 1.0;
+    }
+    let outcomes = model.outcomes.max(library.contexts.len() + 1) as f64;
+    let smoothed =
+        |n: u64| (n as f64 + TRANSITION_LAPLACE) / (total + TRANSITION_LAPLACE * outcomes);
+    match weighting {
+        TransitionWeighting::Off => 1.0,
+        TransitionWeighting::Predicted => smoothed(model.count(from, option, to)),
+        TransitionWeighting::Available => (0..library.contexts.len())
+            .filter(|&l| (0..PREDICATES).any(|p| library.capabilities.find(l, p).is_some()))
+            .map(|l| smoothed(model.count(from, option, l)))
+            .sum::<f64>()
+            .min(1.0),
+    }
+}
+
 /// Options of the complex agent.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ComplexParams {
+    /// How the learned transition likelihoods weight edge success.
+    pub transitions: TransitionWeighting,
     /// Side of a place, in steps of the agent.
     pub cell_steps: f32,
     /// Weight of `-ln(success)` against travel length in edge costs (metres).
@@ -148,6 +212,7 @@ impl ComplexParams {
 impl Default for ComplexParams {
     fn default() -> Self {
         Self {
+            transitions: TransitionWeighting::Available,
             cell_steps: 2.0,
             failure_weight: 1.0,
             simplex_bonus: 0.02,
@@ -309,8 +374,23 @@ impl PlaceModel {
                         continue;
                     };
                     let ([p, q], members) = direction_predicates(d);
+                    let (from_landmark, to_landmark) = (
+                        place.identification.landmark,
+                        self.places[to].identification.landmark,
+                    );
+                    let factor = |option: &[usize]| {
+                        transition_factor(
+                            library,
+                            params.transitions,
+                            from_landmark,
+                            option,
+                            to_landmark,
+                        )
+                    };
                     let success = if members == 1 {
-                        served[p].map_or(f64::from(params.unserved_success), |c| 1.0 - delta(c))
+                        served[p].map_or(f64::from(params.unserved_success), |c| {
+                            (1.0 - delta(c)) * factor(&[c])
+                        })
                     } else {
                         let (Some(a), Some(b)) = (served[p], served[q]) else {
                             continue;
@@ -324,6 +404,7 @@ impl PlaceModel {
                             .get(&simplex)
                             .filter(|r| r.trials > 0)
                             .map_or((1.0 - delta(a)) * (1.0 - delta(b)), |r| r.success_rate())
+                            * factor(&simplex)
                     };
                     if success <= 0.0 {
                         continue;
