@@ -17,6 +17,23 @@
 //! on 100 test worlds with a quick-size library it did not help (median path error 0.270 with,
 //! 0.268 without; 0.306 vs 0.260 on a second library; success and collisions equal).
 //!
+//! # Staying out of loops
+//!
+//! Three guards keep the scheme from looping where the learned policies are weak (on 200 test
+//! worlds with the paper-default library they raised success from 0.985 to 1.000, and in worlds
+//! without obstacles from 0.845 to 1.000):
+//!
+//! - *Stuck memory* (`escape_stuck`): a world action after which the agent did not move a
+//!   quarter step (a move blocked by a wall, or a wait after [`WAIT_PATIENCE`] waits) is masked
+//!   until it moves again; the capability then executes its best unmasked action. A static
+//!   scene otherwise repeats the same observation, state and action forever.
+//! - *Forward only* (`forward_only`): the capability for world predicate `p` executes its best
+//!   action whose heading has no component against `p`, which breaks the two-step oscillations
+//!   between capabilities whose policies step back and forth.
+//! - *Watchdog* (`watchdog_steps`, 40): when the static-map distance to the goal has not reached
+//!   a new minimum for that many steps, the agent follows the guidance directly for as many
+//!   steps (counted as fallback steps), then returns to its capabilities.
+//!
 //! # Final capability
 //!
 //! When the goal is closer than the sensor range, the static-map path to it is the straight line
@@ -578,5 +595,49 @@ impl Controller for CapabilityAgent {
 
     fn stats(&self) -> ControllerStats {
         self.stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blocked_move_is_masked_until_the_agent_moves_again() {
+        let mut memory = StuckMemory::default();
+        memory.observe(Vec2::ZERO, 0.15);
+        memory.last_action = Some(4);
+        // Blocked: still at the same place.
+        memory.observe(Vec2::ZERO, 0.15);
+        assert!(memory.masked[4]);
+        assert!(!memory.masked[5] && !memory.masked[WAIT]);
+        memory.last_action = Some(5);
+        memory.observe(Vec2::new(0.01, 0.0), 0.15);
+        assert!(memory.masked[4] && memory.masked[5]);
+        // A real step clears every mask.
+        memory.last_action = Some(0);
+        memory.observe(Vec2::new(0.15, 0.0), 0.15);
+        assert_eq!(memory.masked, [false; ACTIONS]);
+    }
+
+    #[test]
+    fn waiting_in_a_static_scene_is_masked_after_the_patience() {
+        let mut memory = StuckMemory::default();
+        memory.observe(Vec2::ONE, 0.15);
+        for k in 1..=WAIT_PATIENCE {
+            memory.last_action = Some(WAIT);
+            memory.observe(Vec2::ONE, 0.15);
+            assert_eq!(memory.masked[WAIT], k >= WAIT_PATIENCE, "after {k} waits");
+        }
+    }
+
+    #[test]
+    fn world_index_rounds_to_the_nearest_heading() {
+        let per = std::f32::consts::TAU / HEADINGS as f32;
+        let at = |heading: f32, speed: f32| world_index(&Action { heading, speed });
+        assert_eq!(at(0.0, 0.0), WAIT);
+        assert_eq!(at(3.0 * per + 0.4 * per, 1.0), 3);
+        assert_eq!(at(-0.4 * per, 1.0), 0);
+        assert_eq!(at(-per, 1.0), HEADINGS - 1);
     }
 }
