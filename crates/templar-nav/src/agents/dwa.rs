@@ -259,6 +259,58 @@ pub(crate) fn hit_points(
     }
 }
 
+/// Width of the point lanes: eight f32 fill one AVX register, two SSE ones.
+const LANES: usize = 8;
+
+/// Far enough that a padding point is never the nearest (squared distance 1e36 < f32::MAX)
+/// when at least one real point exists; lanes are not used without one.
+const PADDING: f32 = 1e18;
+
+/// The hit points as x and y lanes padded with far points, so that the distance scan of a
+/// rollout's sub-step compiles to packed arithmetic. The rollout's result is unchanged: the
+/// minimum over points is exact whatever the order.
+#[derive(Debug, Clone, Default)]
+struct Lanes {
+    xs: Vec<[f32; LANES]>,
+    ys: Vec<[f32; LANES]>,
+}
+
+impl Lanes {
+    fn fill(&mut self, points: &[Vec2]) {
+        self.xs.clear();
+        self.ys.clear();
+        for chunk in points.chunks(LANES) {
+            let mut x = [PADDING; LANES];
+            let mut y = [PADDING; LANES];
+            for (k, q) in chunk.iter().enumerate() {
+                x[k] = q.x;
+                y[k] = q.y;
+            }
+            self.xs.push(x);
+            self.ys.push(y);
+        }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.xs.is_empty()
+    }
+
+    /// The smallest squared distance from `p` to a point (as `Vec2::distance_squared`).
+    fn nearest_squared(&self, p: Vec2) -> f32 {
+        let mut best = [f32::INFINITY; LANES];
+        for (x, y) in self.xs.iter().zip(&self.ys) {
+            for k in 0..LANES {
+                let dx = p.x - x[k];
+                let dy = p.y - y[k];
+                let d = dx * dx + dy * dy;
+                best[k] = if d < best[k] { d } else { best[k] };
+            }
+        }
+        best.iter()
+            .fold(f32::INFINITY, |a, &b| if b < a { b } else { a })
+    }
+}
+
 fn wrap_angle(a: f32) -> f32 {
     let s = a.sin();
     let c = a.cos();
@@ -274,6 +326,9 @@ pub struct Dwa {
     max_range: f32,
     directions: Vec<Vec2>,
     points: Vec<Vec2>,
+    /// The kept points as coordinate lanes, padded to a multiple of [`LANES`] (see
+    /// [`Lanes`]).
+    lanes: Lanes,
     yaw: f32,
     speed: f32,
     yaw_rate: f32,
@@ -290,6 +345,7 @@ impl Dwa {
             max_range: spec.sensors.max_range,
             directions: ray_directions(spec.sensors.rays),
             points: Vec::with_capacity(spec.sensors.rays),
+            lanes: Lanes::default(),
             yaw: 0.0,
             speed: 0.0,
             yaw_rate: 0.0,
@@ -321,11 +377,14 @@ impl Dwa {
         let mut heading = Vec2::from_angle(self.yaw);
         let mut min_sq = f32::INFINITY;
         let collision_sq = collision_distance * collision_distance;
+        let check = !self.lanes.is_empty();
         for _ in 0..n {
             heading = turn.rotate(heading);
             pos += heading * (v * dt);
-            for &q in &self.points {
-                let d = pos.distance_squared(q);
+            if check {
+                // The nearest point of this sub-step decides both the collision and the
+                // clearance: the same answer as checking point by point, in SIMD lanes.
+                let d = self.lanes.nearest_squared(pos);
                 if d < collision_sq {
                     return None;
                 }
@@ -405,6 +464,7 @@ impl Controller for Dwa {
         let reach_sq = reach * reach;
         self.points
             .retain(|q| q.distance_squared(start) <= reach_sq);
+        self.lanes.fill(&self.points);
 
         let mut best: Option<(f32, f32, f32)> = None;
         for i in 0..p.speed_samples {
