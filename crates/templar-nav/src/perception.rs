@@ -156,14 +156,43 @@ pub fn learn_contexts_with(
         });
     }
     let samples = Samples::new(&observations.data, observations.dim)?;
-    let mut times = StageTimes::default();
 
     on_stage("gng");
     let clock = Instant::now();
     let params = spec.gng.clone().check().map_err(ExperimentError::from)?;
     let mut rng = templar::seed::stream(spec.seed, 0, GNG_STREAM);
     let model = params.fit(&samples, &mut rng)?;
-    times.gng = clock.elapsed().as_secs_f64();
+    let gng = clock.elapsed().as_secs_f64();
+    let mut perception = contexts_from_model(spec, observations, model, on_stage)?;
+    perception.times.gng = gng;
+    Ok(perception)
+}
+
+/// The pipeline after the GNG fit, on a `model` already fitted to `observations` (a run that
+/// differs from another only in `contexts.*` reuses its network: the fit depends on the
+/// observations, `gng.*` and the seed alone).
+pub fn contexts_from_model(
+    spec: &ExperimentSpec,
+    observations: &Observations,
+    model: GngModel,
+    on_stage: &dyn Fn(&str),
+) -> Result<Perception, PerceptionError> {
+    spec.validate()?;
+    let rays = spec.sensors.rays;
+    if observations.dim != rays {
+        return Err(PerceptionError::Dimension {
+            expected: rays,
+            found: observations.dim,
+        });
+    }
+    if model.dim() != rays {
+        return Err(PerceptionError::Dimension {
+            expected: rays,
+            found: model.dim(),
+        });
+    }
+    let samples = Samples::new(&observations.data, observations.dim)?;
+    let mut times = StageTimes::default();
 
     on_stage("metrics");
     let clock = Instant::now();

@@ -15,8 +15,8 @@ use templar_nav::agents::complex::{ComplexParams, PlaceModel};
 use templar_nav::agents::registry::{self, RegistryError};
 use templar_nav::eval::{AgentEntry, PipelineSummary, sample_episode, summary::GngSummary};
 use templar_nav::experiment::ExperimentSpec;
-use templar_nav::explore::collect_observations;
-use templar_nav::perception::{Perception, learn_contexts_with};
+use templar_nav::explore::{Observations, collect_observations};
+use templar_nav::perception::{Perception, contexts_from_model, learn_contexts_with};
 use templar_nav::training::{Progress, Stage, train_library};
 
 use super::Env;
@@ -153,8 +153,16 @@ fn stage_name(stage: Stage) -> &'static str {
 
 /// What one pipeline run learned.
 struct Learned {
+    observations: Observations,
     perception: Perception,
     library: CapabilityLibrary,
+}
+
+/// Whether the ablation `name` differs from the main run only in `contexts.*`: then exploration
+/// and the GNG fit (which depend on `explore.*`, `gng.*`, the domain and the seed alone) are the
+/// main run's, and are reused rather than recomputed.
+pub fn reuses_network(name: &str) -> bool {
+    matches!(name, "no-symmetry" | "raw-nodes")
 }
 
 /// Explore, perceive, train; stage times go into `stages` under `prefix`.
@@ -170,25 +178,46 @@ fn learn(
     quiet: bool,
     stages: &mut BTreeMap<String, f64>,
     reference: Option<usize>,
+    network: Option<&Learned>,
 ) -> Result<Learned> {
-    let clock = Instant::now();
-    let bar = progress(
-        spec.explore.worlds as u64,
-        &format!("{prefix}explore"),
-        quiet,
-    );
-    let observations = collect_observations(spec, &|| bar.inc(1)).context("exploration failed")?;
-    bar.finish_and_clear();
-    stages.insert(format!("{prefix}explore"), clock.elapsed().as_secs_f64());
+    let observations = match network {
+        Some(main) => main.observations.clone(),
+        None => {
+            let clock = Instant::now();
+            let bar = progress(
+                spec.explore.worlds as u64,
+                &format!("{prefix}explore"),
+                quiet,
+            );
+            let observations =
+                collect_observations(spec, &|| bar.inc(1)).context("exploration failed")?;
+            bar.finish_and_clear();
+            stages.insert(format!("{prefix}explore"), clock.elapsed().as_secs_f64());
+            observations
+        }
+    };
     let bar = progress(5, &format!("{prefix}perception"), quiet);
-    let perception = learn_contexts_with(spec, &observations, &|stage| {
+    let on_stage = |stage: &str| {
         bar.set_message(format!("{prefix}{stage}"));
         bar.inc(1);
-    })
+    };
+    let perception = match network {
+        Some(main) => contexts_from_model(
+            spec,
+            &observations,
+            main.perception.model.clone(),
+            &on_stage,
+        ),
+        None => learn_contexts_with(spec, &observations, &on_stage),
+    }
     .context("perception failed")?;
     bar.finish_and_clear();
     let t = perception.times;
-    stages.insert(format!("{prefix}gng"), t.gng + t.metrics);
+    if network.is_some() {
+        stages.insert(format!("{prefix}metrics"), t.metrics);
+    } else {
+        stages.insert(format!("{prefix}gng"), t.gng + t.metrics);
+    }
     stages.insert(
         format!("{prefix}landmarks"),
         t.skeleton + t.landmarks + t.contexts,
@@ -211,6 +240,7 @@ fn learn(
         stages.insert(format!("{prefix}{}", stage_name(stage)), seconds);
     }
     Ok(Learned {
+        observations,
         perception,
         library: trained.library,
     })
@@ -263,7 +293,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
     let dir = &args.out;
     let total = Instant::now();
     let mut stages = BTreeMap::new();
-    let main = learn(spec, "", quiet, &mut stages, None)?;
+    let main = learn(spec, "", quiet, &mut stages, None, None)?;
     let reference = Some(main.perception.contexts.len());
     let contexts_file = ContextsFile {
         schema_version: SCHEMA_VERSION,
@@ -284,7 +314,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
     );
     write_svg(dir, "fig1-landmarks", &gallery)?;
     save_library(&main.library, &dir.join("library.json"), true)?;
-    let library = Arc::new(main.library);
+    let library = Arc::new(main.library.clone());
     write_library_figures(spec, &library, dir)?;
 
     let mut ablations = Vec::new();
@@ -296,6 +326,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
             quiet,
             &mut stages,
             reference,
+            reuses_network(name).then_some(&main),
         ) {
             Ok(learned) => {
                 save_library(
@@ -370,6 +401,19 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_ablations_that_change_contexts_alone_reuse_the_network() {
+        let main = ExperimentSpec::default();
+        for name in ABLATIONS {
+            let ablation = ablation_spec(&main, name);
+            let same_network = ablation.explore == main.explore
+                && ablation.gng == main.gng
+                && ablation.seed == main.seed
+                && ablation.nav() == main.nav();
+            assert_eq!(reuses_network(name), same_network, "{name}");
+        }
+    }
 
     #[test]
     fn ablations_with_more_contexts_get_the_same_total_experience() {
