@@ -115,6 +115,12 @@ pub struct EpisodeRecord {
     pub collisions: u64,
     /// Whether `collisions == 0`.
     pub collision_free: bool,
+    /// Steps whose move was blocked by a wall or an obstacle: the agent's own doing. Every one
+    /// is also counted in `collisions`.
+    pub blocked_steps: u64,
+    /// Collision steps whose move was not blocked: the agent ended overlapping an obstacle that
+    /// moved into it. `blocked_steps + struck_steps == collisions`.
+    pub struck_steps: u64,
     /// Whether the controller was given the true obstacle states.
     pub privileged: bool,
     /// The controller's own counters.
@@ -205,6 +211,7 @@ pub fn run_episode_with(
         .then(|| obstacles.discs().iter().map(|d| vec![d.center]).collect());
     let reached = |p: Vec2| p.distance(world.goal) <= spec.episode.goal_radius;
     let (mut steps, mut path_length, mut collisions) = (0usize, 0.0f32, 0u64);
+    let (mut blocked_steps, mut struck_steps) = (0u64, 0u64);
     while steps < step_cap && !reached(position) {
         sensor.scan(position, obstacles.discs(), &mut ranges);
         let (guidance, static_distance) = plan
@@ -233,6 +240,8 @@ pub fn run_episode_with(
         path_length += position.distance(outcome.position);
         position = outcome.position;
         collisions += u64::from(outcome.collision);
+        blocked_steps += u64::from(outcome.blocked);
+        struck_steps += u64::from(outcome.collision && !outcome.blocked);
         steps += 1;
         if let Some(t) = trajectory.as_mut() {
             t.push(position);
@@ -259,9 +268,106 @@ pub fn run_episode_with(
         path_error,
         collisions,
         collision_free: collisions == 0,
+        blocked_steps,
+        struck_steps,
         privileged,
         stats: controller.stats(),
         trajectory,
         obstacle_traces: traces,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Always the same command, whatever it sees.
+    struct Fixed(Action);
+
+    impl Controller for Fixed {
+        fn name(&self) -> &str {
+            "fixed"
+        }
+        fn reset(&mut self, _world: &World, _seed: u64) {}
+        fn act(&mut self, _percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
+            self.0
+        }
+    }
+
+    fn room(obstacles: Vec<Disc>, start: Vec2) -> World {
+        World {
+            seed: 7,
+            boundary: vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(10.0, 0.0),
+                Vec2::new(10.0, 10.0),
+                Vec2::new(0.0, 10.0),
+            ],
+            obstacles,
+            start,
+            goal: Vec2::new(1.0, 1.0),
+        }
+    }
+
+    fn options(steps: usize) -> EpisodeOptions {
+        EpisodeOptions {
+            max_steps_override: Some(steps),
+            ..EpisodeOptions::default()
+        }
+    }
+
+    #[test]
+    fn an_obstacle_running_into_a_waiting_agent_is_struck_not_blocked() {
+        let mut spec = NavSpec::default();
+        spec.world.obstacle_turn_sigma = 0.0;
+        let agent = Vec2::new(5.0, 5.0);
+        // The obstacle's heading comes from the world's stream, not its position: read it, then
+        // place the disc 1 m behind the agent along it so it drives straight through the agent.
+        let probe = room(
+            vec![Disc {
+                center: agent,
+                radius: 0.3,
+            }],
+            agent,
+        );
+        let heading = ObstacleSim::new(&probe, &spec).velocities()[0].normalize();
+        let world = room(
+            vec![Disc {
+                center: agent - heading,
+                radius: 0.3,
+            }],
+            agent,
+        );
+        let mut wait = Fixed(Action {
+            heading: 0.0,
+            speed: 0.0,
+        });
+        let record = run_episode(&spec, &world, &mut wait, &options(40)).unwrap();
+        // At 0.09 m per step the centre distance is |1 - 0.09 t|, below 0.3 + 0.15 for
+        // t = 7..=16: ten struck steps.
+        assert_eq!(record.struck_steps, 10);
+        assert_eq!(record.blocked_steps, 0);
+        assert_eq!(record.collisions, 10);
+        assert!(!record.collision_free);
+        assert_eq!(record.path_length, 0.0);
+    }
+
+    #[test]
+    fn driving_into_a_wall_is_blocked_not_struck() {
+        let mut spec = NavSpec::default();
+        spec.agent.heading_noise = 0.0;
+        spec.agent.step_noise = 0.0;
+        let world = room(vec![], Vec2::new(9.0, 5.0));
+        let mut east = Fixed(Action {
+            heading: 0.0,
+            speed: 1.0,
+        });
+        let record = run_episode(&spec, &world, &mut east, &options(20)).unwrap();
+        // Five 0.15 m moves reach x = 9.75 (edge at 9.9); the sixth would cross x = 10, so the
+        // remaining fifteen steps are all blocked.
+        assert_eq!(record.blocked_steps, 15);
+        assert_eq!(record.struck_steps, 0);
+        assert_eq!(record.collisions, 15);
+        assert!((record.path_length - 0.75).abs() < 1e-4);
     }
 }

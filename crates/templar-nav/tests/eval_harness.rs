@@ -192,6 +192,9 @@ fn summary_has_every_row_and_its_intervals() {
         "success_rate",
         "success_rate_ci",
         "collision_free_rate",
+        "no_blocked_move_rate",
+        "no_blocked_move_rate_ci",
+        "mean_struck_steps",
         "median_path_error",
         "mean_path_error",
         "p90_path_error",
@@ -214,9 +217,22 @@ fn summary_has_every_row_and_its_intervals() {
         assert!(json.get(key).is_some(), "missing {key}");
     }
     assert_eq!(json["paper"]["gng_nodes"], 593);
+    // The split covers the collisions exactly; the reference row never collides.
+    for e in &run.episodes {
+        assert_eq!(e.blocked_steps + e.struck_steps, e.collisions, "{e:?}");
+    }
+    assert_eq!(optimal.no_blocked_move_rate, Some(1.0));
+    assert_eq!(optimal.mean_struck_steps, Some(0.0));
+    for a in summary.agents.values() {
+        let (free, no_block) = (
+            a.collision_free_rate.unwrap(),
+            a.no_blocked_move_rate.unwrap(),
+        );
+        assert!(free <= no_block, "{free} > {no_block}");
+    }
     let table = summary.table();
     assert!(
-        table.contains("orca *") && table.contains("paper"),
+        table.contains("orca *") && table.contains("paper") && table.contains("no-block %"),
         "{table}"
     );
 }

@@ -114,6 +114,13 @@ pub struct EpisodeResult {
     pub collisions: u64,
     /// Whether there was none.
     pub collision_free: bool,
+    /// Steps whose move was blocked by a wall or an obstacle (part of `collisions`).
+    #[serde(default)]
+    pub blocked_steps: u64,
+    /// Collision steps whose move was not blocked: an obstacle moved into the agent
+    /// (`blocked_steps + struck_steps == collisions`).
+    #[serde(default)]
+    pub struck_steps: u64,
     /// Steps taken.
     pub steps: usize,
     /// The step cap.
@@ -139,6 +146,8 @@ impl EpisodeResult {
             path_error: record.path_error,
             collisions: record.collisions,
             collision_free: record.collision_free,
+            blocked_steps: record.blocked_steps,
+            struck_steps: record.struck_steps,
             steps: record.steps,
             step_cap: record.step_cap,
             unfamiliar_steps: record.stats.unfamiliar_steps,
@@ -163,6 +172,8 @@ impl EpisodeResult {
             path_error: length.filter(|&l| l > 0.0).map(|_| 0.0),
             collisions: 0,
             collision_free: true,
+            blocked_steps: 0,
+            struck_steps: 0,
             steps,
             step_cap: plan.step_cap(&nav, world),
             unfamiliar_steps: 0,
@@ -194,6 +205,8 @@ impl EpisodeResult {
             path_error: None,
             collisions: 0,
             collision_free: true,
+            blocked_steps: 0,
+            struck_steps: 0,
             steps: step_cap,
             step_cap,
             unfamiliar_steps: 0,

@@ -28,6 +28,15 @@ pub struct AgentSummary {
     pub collision_free_rate: Option<f64>,
     /// Its 95% bootstrap interval.
     pub collision_free_rate_ci: Option<[f64; 2]>,
+    /// Share of episodes without a blocked move (no collision of the agent's own doing).
+    #[serde(default)]
+    pub no_blocked_move_rate: Option<f64>,
+    /// Its 95% bootstrap interval.
+    #[serde(default)]
+    pub no_blocked_move_rate_ci: Option<[f64; 2]>,
+    /// Mean per episode of the collision steps where an obstacle moved into the agent.
+    #[serde(default)]
+    pub mean_struck_steps: Option<f64>,
     /// Successful episodes (the path-error statistics are over these).
     pub successes: usize,
     /// Median of `(L - L*) / L*` over successes.
@@ -148,6 +157,8 @@ fn row(spec: &ExperimentSpec, evaluation: &Evaluation, name: &str) -> AgentSumma
         .filter_map(|e| e.path_error.map(f64::from))
         .collect();
     let steps: Vec<f64> = episodes.iter().map(|e| e.steps as f64).collect();
+    let no_block: Vec<bool> = episodes.iter().map(|e| e.blocked_steps == 0).collect();
+    let struck: Vec<f64> = episodes.iter().map(|e| e.struck_steps as f64).collect();
     let mean_only: [Statistic; 1] = [metrics::mean];
     let [success_ci] = take1(metrics::bootstrap_many(
         &metrics::indicator(&success),
@@ -166,6 +177,13 @@ fn row(spec: &ExperimentSpec, evaluation: &Evaluation, name: &str) -> AgentSumma
     let [steps_ci] = take1(metrics::bootstrap_many(
         &steps, &mean_only, resamples, &mut rng,
     ));
+    // Drawn last so every interval that existed before keeps its resamples.
+    let [no_block_ci] = take1(metrics::bootstrap_many(
+        &metrics::indicator(&no_block),
+        &mean_only,
+        resamples,
+        &mut rng,
+    ));
     let total_steps: usize = episodes.iter().map(|e| e.steps).sum();
     let unfamiliar: u64 = episodes.iter().map(|e| e.unfamiliar_steps).sum();
     AgentSummary {
@@ -175,6 +193,9 @@ fn row(spec: &ExperimentSpec, evaluation: &Evaluation, name: &str) -> AgentSumma
         success_rate_ci: success_ci,
         collision_free_rate: metrics::rate(&free),
         collision_free_rate_ci: free_ci,
+        no_blocked_move_rate: metrics::rate(&no_block),
+        no_blocked_move_rate_ci: no_block_ci,
+        mean_struck_steps: metrics::mean(&struck),
         successes: errors.len(),
         median_path_error: metrics::median(&errors),
         median_path_error_ci: error_cis[0],
@@ -249,12 +270,13 @@ impl Summary {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            "{:<24} {:>6} {:>20} {:>20} {:>20} {:>8} {:>8} {:>9} {:>7}",
+            "{:<24} {:>6} {:>20} {:>20} {:>20} {:>20} {:>8} {:>8} {:>9} {:>7}",
             "agent",
             "eps",
             "success %",
             "median error %",
             "collision-free %",
+            "no-block %",
             "p90 err%",
             "steps",
             "us/decide",
@@ -271,12 +293,13 @@ impl Summary {
             };
             let _ = writeln!(
                 out,
-                "{:<24} {:>6} {:>20} {:>20} {:>20} {:>8} {:>8} {:>9} {:>7}",
+                "{:<24} {:>6} {:>20} {:>20} {:>20} {:>20} {:>8} {:>8} {:>9} {:>7}",
                 label,
                 a.episodes,
                 percent_ci(a.success_rate, a.success_rate_ci),
                 percent_ci(a.median_path_error, a.median_path_error_ci),
                 percent_ci(a.collision_free_rate, a.collision_free_rate_ci),
+                percent_ci(a.no_blocked_move_rate, a.no_blocked_move_rate_ci),
                 percent(a.p90_path_error),
                 a.mean_steps.map_or("-".into(), |s| format!("{s:.1}")),
                 a.mean_decision_us.map_or("-".into(), |s| format!("{s:.1}")),
