@@ -81,3 +81,60 @@ mod tests {
         assert!(progress(10, "test", true).is_hidden());
     }
 }
+
+/// One progress bar per training stage (`templar train`, `templar reproduce`), named
+/// `{prefix}{stage}`; hidden like [`progress`].
+pub struct StageBars {
+    quiet: bool,
+    prefix: String,
+    bar: std::sync::Mutex<Option<ProgressBar>>,
+}
+
+impl StageBars {
+    /// Bars whose names start with `prefix` (an ablation's name, or nothing).
+    pub fn new(quiet: bool, prefix: &str) -> Self {
+        Self {
+            quiet,
+            prefix: prefix.to_owned(),
+            bar: std::sync::Mutex::new(None),
+        }
+    }
+
+    /// Clears the current bar.
+    pub fn finish(&self) {
+        if let Ok(mut bar) = self.bar.lock()
+            && let Some(b) = bar.take()
+        {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl templar_nav::training::Progress for StageBars {
+    fn stage(&self, stage: templar_nav::training::Stage, total: u64) {
+        self.finish();
+        let name = format!("{}{}", self.prefix, stage_name(stage));
+        if let Ok(mut bar) = self.bar.lock() {
+            *bar = Some(progress(total, &name, self.quiet));
+        }
+    }
+
+    fn tick(&self) {
+        if let Ok(bar) = self.bar.lock()
+            && let Some(b) = bar.as_ref()
+        {
+            b.inc(1);
+        }
+    }
+}
+
+/// The name a training stage has in progress bars and stage times.
+pub fn stage_name(stage: templar_nav::training::Stage) -> &'static str {
+    use templar_nav::training::Stage;
+    match stage {
+        Stage::Starts => "starts",
+        Stage::Learning => "capabilities",
+        Stage::Robustness => "robustness",
+        Stage::Joint => "complex",
+    }
+}

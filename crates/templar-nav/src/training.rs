@@ -597,8 +597,21 @@ pub fn blended_action_among(
     state: usize,
     allowed: &[bool; ACTIONS],
 ) -> usize {
+    let members: Vec<(&TabularPolicy, f32)> = policies.iter().map(|&p| (p, 1.0)).collect();
+    blend_among(&members, state, allowed)
+}
+
+/// The canonical action among those with `allowed[a]` (all of them if none is) maximising
+/// `sum_i weight_i * Q~_i(state, a~)`, where `Q~_i` is member `i`'s action values at `state`
+/// normalised to [0, 1], so no member dominates by scale; ties to the lowest action. This is how
+/// the members of a simplex are executed jointly, in training and by the agents.
+pub fn blend_among(
+    members: &[(&TabularPolicy, f32)],
+    state: usize,
+    allowed: &[bool; ACTIONS],
+) -> usize {
     let mut total = [0.0f32; ACTIONS];
-    for policy in policies {
+    for &(policy, weight) in members {
         let Some(values) = policy.get(state) else {
             continue;
         };
@@ -606,7 +619,7 @@ pub fn blended_action_among(
         let hi = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         let span = hi - lo;
         for (t, &v) in total.iter_mut().zip(values) {
-            *t += if span > 0.0 { (v - lo) / span } else { 0.5 };
+            *t += weight * if span > 0.0 { (v - lo) / span } else { 0.5 };
         }
     }
     let any = allowed.iter().any(|&a| a);

@@ -4,12 +4,11 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use indicatif::ProgressBar;
 use templar::library::CapabilityLibrary;
 use templar_nav::agents::complex::{ComplexParams, PlaceModel};
 use templar_nav::agents::registry::{self, RegistryError};
@@ -17,7 +16,7 @@ use templar_nav::eval::{AgentEntry, PipelineSummary, sample_episode, summary::Gn
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::{Observations, collect_observations};
 use templar_nav::perception::{Perception, contexts_from_model, learn_contexts_with};
-use templar_nav::training::{Progress, Stage, train_library};
+use templar_nav::training::{Stage, train_library};
 
 use super::Env;
 use super::contexts::{ContextsFile, KIND, SCHEMA_VERSION, experiment_spec};
@@ -25,7 +24,7 @@ use super::eval::{run_evaluation, write_outputs, write_svg};
 use crate::figures::complex::{draw_complex, draw_plan};
 use crate::figures::landmarks::draw_landmarks;
 use crate::figures::policies::draw_policies;
-use crate::output::{Overwrite, progress, write_atomic};
+use crate::output::{Overwrite, StageBars, progress, stage_name, write_atomic};
 
 /// Options of `templar reproduce`.
 #[derive(Debug, Clone, Args)]
@@ -107,50 +106,6 @@ fn write_library_figures(
     Ok(())
 }
 
-/// One progress bar per training stage.
-struct Bars {
-    quiet: bool,
-    prefix: String,
-    bar: Mutex<Option<ProgressBar>>,
-}
-
-impl Bars {
-    fn finish(&self) {
-        if let Ok(mut bar) = self.bar.lock()
-            && let Some(b) = bar.take()
-        {
-            b.finish_and_clear();
-        }
-    }
-}
-
-impl Progress for Bars {
-    fn stage(&self, stage: Stage, total: u64) {
-        self.finish();
-        let name = format!("{}{}", self.prefix, stage_name(stage));
-        if let Ok(mut bar) = self.bar.lock() {
-            *bar = Some(progress(total, &name, self.quiet));
-        }
-    }
-
-    fn tick(&self) {
-        if let Ok(bar) = self.bar.lock()
-            && let Some(b) = bar.as_ref()
-        {
-            b.inc(1);
-        }
-    }
-}
-
-fn stage_name(stage: Stage) -> &'static str {
-    match stage {
-        Stage::Starts => "starts",
-        Stage::Learning => "capabilities",
-        Stage::Robustness => "robustness",
-        Stage::Joint => "complex",
-    }
-}
-
 /// What one pipeline run learned.
 struct Learned {
     observations: Observations,
@@ -222,11 +177,7 @@ fn learn(
         format!("{prefix}landmarks"),
         t.skeleton + t.landmarks + t.contexts,
     );
-    let bars = Bars {
-        quiet,
-        prefix: prefix.to_owned(),
-        bar: Mutex::new(None),
-    };
+    let bars = StageBars::new(quiet, prefix);
     let spec = &equal_experience(spec, reference, perception.contexts.len());
     let trained = train_library(spec, &perception.contexts, &bars).context("training failed")?;
     bars.finish();

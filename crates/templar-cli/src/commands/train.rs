@@ -4,23 +4,21 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{Context as _, Result};
 use clap::Args;
-use indicatif::ProgressBar;
 use templar::context::ContextSet;
 use templar::library::CapabilityLibrary;
 use templar::robustness::Z_95;
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::collect_observations;
 use templar_nav::perception::learn_contexts_with;
-use templar_nav::training::{Progress, Stage, train_library};
+use templar_nav::training::train_library;
 
 use super::{Env, write_figure};
 use crate::figures::policies::draw_policies;
-use crate::output::progress;
+use crate::output::{StageBars, progress};
 
 /// `templar train`.
 #[derive(Debug, Clone, Args)]
@@ -61,45 +59,6 @@ pub fn read_contexts(path: &Path) -> Result<ContextSet> {
     Ok(contexts)
 }
 
-/// Progress bars, one per stage.
-struct Bars {
-    quiet: bool,
-    bar: Mutex<Option<ProgressBar>>,
-}
-
-impl Bars {
-    fn finish(&self) {
-        if let Ok(mut bar) = self.bar.lock()
-            && let Some(b) = bar.take()
-        {
-            b.finish_and_clear();
-        }
-    }
-}
-
-impl Progress for Bars {
-    fn stage(&self, stage: Stage, total: u64) {
-        self.finish();
-        let name = match stage {
-            Stage::Starts => "starts",
-            Stage::Learning => "learning",
-            Stage::Robustness => "robustness",
-            Stage::Joint => "joint",
-        };
-        if let Ok(mut bar) = self.bar.lock() {
-            *bar = Some(progress(total, name, self.quiet));
-        }
-    }
-
-    fn tick(&self) {
-        if let Ok(bar) = self.bar.lock()
-            && let Some(b) = bar.as_ref()
-        {
-            b.inc(1);
-        }
-    }
-}
-
 /// Runs `templar train`.
 pub fn run(env: &Env, args: &TrainArgs) -> Result<()> {
     let spec = experiment(env, args.quick);
@@ -122,10 +81,7 @@ pub fn run(env: &Env, args: &TrainArgs) -> Result<()> {
             perception.contexts
         }
     };
-    let bars = Bars {
-        quiet,
-        bar: Mutex::new(None),
-    };
+    let bars = StageBars::new(quiet, "");
     let trained = train_library(&spec, &contexts, &bars)?;
     bars.finish();
     let t = trained.times;

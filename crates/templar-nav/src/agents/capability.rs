@@ -232,36 +232,9 @@ pub fn blend(members: &[(&TabularPolicy, f32)], state: usize) -> usize {
     blend_among(members, state, &[true; ACTIONS])
 }
 
-/// [`blend`] restricted to the canonical actions with `allowed[a]` (all of them if none is).
-pub fn blend_among(
-    members: &[(&TabularPolicy, f32)],
-    state: usize,
-    allowed: &[bool; ACTIONS],
-) -> usize {
-    let mut total = [0.0f32; ACTIONS];
-    for &(policy, weight) in members {
-        let Some(values) = policy.get(state) else {
-            continue;
-        };
-        let lo = values.iter().copied().fold(f32::INFINITY, f32::min);
-        let hi = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-        let span = hi - lo;
-        for (t, &v) in total.iter_mut().zip(values) {
-            *t += weight * if span > 0.0 { (v - lo) / span } else { 0.5 };
-        }
-    }
-    let any = allowed.iter().any(|&a| a);
-    let mut best: Option<usize> = None;
-    for a in 0..ACTIONS {
-        if any && !allowed[a] {
-            continue;
-        }
-        if best.is_none_or(|b| total[a] > total[b]) {
-            best = Some(a);
-        }
-    }
-    best.unwrap_or(WAIT)
-}
+/// [`blend`] restricted to the canonical actions with `allowed[a]` (all of them if none is): the
+/// same blend the training's joint rollouts execute.
+pub use crate::training::blend_among;
 
 /// The world action of canonical action `canonical` under identification `id`, as a command.
 pub fn command(library: &CapabilityLibrary, id: &Identification, canonical: usize) -> Action {
