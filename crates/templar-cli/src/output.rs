@@ -43,45 +43,6 @@ pub fn progress(len: u64, message: &str, quiet: bool) -> ProgressBar {
     bar
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn writes_then_replaces_when_allowed() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("a.txt");
-        write_atomic(&path, b"one", Overwrite::Allow).unwrap();
-        write_atomic(&path, b"two", Overwrite::Allow).unwrap();
-        assert_eq!(std::fs::read(&path).unwrap(), b"two");
-        // No temporary file is left behind.
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
-    }
-
-    #[test]
-    fn refuses_to_overwrite_and_keeps_the_old_content() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("library.json");
-        write_atomic(&path, b"old", Overwrite::Refuse).unwrap();
-        let err = write_atomic(&path, b"new", Overwrite::Refuse).unwrap_err();
-        assert!(format!("{err:#}").contains("library.json"));
-        assert_eq!(std::fs::read(&path).unwrap(), b"old");
-    }
-
-    #[test]
-    fn missing_directory_is_an_error_naming_it() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("no/such/dir/x.svg");
-        let err = write_atomic(&path, b"x", Overwrite::Allow).unwrap_err();
-        assert!(format!("{err:#}").contains("no/such/dir"));
-    }
-
-    #[test]
-    fn quiet_progress_is_hidden() {
-        assert!(progress(10, "test", true).is_hidden());
-    }
-}
-
 /// One progress bar per training stage (`templar train`, `templar reproduce`), named
 /// `{prefix}{stage}`; hidden like [`progress`].
 pub struct StageBars {
@@ -136,5 +97,44 @@ pub fn stage_name(stage: templar_nav::training::Stage) -> &'static str {
         Stage::Learning => "capabilities",
         Stage::Robustness => "robustness",
         Stage::Joint => "complex",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn writes_then_replaces_when_allowed() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.txt");
+        write_atomic(&path, b"one", Overwrite::Allow).unwrap();
+        write_atomic(&path, b"two", Overwrite::Allow).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"two");
+        // No temporary file is left behind.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn refuses_to_overwrite_and_keeps_the_old_content() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("library.json");
+        write_atomic(&path, b"old", Overwrite::Refuse).unwrap();
+        let err = write_atomic(&path, b"new", Overwrite::Refuse).unwrap_err();
+        assert!(format!("{err:#}").contains("library.json"));
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+    }
+
+    #[test]
+    fn missing_directory_is_an_error_naming_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("no/such/dir/x.svg");
+        let err = write_atomic(&path, b"x", Overwrite::Allow).unwrap_err();
+        assert!(format!("{err:#}").contains("no/such/dir"));
+    }
+
+    #[test]
+    fn quiet_progress_is_hidden() {
+        assert!(progress(10, "test", true).is_hidden());
     }
 }
