@@ -31,7 +31,7 @@ fn pct(v: Option<f64>, ci: Option<[f64; 2]>) -> String {
 pub fn table(summary: &Summary) -> String {
     let mut out = String::from(
         "<table><tr><th>agent</th><th>episodes</th><th>success %</th><th>collision-free %</th>\
-         <th>median error %</th><th>mean error %</th><th>p90 error %</th><th>mean steps</th>\
+         <th>no blocked move %</th><th>struck steps</th><th>median error %</th><th>mean error %</th><th>p90 error %</th><th>mean steps</th>\
          <th>&micro;s / decision</th><th>unfamiliar %</th></tr>\n",
     );
     for name in &summary.agent_order {
@@ -45,11 +45,14 @@ pub fn table(summary: &Summary) -> String {
         };
         let _ = writeln!(
             out,
-            "<tr><td>{}{mark}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}{mark}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             escape(name),
             a.episodes,
             pct(a.success_rate, a.success_rate_ci),
             pct(a.collision_free_rate, a.collision_free_rate_ci),
+            pct(a.no_blocked_move_rate, a.no_blocked_move_rate_ci),
+            a.mean_struck_steps
+                .map_or("&ndash;".into(), |s| format!("{s:.2}")),
             pct(a.median_path_error, a.median_path_error_ci),
             pct(a.mean_path_error, a.mean_path_error_ci),
             pct(a.p90_path_error, a.p90_path_error_ci),
@@ -61,7 +64,7 @@ pub fn table(summary: &Summary) -> String {
     }
     let _ = writeln!(
         out,
-        "<tr><td>paper (myopic agent)</td><td>{}</td><td>&ndash;</td><td>&ndash;</td><td>{}</td><td colspan=\"5\"></td></tr></table>",
+        "<tr><td>paper (myopic agent)</td><td>{}</td><td>&ndash;</td><td>&ndash;</td><td>&ndash;</td><td>&ndash;</td><td>{}</td><td colspan=\"5\"></td></tr></table>",
         summary.paper.test_worlds,
         escape(&summary.paper.path_error)
     );
