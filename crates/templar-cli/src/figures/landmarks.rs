@@ -21,6 +21,36 @@ const TITLE: f32 = 40.0;
 /// Longest operator list printed before it is cut with "...".
 const MAX_LABEL: usize = 50;
 
+/// The free space around the agent that a ring of normalised `ranges` describes, as a filled
+/// polygon centred on `centre` (range 1 at `radius`), with the agent as a dot.
+pub(crate) fn draw_free_space(
+    svg: &mut Svg,
+    ranges: &[f32],
+    (cx, cy): (f32, f32),
+    radius: f32,
+    stroke: f32,
+    dot: f32,
+) {
+    let n = ranges.len().max(1);
+    // Ray i points at 2 pi i / n counter-clockwise from East; SVG's y axis points down.
+    let outline: Vec<(f32, f32)> = ranges
+        .iter()
+        .enumerate()
+        .map(|(k, &r)| {
+            let angle = TAU * k as f32 / n as f32;
+            let r = r.clamp(0.0, 1.0) * radius;
+            (cx + r * angle.cos(), cy - r * angle.sin())
+        })
+        .collect();
+    svg.polygon(
+        &outline,
+        &Style::fill("#4c9be8")
+            .with_fill_opacity(0.35)
+            .with_stroke("#1f5fa8", stroke),
+    );
+    svg.circle(cx, cy, dot, &Style::fill("#d62728"));
+}
+
 fn shorten(text: String) -> String {
     if text.chars().count() <= MAX_LABEL {
         return text;
@@ -95,25 +125,14 @@ pub fn draw_landmarks(contexts: &ContextSet, title: &str) -> Svg {
             "#777777",
             "E",
         );
-        let n = landmark.prototype.len().max(1);
-        // Ray i points at 2 pi i / n counter-clockwise from East; SVG's y axis points down.
-        let outline: Vec<(f32, f32)> = landmark
-            .prototype
-            .iter()
-            .enumerate()
-            .map(|(k, &r)| {
-                let angle = TAU * k as f32 / n as f32;
-                let r = r.clamp(0.0, 1.0) * PLOT_RADIUS;
-                (cx + r * angle.cos(), cy - r * angle.sin())
-            })
-            .collect();
-        svg.polygon(
-            &outline,
-            &Style::fill("#4c9be8")
-                .with_fill_opacity(0.35)
-                .with_stroke("#1f5fa8", 1.5),
+        draw_free_space(
+            &mut svg,
+            &landmark.prototype,
+            (cx, cy),
+            PLOT_RADIUS,
+            1.5,
+            4.0,
         );
-        svg.circle(cx, cy, 4.0, &Style::fill("#d62728"));
         let units = landmark.fine.len();
         let text_y = cy + PLOT_RADIUS + 22.0;
         svg.text(

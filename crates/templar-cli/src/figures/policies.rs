@@ -6,6 +6,7 @@ use std::f32::consts::TAU;
 
 use templar::library::CapabilityLibrary;
 
+use super::landmarks::draw_free_space;
 use super::svg::{Anchor, Style, Svg};
 
 /// Side of one square panel.
@@ -45,24 +46,7 @@ pub fn draw_policies(library: &CapabilityLibrary, title: &str) -> Svg {
             radius,
             &Style::stroke("#bbbbbb", 0.8).with_dash("3 3"),
         );
-        let n = landmark.prototype.len().max(1);
-        let outline: Vec<(f32, f32)> = landmark
-            .prototype
-            .iter()
-            .enumerate()
-            .map(|(k, &r)| {
-                let angle = TAU * k as f32 / n as f32;
-                let r = r.clamp(0.0, 1.0) * radius;
-                (cx + r * angle.cos(), cy - r * angle.sin())
-            })
-            .collect();
-        svg.polygon(
-            &outline,
-            &Style::fill("#4c9be8")
-                .with_fill_opacity(0.35)
-                .with_stroke("#1f5fa8", 1.2),
-        );
-        svg.circle(cx, cy, 3.0, &Style::fill("#d62728"));
+        draw_free_space(&mut svg, &landmark.prototype, (cx, cy), radius, 1.2, 3.0);
         let units = landmark.fine.len().max(1);
         let side = (units as f32).sqrt().ceil() as usize;
         let cell = (PANEL - 16.0) / side as f32;
