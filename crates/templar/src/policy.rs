@@ -419,61 +419,101 @@ impl PolicyLearner for QLearning {
         rng: &mut dyn RngCore,
     ) -> Result<Learned, LearnError> {
         self.check()?;
-        let (states, actions) = (task.states(), task.actions());
-        let mut policy = TabularPolicy::new(states, actions, self.initial_q)?;
-        let mut stats = TrainingStats::default();
-        let late_from = self.episodes - self.episodes.div_ceil(4);
-        for episode in 0..self.episodes {
-            let Some(start) = task.reset(rng) else {
-                stats.failed_resets += 1;
-                continue;
-            };
-            let mut state = checked_state(start, states)?;
-            let epsilon = self.epsilon_at(episode);
-            let mut success = false;
-            for _ in 0..self.max_steps {
-                let action = if rng.random::<f32>() < epsilon {
-                    rng.random_range(0..actions)
-                } else {
-                    argmax_random(policy.values(state), rng)
-                };
-                let step = task.step(action, rng);
-                if !step.reward.is_finite() {
-                    return Err(LearnError::Reward(step.reward));
-                }
-                let next = checked_state(step.state, states)?;
-                stats.steps += 1;
-                let target = if step.done {
-                    step.reward
-                } else {
-                    let best = policy
-                        .values(next)
-                        .iter()
-                        .copied()
-                        .fold(f32::NEG_INFINITY, f32::max);
-                    step.reward + self.gamma * best
-                };
-                let entry = &mut policy.values_mut(state)[action];
-                *entry += self.alpha * (target - *entry);
-                state = next;
-                if step.done {
-                    success = step.success;
-                    break;
-                }
-            }
-            stats.episodes += 1;
-            if success {
-                stats.successes += 1;
-            }
-            if episode >= late_from {
-                stats.late.record(success);
-            }
-        }
-        if stats.episodes == 0 {
-            return Err(LearnError::NoStart(stats.failed_resets));
-        }
+        let mut policy = TabularPolicy::new(task.states(), task.actions(), self.initial_q)?;
+        let mut update = QUpdate {
+            alpha: self.alpha,
+            gamma: self.gamma,
+        };
+        let stats = experience(self, task, rng, &mut policy, &mut update)?;
         Ok(Learned { policy, stats })
     }
+}
+
+/// What a learner does with the experience [`experience`] gathers.
+trait Experience {
+    /// One transition `state --action--> step.state`.
+    fn transition(&mut self, policy: &mut TabularPolicy, state: usize, action: usize, step: &Step);
+    /// After rollout `episode` (0-based) ended.
+    fn episode_end(&mut self, _policy: &mut TabularPolicy, _episode: u64) {}
+}
+
+/// The one-step Q-learning update (Sutton & Barto 2018, eq. 6.8).
+struct QUpdate {
+    alpha: f32,
+    gamma: f32,
+}
+
+impl Experience for QUpdate {
+    fn transition(&mut self, policy: &mut TabularPolicy, state: usize, action: usize, step: &Step) {
+        let target = if step.done {
+            step.reward
+        } else {
+            let best = policy
+                .values(step.state)
+                .iter()
+                .copied()
+                .fold(f32::NEG_INFINITY, f32::max);
+            step.reward + self.gamma * best
+        };
+        let entry = &mut policy.values_mut(state)[action];
+        *entry += self.alpha * (target - *entry);
+    }
+}
+
+/// The epsilon-greedy rollouts both learners learn from: `schedule.episodes` rollouts of at most
+/// `schedule.max_steps` steps, a uniformly random action with the decaying probability
+/// `epsilon_at(episode)` and otherwise the greedy one of `policy` (ties at random), every
+/// transition handed to `learner`.
+fn experience(
+    schedule: &QLearning,
+    task: &mut dyn LocalTask,
+    rng: &mut dyn RngCore,
+    policy: &mut TabularPolicy,
+    learner: &mut dyn Experience,
+) -> Result<TrainingStats, LearnError> {
+    let (states, actions) = (task.states(), task.actions());
+    let mut stats = TrainingStats::default();
+    let late_from = schedule.episodes - schedule.episodes.div_ceil(4);
+    for episode in 0..schedule.episodes {
+        let Some(start) = task.reset(rng) else {
+            stats.failed_resets += 1;
+            continue;
+        };
+        let mut state = checked_state(start, states)?;
+        let epsilon = schedule.epsilon_at(episode);
+        let mut success = false;
+        for _ in 0..schedule.max_steps {
+            let action = if rng.random::<f32>() < epsilon {
+                rng.random_range(0..actions)
+            } else {
+                argmax_random(policy.values(state), rng)
+            };
+            let step = task.step(action, rng);
+            if !step.reward.is_finite() {
+                return Err(LearnError::Reward(step.reward));
+            }
+            let next = checked_state(step.state, states)?;
+            stats.steps += 1;
+            learner.transition(policy, state, action, &step);
+            state = next;
+            if step.done {
+                success = step.success;
+                break;
+            }
+        }
+        stats.episodes += 1;
+        if success {
+            stats.successes += 1;
+        }
+        if episode >= late_from {
+            stats.late.record(success);
+        }
+        learner.episode_end(policy, episode);
+    }
+    if stats.episodes == 0 {
+        return Err(LearnError::NoStart(stats.failed_resets));
+    }
+    Ok(stats)
 }
 
 /// Runs up to `trials` rollouts of `choose` (state, rng -> action) in `task` and counts how
@@ -651,55 +691,47 @@ impl PolicyLearner for ModelBased {
             initial_q: self.initial_q,
         };
         schedule.check()?;
-        let replan_every = self.replan_every.max(1);
         let (states, actions) = (task.states(), task.actions());
         let mut policy = TabularPolicy::new(states, actions, self.initial_q)?;
-        let mut model = EmpiricalModel::new(states, actions);
-        let mut stats = TrainingStats::default();
-        let late_from = self.episodes - self.episodes.div_ceil(4);
-        for episode in 0..self.episodes {
-            let Some(start) = task.reset(rng) else {
-                stats.failed_resets += 1;
-                continue;
-            };
-            let mut state = checked_state(start, states)?;
-            let epsilon = schedule.epsilon_at(episode);
-            let mut success = false;
-            for _ in 0..self.max_steps {
-                let action = if rng.random::<f32>() < epsilon {
-                    rng.random_range(0..actions)
-                } else {
-                    argmax_random(policy.values(state), rng)
-                };
-                let step = task.step(action, rng);
-                if !step.reward.is_finite() {
-                    return Err(LearnError::Reward(step.reward));
-                }
-                let next = checked_state(step.state, states)?;
-                stats.steps += 1;
-                model.record(state, action, &step);
-                state = next;
-                if step.done {
-                    success = step.success;
-                    break;
-                }
-            }
-            stats.episodes += 1;
-            if success {
-                stats.successes += 1;
-            }
-            if episode >= late_from {
-                stats.late.record(success);
-            }
-            if (episode + 1) % replan_every == 0 {
-                model.solve(&mut policy, self.gamma, self.initial_q, self.sweeps);
-            }
-        }
-        if stats.episodes == 0 {
-            return Err(LearnError::NoStart(stats.failed_resets));
-        }
-        model.solve(&mut policy, self.gamma, self.initial_q, self.sweeps);
+        let mut planner = ModelPlanner {
+            model: EmpiricalModel::new(states, actions),
+            learner: self,
+        };
+        let stats = experience(&schedule, task, rng, &mut policy, &mut planner)?;
+        planner.solve(&mut policy);
         Ok(Learned { policy, stats })
+    }
+}
+
+/// Model-based learning from the shared rollouts: record every transition, and re-solve the
+/// empirical model every `replan_every` rollouts so exploitation follows the current model.
+struct ModelPlanner<'a> {
+    model: EmpiricalModel,
+    learner: &'a ModelBased,
+}
+
+impl ModelPlanner<'_> {
+    fn solve(&self, policy: &mut TabularPolicy) {
+        let l = self.learner;
+        self.model.solve(policy, l.gamma, l.initial_q, l.sweeps);
+    }
+}
+
+impl Experience for ModelPlanner<'_> {
+    fn transition(
+        &mut self,
+        _policy: &mut TabularPolicy,
+        state: usize,
+        action: usize,
+        step: &Step,
+    ) {
+        self.model.record(state, action, step);
+    }
+
+    fn episode_end(&mut self, policy: &mut TabularPolicy, episode: u64) {
+        if (episode + 1).is_multiple_of(self.learner.replan_every.max(1)) {
+            self.solve(policy);
+        }
     }
 }
 
