@@ -11,6 +11,7 @@ use templar_nav::agents::complex::{PlaceModel, direction_vector};
 use templar_nav::world::World;
 
 use super::svg::{Anchor, Frame, Style, Svg};
+use super::world::{draw_goal_mark, draw_start_mark};
 
 const WIDTH: f32 = 640.0;
 const HEIGHT: f32 = 560.0;
@@ -171,23 +172,9 @@ pub fn draw_plan(world: &World, model: &PlaceModel, trajectory: &[Vec2], title: 
     let pts: Vec<(f32, f32)> = trajectory.iter().map(|&v| p(v)).collect();
     svg.polyline(&pts, &Style::stroke("#1f5fbf", 2.2));
     let (sx, sy) = p(world.start);
-    svg.circle(
-        sx,
-        sy,
-        6.0,
-        &Style::fill("#2ca02c").with_stroke("black", 1.0),
-    );
+    draw_start_mark(&mut svg, (sx, sy));
     let (gx, gy) = p(world.goal);
-    svg.line(
-        (gx - 7.0, gy - 7.0),
-        (gx + 7.0, gy + 7.0),
-        &Style::stroke("black", 3.0),
-    );
-    svg.line(
-        (gx - 7.0, gy + 7.0),
-        (gx + 7.0, gy - 7.0),
-        &Style::stroke("black", 3.0),
-    );
+    draw_goal_mark(&mut svg, (gx, gy));
     svg
 }
 

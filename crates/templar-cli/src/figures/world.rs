@@ -121,25 +121,10 @@ pub fn draw_world(world: &World, layers: &WorldLayers<'_>) -> Svg {
     }
 
     let (sx, sy) = p(world.start);
-    svg.circle(
-        sx,
-        sy,
-        6.0,
-        &Style::fill("#2ca02c").with_stroke("black", 1.0),
-    );
+    draw_start_mark(&mut svg, (sx, sy));
     svg.text(sx + 9.0, sy + 4.0, 12.0, Anchor::Start, "black", "start");
     let (gx, gy) = p(world.goal);
-    // A star-ish cross: the goal must stand out from the obstacle discs.
-    svg.line(
-        (gx - 7.0, gy - 7.0),
-        (gx + 7.0, gy + 7.0),
-        &Style::stroke("black", 3.0),
-    );
-    svg.line(
-        (gx - 7.0, gy + 7.0),
-        (gx + 7.0, gy - 7.0),
-        &Style::stroke("black", 3.0),
-    );
+    draw_goal_mark(&mut svg, (gx, gy));
     svg.circle(gx, gy, 9.0, &Style::stroke("black", 1.5));
     svg.text(gx + 11.0, gy + 4.0, 12.0, Anchor::Start, "black", "goal");
 
@@ -169,6 +154,30 @@ fn nice_length(x: f32) -> f32 {
         .map(|m| m * magnitude)
         .find(|&v| v <= x)
         .unwrap_or(magnitude)
+}
+
+/// The start: a green dot.
+pub(crate) fn draw_start_mark(svg: &mut Svg, (sx, sy): (f32, f32)) {
+    svg.circle(
+        sx,
+        sy,
+        6.0,
+        &Style::fill("#2ca02c").with_stroke("black", 1.0),
+    );
+}
+
+/// The goal: a bold cross, so it stands out from the obstacle discs.
+pub(crate) fn draw_goal_mark(svg: &mut Svg, (gx, gy): (f32, f32)) {
+    svg.line(
+        (gx - 7.0, gy - 7.0),
+        (gx + 7.0, gy + 7.0),
+        &Style::stroke("black", 3.0),
+    );
+    svg.line(
+        (gx - 7.0, gy + 7.0),
+        (gx + 7.0, gy - 7.0),
+        &Style::stroke("black", 3.0),
+    );
 }
 
 #[cfg(test)]
