@@ -264,19 +264,8 @@ impl Observations {
         let [rows, dim] = dims[..] else {
             return Err(format!("shape must be 2-D, got ({shape})"));
         };
-        let body = &bytes[start + header_len..];
-        let expected = rows
-            .checked_mul(dim)
-            .and_then(|n| n.checked_mul(4))
-            .ok_or("shape too large")?;
-        if body.len() != expected {
-            return Err(format!(
-                "shape ({rows}, {dim}) needs {expected} data bytes, file has {}",
-                body.len()
-            ));
-        }
         Ok(Self {
-            data: floats(body),
+            data: rows_of_floats(&bytes[start + header_len..], rows, dim)?,
             dim,
             worlds: 0,
         })
@@ -318,19 +307,8 @@ impl Observations {
         let dim = u32_at(12) as usize;
         let rows = usize::try_from(u64_at(16)).map_err(|_| "row count too large")?;
         let worlds = usize::try_from(u64_at(24)).map_err(|_| "world count too large")?;
-        let body = &bytes[32..];
-        let expected = rows
-            .checked_mul(dim)
-            .and_then(|n| n.checked_mul(4))
-            .ok_or("shape too large")?;
-        if body.len() != expected {
-            return Err(format!(
-                "{rows} x {dim} values need {expected} data bytes, file has {}",
-                body.len()
-            ));
-        }
         Ok(Self {
-            data: floats(body),
+            data: rows_of_floats(&bytes[32..], rows, dim)?,
             dim,
             worlds,
         })
@@ -363,6 +341,22 @@ impl Observations {
             reason,
         })
     }
+}
+
+/// The `rows x dim` little-endian f32 values of a file's data section, which must hold exactly
+/// that many bytes.
+fn rows_of_floats(body: &[u8], rows: usize, dim: usize) -> Result<Vec<f32>, String> {
+    let expected = rows
+        .checked_mul(dim)
+        .and_then(|n| n.checked_mul(4))
+        .ok_or("shape too large")?;
+    if body.len() != expected {
+        return Err(format!(
+            "shape ({rows}, {dim}) needs {expected} data bytes, file has {}",
+            body.len()
+        ));
+    }
+    Ok(floats(body))
 }
 
 fn floats(body: &[u8]) -> Vec<f32> {

@@ -327,23 +327,7 @@ impl ContextSet {
         }
         let dim = group.observation_dim();
         for (landmark, r) in raw.iter().enumerate() {
-            check_vector(landmark, &r.prototype, dim)?;
-            if r.fine.is_empty() {
-                return Err(ContextError::NoFineUnits { landmark });
-            }
-            for (unit, f) in r.fine.iter().enumerate() {
-                if f.len() != dim {
-                    return Err(ContextError::FineDimension {
-                        landmark,
-                        unit,
-                        expected: dim,
-                        found: f.len(),
-                    });
-                }
-                if f.iter().any(|x| !x.is_finite()) {
-                    return Err(ContextError::NonFinite { landmark });
-                }
-            }
+            check_landmark_vectors(landmark, &r.prototype, &r.fine, dim)?;
         }
         let threshold = merge_distance * merge_distance;
         let elements = group.elements();
@@ -522,23 +506,7 @@ impl ContextSet {
         let dim = self.group.observation_dim();
         let elements = self.group.len();
         for (landmark, l) in self.landmarks.iter().enumerate() {
-            check_vector(landmark, &l.prototype, dim)?;
-            if l.fine.is_empty() {
-                return Err(ContextError::NoFineUnits { landmark });
-            }
-            for (unit, f) in l.fine.iter().enumerate() {
-                if f.len() != dim {
-                    return Err(ContextError::FineDimension {
-                        landmark,
-                        unit,
-                        expected: dim,
-                        found: f.len(),
-                    });
-                }
-                if f.iter().any(|x| !x.is_finite()) {
-                    return Err(ContextError::NonFinite { landmark });
-                }
-            }
+            check_landmark_vectors(landmark, &l.prototype, &l.fine, dim)?;
             if l.members.is_empty() {
                 return Err(ContextError::NoMembers { landmark });
             }
@@ -720,6 +688,33 @@ impl ContextSet {
     pub fn percentile(&self) -> Option<f32> {
         self.percentile
     }
+}
+
+/// A landmark's prototype and fine units: `dim`-long, finite, and at least one unit.
+fn check_landmark_vectors(
+    landmark: usize,
+    prototype: &[f32],
+    fine: &[Vec<f32>],
+    dim: usize,
+) -> Result<(), ContextError> {
+    check_vector(landmark, prototype, dim)?;
+    if fine.is_empty() {
+        return Err(ContextError::NoFineUnits { landmark });
+    }
+    for (unit, f) in fine.iter().enumerate() {
+        if f.len() != dim {
+            return Err(ContextError::FineDimension {
+                landmark,
+                unit,
+                expected: dim,
+                found: f.len(),
+            });
+        }
+        if f.iter().any(|x| !x.is_finite()) {
+            return Err(ContextError::NonFinite { landmark });
+        }
+    }
+    Ok(())
 }
 
 fn check_vector(landmark: usize, v: &[f32], dim: usize) -> Result<(), ContextError> {
