@@ -5,9 +5,9 @@
 //! running East-West read through a rotation. The dihedral group of the square (8 elements) thus
 //! lets one landmark stand for up to 8 (paper Fig. 1e).
 //!
-//! Every element maps the angle `theta` to `r * 90° + s * theta` (a quarter-turn count `r`, and
-//! `s = -1` for mirrors), which on `n` evenly spaced directions is the index map
-//! `i -> r * n / 4 + s * i (mod n)`; rays, headings and predicates all use it with their own `n`.
+//! Every element maps the angle `theta` to `r * 90° + s * theta`, which on `n` evenly spaced
+//! directions is [`templar::symmetry::square::direction_map`]; rays, headings and predicates all
+//! use it with their own `n`.
 //!
 //! ```
 //! use templar_nav::ring::{square_ring, ACTIONS, WAIT};
@@ -23,6 +23,7 @@
 use glam::Vec2;
 use thiserror::Error;
 
+use templar::symmetry::square::{ELEMENTS, direction_map};
 use templar::symmetry::{GroupElement, Permutation, SymmetryError, SymmetryGroup};
 
 /// Number of movement headings, evenly spaced, heading `k` at `2 pi k / 16`.
@@ -47,35 +48,8 @@ pub enum RingError {
     Group(#[from] SymmetryError),
 }
 
-/// `(name, quarter turns, mirrored)`: the 8 elements as `theta -> r * 90° + s * theta`.
-const ELEMENTS: [(&str, usize, bool); 8] = [
-    ("identity", 0, false),
-    ("rot90", 1, false),
-    ("rot180", 2, false),
-    ("rot270", 3, false),
-    // theta -> -theta: reflection across the x axis (y -> -y).
-    ("mirror-x", 0, true),
-    // theta -> 90° - theta: reflection across the diagonal y = x.
-    ("mirror-diagonal", 1, true),
-    // theta -> 180° - theta: reflection across the y axis (x -> -x).
-    ("mirror-y", 2, true),
-    // theta -> 270° - theta: reflection across the anti-diagonal y = -x.
-    ("mirror-antidiagonal", 3, true),
-];
-
-/// The index map of `i -> quarter_turns * n / 4 + s * i (mod n)` on `n` directions.
-fn direction_map(n: usize, quarter_turns: usize, mirrored: bool) -> Vec<usize> {
-    let offset = quarter_turns * n / 4;
-    (0..n)
-        .map(|i| {
-            let signed = if mirrored { (n - i) % n } else { i };
-            (offset + signed) % n
-        })
-        .collect()
-}
-
 /// The dihedral group of the square acting on `rays` sensors, the [`ACTIONS`] actions and the
-/// [`PREDICATES`] predicates; element names as in the table above ("rot90", "mirror-x", ...).
+/// [`PREDICATES`] predicates; element names as in [`ELEMENTS`] ("rot90", "mirror-x", ...).
 pub fn square_ring(rays: usize) -> Result<SymmetryGroup, RingError> {
     if rays == 0 || !rays.is_multiple_of(4) {
         return Err(RingError::Rays(rays));

@@ -17,6 +17,7 @@ pub mod capability;
 pub mod complex;
 pub mod context;
 pub mod library;
+pub mod perception;
 pub mod policy;
 pub mod robustness;
 pub mod seed;

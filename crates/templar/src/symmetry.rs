@@ -27,6 +27,8 @@
 //! assert_eq!(group.compose(1, 1), Some(0));
 //! ```
 
+pub mod square;
+
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
 
