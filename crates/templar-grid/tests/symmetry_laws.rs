@@ -93,13 +93,9 @@ fn observing_a_transformed_world_is_transforming_the_observation() {
 fn actions_and_predicates_transform_like_their_directions() {
     let group = patch::group().unwrap();
     for (g, &(name, turns, mirrored)) in ELEMENTS.iter().enumerate() {
-        for a in 0..MOVES {
+        for (a, &d) in DIRECTIONS.iter().enumerate().take(MOVES) {
             let image = group.act_action(g, a).unwrap();
-            assert_eq!(
-                DIRECTIONS[image],
-                lattice_map(DIRECTIONS[a], turns, mirrored),
-                "{name}"
-            );
+            assert_eq!(DIRECTIONS[image], lattice_map(d, turns, mirrored), "{name}");
         }
         assert_eq!(group.act_action(g, WAIT), Some(WAIT));
         for p in 0..PREDICATES {
