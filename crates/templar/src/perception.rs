@@ -343,7 +343,16 @@ mod tests {
         let group = SymmetryGroup::trivial(2, 1, 1);
         let gng = gng::GngParams::new().max_nodes(40).check().unwrap();
         let p = learn_contexts_with(&data, &gng, &params(), group, &mut rng, &|_| {}).unwrap();
-        assert_eq!(p.stats.landmarks, 2, "{:?}", p.stats);
+        // The two most-sampled landmarks are the clusters (a unit stranded without wins may add
+        // an empty component of its own).
+        let landmarks = p.contexts.landmarks();
+        assert!(landmarks.len() >= 2, "{:?}", p.stats);
+        let mut centres: Vec<f32> = landmarks[..2].iter().map(|l| l.prototype[0]).collect();
+        centres.sort_by(f32::total_cmp);
+        assert!(
+            centres[0].abs() < 0.5 && (centres[1] - 10.0).abs() < 0.5,
+            "{centres:?}"
+        );
         assert_eq!(p.stats.observations, 2000);
         assert!(p.stats.familiar_fraction >= 0.98);
     }
