@@ -50,6 +50,20 @@ impl Contingency {
             .collect()
     }
 
+    /// Purity of the columns: the share of items whose column's most common row is their row
+    /// (1 when every column lies inside one row, whatever the number of columns; 0 when empty).
+    pub fn purity(&self) -> f64 {
+        let total = self.total();
+        if total == 0 {
+            return 0.0;
+        }
+        let columns = self.counts.first().map_or(0, Vec::len);
+        let majority: usize = (0..columns)
+            .map(|j| self.counts.iter().map(|r| r[j]).max().unwrap_or(0))
+            .sum();
+        majority as f64 / total as f64
+    }
+
     /// The adjusted Rand index of the two labellings. When both are trivial in the same way
     /// (`max == E`: one cluster each, or all singletons) the partitions are identical and the
     /// index is 1; an empty table is 1 as well (nothing disagrees).
@@ -145,5 +159,8 @@ mod tests {
         assert_eq!(t.row_sums(), vec![2, 2]);
         assert_eq!(t.column_sums(), vec![1, 3]);
         assert_eq!(t.total(), 4);
+        // Column 0 holds one row-0 item, column 1 two of its three in row 1: (1 + 2) / 4.
+        assert!(close(t.purity(), 0.75));
+        assert!(close(Contingency::from_pairs(1, 1, []).purity(), 0.0));
     }
 }

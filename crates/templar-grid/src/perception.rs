@@ -70,6 +70,9 @@ pub struct TruthMatch {
     pub ari_classes: f64,
     /// Adjusted Rand index of landmarks against the 51 orbits.
     pub ari_orbits: f64,
+    /// Share of patches whose landmark's most common class is their class: high purity with a
+    /// low ARI means landmarks split classes (by the outer ring of the patch) but rarely mix them.
+    pub purity_classes: f64,
 }
 
 impl TruthMatch {
@@ -125,6 +128,7 @@ pub fn match_truth(
         unfamiliar,
         ari_classes: classes.adjusted_rand_index(),
         ari_orbits: orbits.adjusted_rand_index(),
+        purity_classes: classes.purity(),
         classes,
     })
 }

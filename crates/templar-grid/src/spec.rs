@@ -143,14 +143,15 @@ impl Default for GridSpec {
             explore: ExploreSpec::default(),
             // A patch is 25 binary cells, far fewer distinct values than 32 ranges: 200 units.
             gng: GngParams::new().max_nodes(200),
-            // The navigation domain's values (not tuned on the ground truth): persistence 0.07,
-            // and half a cell flip (distance 1) to merge symmetric prototypes.
+            // The navigation domain's values and criterion, not tuned on the ground truth:
+            // persistence 0.07, merge distance about half the median spacing of raw prototypes
+            // (1.21-1.35 on seeds 0-4, example `perception`).
             contexts: ContextParams {
                 landmarks: LandmarkParams {
                     persistence_fraction: 0.07,
                     ..LandmarkParams::default()
                 },
-                merge_distance: 0.5,
+                merge_distance: 0.6,
                 tau_percentile: 0.99,
                 raw_units: false,
             },
