@@ -96,6 +96,14 @@ impl<'w> Sim<'w> {
         }
     }
 
+    /// Lets the obstacles walk `steps` steps without the agent (a rollout starting at time
+    /// `steps`: the obstacles are where they would be then, whatever ran before).
+    pub fn advance_obstacles(&mut self, steps: usize) {
+        for _ in 0..steps {
+            self.obstacles.step(&self.world.map);
+        }
+    }
+
     /// The agent's cell.
     pub fn agent(&self) -> Cell {
         self.agent

@@ -28,6 +28,7 @@ pub mod obstacles;
 pub mod patch;
 pub mod perception;
 pub mod plan;
+pub mod rollout;
 pub mod spec;
 pub mod streams;
 pub mod truth;

@@ -15,6 +15,8 @@ pub const OBSTACLES: u64 = 2;
 pub const DYNAMICS: u64 = 3;
 /// A controller's own randomness (the exploration walk).
 pub const CONTROLLER: u64 = 4;
+/// Start cells and times of local rollouts.
+pub const ROLLOUTS: u64 = 5;
 /// Purpose of the GNG's stream: `templar::seed::stream(spec.seed, 0, GNG)` of the master seed
 /// (the others are used with world seeds).
 pub const GNG: u64 = 101;
