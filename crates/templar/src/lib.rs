@@ -22,3 +22,4 @@ pub mod policy;
 pub mod robustness;
 pub mod seed;
 pub mod symmetry;
+pub mod train;
