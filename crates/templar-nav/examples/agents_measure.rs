@@ -108,7 +108,7 @@ fn main() {
         spec.complex.admission_lower_bound = bound;
     }
     if let Some(episodes) = std::env::var("EPISODES").ok().and_then(|v| v.parse().ok()) {
-        spec.training.learner = spec.training.learner.episodes(episodes);
+        spec.training.model_based = spec.training.model_based.episodes(episodes);
     }
     let library = if path.exists() {
         CapabilityLibrary::load(&path).expect("library")

@@ -23,7 +23,7 @@ use glam::Vec2;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::episode::Action;
+use crate::actions::Action;
 use crate::geometry;
 use crate::spec::{AgentSpec, NavSpec};
 use crate::streams;

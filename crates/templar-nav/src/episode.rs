@@ -6,6 +6,7 @@
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
+pub use crate::actions::Action;
 use crate::dynamics::Dynamics;
 use crate::obstacles::ObstacleSim;
 use crate::planning::{self, Guidance, Path, PlanError};
@@ -40,15 +41,6 @@ pub struct Privileged<'a> {
     pub obstacles: &'a [Disc],
     /// Their velocities (displacement per step) over the last step.
     pub velocities: &'a [Vec2],
-}
-
-/// A command: a world-frame heading and a speed as a fraction of the full step.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Action {
-    /// Heading in radians, counter-clockwise from East.
-    pub heading: f32,
-    /// Fraction of the full step length, in [0, 1].
-    pub speed: f32,
 }
 
 /// A navigation policy: observe, then act.

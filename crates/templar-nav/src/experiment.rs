@@ -7,8 +7,9 @@
 //! `[training]`, `[complex]`, `[eval]`, and `seed` at the top); the whole spec is written into
 //! every result file, so every number can be traced to what produced it.
 
+use serde::de::{Deserializer, Error as _};
 use serde::{Deserialize, Serialize};
-use templar::policy::QLearning;
+use templar::policy::{LearnError, ModelBasedParams};
 use thiserror::Error;
 
 use crate::spec::{AgentSpec, EpisodeSpec, NavSpec, SensorSpec, SpecError, WorldSpec};
@@ -131,8 +132,11 @@ pub struct TrainingSpec {
     pub step_budget: usize,
     /// Candidate start positions sampled per training world for the local tasks.
     pub starts_per_world: usize,
-    /// The tabular learner of each capability's policy.
-    pub learner: QLearning,
+    /// The model-based learner of each capability's policy (its step cap is `step_budget`).
+    pub model_based: ModelBasedParams,
+    /// The old name of `model_based`: refused, naming the new one.
+    #[serde(default, skip_serializing)]
+    pub learner: Renamed,
     /// A predicate whose learned success rate stays below this is infeasible in the landmark.
     pub feasibility_min_success: f32,
     /// Fresh worlds the robustness rollouts start in.
@@ -150,12 +154,31 @@ impl Default for TrainingSpec {
             cone_degrees: 67.5,
             step_budget: 20,
             starts_per_world: 200,
-            learner: QLearning::default().episodes(3000).max_steps(20),
+            model_based: ModelBasedParams::default()
+                .episodes(3000)
+                .epsilon(0.5, 0.02),
+            learner: Renamed,
             feasibility_min_success: 0.3,
             robustness_worlds: 50,
             robustness_rollouts: 200,
             flag_delta: 0.5,
         }
+    }
+}
+
+/// A config field that was renamed (`training.learner`, which configured the model-based
+/// learner under a Q-learning name): absent it is nothing, present it is refused with the new
+/// name.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Renamed;
+
+impl<'de> Deserialize<'de> for Renamed {
+    fn deserialize<D: Deserializer<'de>>(_: D) -> Result<Self, D::Error> {
+        Err(D::Error::custom(
+            "training.learner is renamed training.model_based (fields: episodes, gamma, \
+             epsilon_start, epsilon_end, initial_q, sweeps, replan_every; the step cap is \
+             training.step_budget)",
+        ))
     }
 }
 
@@ -254,7 +277,7 @@ impl ExperimentSpec {
         self.explore.worlds = 12;
         self.gng = self.gng.max_nodes(150).max_epochs(4);
         self.training.starts_per_world = 120;
-        self.training.learner = self.training.learner.episodes(600);
+        self.training.model_based = self.training.model_based.episodes(600);
         self.training.robustness_worlds = 10;
         self.training.robustness_rollouts = 40;
         self.complex.joint_rollouts = 40;
@@ -316,12 +339,30 @@ impl ExperimentSpec {
         if t.starts_per_world == 0 {
             return field("training.starts_per_world", &t.starts_per_world, ">= 1");
         }
-        if t.learner.check().is_err() {
-            return field(
-                "training.learner",
-                &format!("{:?}", t.learner),
-                "see QLearning docs",
-            );
+        if let Err(e) = t.model_based.check(t.step_budget as u64) {
+            let m = &t.model_based;
+            let (name, value, accepted): (_, &dyn std::fmt::Display, _) = match e {
+                LearnError::Episodes => ("training.model_based.episodes", &m.episodes, ">= 1"),
+                LearnError::Gamma(_) => ("training.model_based.gamma", &m.gamma, "0..=1"),
+                LearnError::EpsilonStart(_) => (
+                    "training.model_based.epsilon_start",
+                    &m.epsilon_start,
+                    "0..=1",
+                ),
+                LearnError::EpsilonEnd(_) => {
+                    ("training.model_based.epsilon_end", &m.epsilon_end, "0..=1")
+                }
+                LearnError::InitialQ(_) => {
+                    ("training.model_based.initial_q", &m.initial_q, "finite")
+                }
+                LearnError::Sweeps => ("training.model_based.sweeps", &m.sweeps, ">= 1"),
+                LearnError::ReplanEvery => {
+                    ("training.model_based.replan_every", &m.replan_every, ">= 1")
+                }
+                // Only the step cap is left, and `step_budget` was checked above.
+                _ => ("training.step_budget", &t.step_budget, ">= 1"),
+            };
+            return field(name, value, accepted);
         }
         if !(0.0..=1.0).contains(&t.feasibility_min_success) {
             return field(
@@ -404,5 +445,31 @@ mod tests {
         assert!(err.to_string().contains("training.cone_degrees"), "{err}");
         let err = ExperimentSpec::from_toml_str("[explore]\nwrolds = 3\n").unwrap_err();
         assert!(err.to_string().contains("wrolds"), "{err}");
+    }
+
+    #[test]
+    fn the_old_learner_field_is_refused_naming_the_new_one() {
+        let err = ExperimentSpec::from_toml_str("[training.learner]\nepisodes = 10\n").unwrap_err();
+        let text = err.to_string();
+        assert!(text.contains("training.model_based"), "{text}");
+        let spec =
+            ExperimentSpec::from_toml_str("[training.model_based]\nepisodes = 10\n").unwrap();
+        assert_eq!(spec.training.model_based.episodes, 10);
+    }
+
+    #[test]
+    fn model_based_parameters_are_checked_by_field() {
+        for (toml, field) in [
+            ("sweeps = 0", "training.model_based.sweeps"),
+            ("replan_every = 0", "training.model_based.replan_every"),
+            ("gamma = 1.5", "training.model_based.gamma"),
+            ("episodes = 0", "training.model_based.episodes"),
+        ] {
+            let text = format!("[training.model_based]\n{toml}\n");
+            match ExperimentSpec::from_toml_str(&text) {
+                Err(ExperimentError::Field { field: f, .. }) => assert_eq!(f, field),
+                other => panic!("{toml}: {other:?}"),
+            }
+        }
     }
 }

@@ -16,7 +16,7 @@ use rand::Rng;
 use rayon::prelude::*;
 use thiserror::Error;
 
-use crate::episode::Action;
+use crate::actions::Action;
 use crate::experiment::{ExperimentError, ExperimentSpec};
 use crate::sim::Simulation;
 use crate::spec::NavSpec;

@@ -33,18 +33,8 @@ pub struct Goals {
     pub step_budget: usize,
 }
 
-/// How a rollout ended, as far as a predicate is concerned.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Outcome {
-    /// Still running: no collision, budget left, predicate not yet true.
-    Running,
-    /// The predicate (or conjunction) holds.
-    Success,
-    /// The agent collided.
-    Collision,
-    /// The step budget ran out.
-    Timeout,
-}
+/// How a rollout stands, as far as its predicates are concerned (the core's).
+pub use templar::train::Outcome;
 
 impl Goals {
     /// Goals for displacement `displacement`, cone half-angle `cone_degrees` and `step_budget`.

@@ -6,6 +6,7 @@
 //! agents and the baselines that run in it.
 #![warn(missing_docs)]
 
+pub mod actions;
 pub mod agents;
 pub mod dynamics;
 pub mod episode;

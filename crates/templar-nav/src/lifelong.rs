@@ -10,8 +10,8 @@
 //! # Learning the new context's capabilities
 //!
 //! With a [`LifelongTrainer`] ([`LifelongLearner::trained`]) the new landmark's capabilities
-//! are learned for real, offline, as the training stage learns every landmark's
-//! ([`crate::training::train_landmarks`]): start pools of the *training* worlds
+//! are learned for real, offline, by the training stage's own [`templar::train::train_pairs`]
+//! (so pair `(l, p)` draws from the streams full training gives it): start pools of the *training* worlds
 //! ([`WorldKind::Training`]) identified with the extended context set, model-based policy
 //! learning and feasibility from those starts, robustness from rollouts in robustness worlds
 //! ([`WorldKind::Robustness`]); never in the test world the agent is in. The budgets are
@@ -38,7 +38,7 @@ use thiserror::Error;
 
 use crate::experiment::ExperimentSpec;
 use crate::streams::WorldKind;
-use crate::training::{self, LandmarkCapabilities, StartPools, TrainingError};
+use crate::training::{self, LandmarkCapabilities, Navigation, StartPools, TrainingError};
 use crate::world::World;
 
 /// When and how much to learn.
@@ -187,7 +187,7 @@ impl LifelongTrainer {
         }
         let mut spec = spec.clone();
         spec.training.starts_per_world = params.starts_per_world;
-        spec.training.learner = spec.training.learner.episodes(params.learner_episodes);
+        spec.training.model_based = spec.training.model_based.episodes(params.learner_episodes);
         spec.training.robustness_rollouts = params.rollouts;
         spec.training.robustness_worlds = params.robustness_worlds;
         spec.validate()
@@ -261,17 +261,26 @@ impl LifelongTrainer {
         landmarks: &[usize],
     ) -> Result<LandmarkCapabilities, LifelongError> {
         let (training_worlds, robustness_worlds) = self.worlds()?;
-        let nav = self.spec.nav();
+        let domain = Navigation::new(&self.spec).map_err(TrainingError::from)?;
+        let params = domain.params();
         let per_world = self.params.starts_per_world;
-        let train_pools = StartPools::sample(&nav, contexts, training_worlds.clone(), per_world)?;
-        let fresh_pools = StartPools::sample(&nav, contexts, robustness_worlds.clone(), per_world)?;
-        Ok(training::train_landmarks(
-            &self.spec,
+        let sample = |worlds: &[World]| {
+            StartPools::sample(&domain, contexts, worlds.to_vec(), per_world, &())
+                .map_err(TrainingError::from)
+        };
+        let train_pools = sample(training_worlds)?;
+        let fresh_pools = sample(robustness_worlds)?;
+        Ok(templar::train::train_pairs(
+            &domain,
+            &params,
             contexts,
             landmarks,
             &train_pools,
             &fresh_pools,
-        )?)
+            &(),
+            &mut templar::train::TrainingTimes::default(),
+        )
+        .map_err(TrainingError::from)?)
     }
 }
 

@@ -26,12 +26,8 @@ use thiserror::Error;
 use templar::symmetry::square::{ELEMENTS, direction_map};
 use templar::symmetry::{GroupElement, Permutation, SymmetryError, SymmetryGroup};
 
-/// Number of movement headings, evenly spaced, heading `k` at `2 pi k / 16`.
-pub const HEADINGS: usize = 16;
-/// The action index of waiting (speed 0); fixed by every symmetry.
-pub const WAIT: usize = 16;
-/// Number of actions: the headings and wait.
-pub const ACTIONS: usize = HEADINGS + 1;
+pub use crate::actions::{ACTIONS, HEADINGS, WAIT, heading_vector};
+
 /// Number of predicates in the bag of goals.
 pub const PREDICATES: usize = 4;
 /// Predicate names by index (index x 90 degrees).
@@ -68,14 +64,6 @@ pub fn square_ring(rays: usize) -> Result<SymmetryGroup, RingError> {
         })
         .collect::<Result<Vec<_>, SymmetryError>>()?;
     Ok(SymmetryGroup::from_elements(elements)?)
-}
-
-/// The unit vector of heading `k` (`2 pi k / 16` from East); zero for [`WAIT`] and beyond.
-pub fn heading_vector(k: usize) -> Vec2 {
-    if k >= HEADINGS {
-        return Vec2::ZERO;
-    }
-    Vec2::from_angle(std::f32::consts::TAU * k as f32 / HEADINGS as f32)
 }
 
 /// The unit vector of predicate `p` (0 East, 1 North, 2 West, 3 South); zero beyond.

@@ -8,7 +8,7 @@
 //! the dynamics noise comes from the seed given to [`Simulation::new`].
 //!
 //! ```
-//! use templar_nav::episode::Action;
+//! use templar_nav::actions::Action;
 //! use templar_nav::sim::Simulation;
 //! use templar_nav::spec::NavSpec;
 //! use templar_nav::world::World;
@@ -24,8 +24,8 @@
 
 use glam::Vec2;
 
+use crate::actions::Action;
 use crate::dynamics::Dynamics;
-use crate::episode::Action;
 use crate::obstacles::ObstacleSim;
 use crate::sensors::RangeSensor;
 use crate::spec::NavSpec;

@@ -6,6 +6,8 @@
 
 use rand_chacha::ChaCha8Rng;
 use templar::seed::{mix, stream};
+#[cfg(doc)]
+use templar::train::Population;
 
 /// Boundary polygon, obstacle placement, start and goal.
 pub const GEOMETRY: u64 = 1;
@@ -18,31 +20,24 @@ pub const CONTROLLER: u64 = 4;
 /// Start positions of local training and robustness rollouts.
 pub const ROLLOUTS: u64 = 5;
 
-/// Which population a world belongs to; the index ranges are disjoint, so no test world is ever
-/// a training world, whatever the counts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum WorldKind {
-    /// Random exploration and policy learning.
-    Training,
-    /// Fresh worlds for the robustness estimates (eq. 4).
-    Robustness,
-    /// The evaluation (Fig. 5).
-    Test,
-}
+/// Which population a world belongs to (the core's [`Population`]); the index ranges are
+/// disjoint, so no test world is ever a training world, whatever the counts.
+pub use templar::train::Population as WorldKind;
 
-impl WorldKind {
-    fn base(self) -> u64 {
-        match self {
-            WorldKind::Training => 0,
-            WorldKind::Robustness => 1 << 40,
-            WorldKind::Test => 2 << 40,
-        }
+/// The purposes of the core training pipeline's streams (201..=205).
+pub use templar::train::purpose as training;
+
+fn base(kind: WorldKind) -> u64 {
+    match kind {
+        WorldKind::Training => 0,
+        WorldKind::Robustness => 1 << 40,
+        WorldKind::Test => 2 << 40,
     }
 }
 
 /// The seed of world `index` of `kind` under the run's master `seed`.
 pub fn world_seed(seed: u64, kind: WorldKind, index: u64) -> u64 {
-    mix(seed, kind.base() + index)
+    mix(seed, base(kind) + index)
 }
 
 /// The stream for `purpose` in the world with seed `world_seed`.

@@ -32,7 +32,7 @@ fn open_space_is_feasible_everywhere_and_a_corridor_not_into_its_walls() {
     let mut spec = ExperimentSpec::default().quick();
     spec.seed = 11;
     spec.training.starts_per_world = 60;
-    spec.training.learner = spec.training.learner.episodes(300);
+    spec.training.model_based = spec.training.model_based.episodes(300);
     spec.training.robustness_rollouts = 30;
     spec.complex.joint_rollouts = 20;
     let open = rectangle(1, Vec2::splat(-10.0), Vec2::splat(10.0));

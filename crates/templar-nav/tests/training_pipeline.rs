@@ -6,19 +6,19 @@ use std::sync::OnceLock;
 use templar::context::ContextSet;
 use templar::library::CapabilityLibrary;
 use templar::robustness::Robustness;
+use templar::train::{RolloutTask, task_stream};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::collect_observations;
-use templar_nav::goals::Goals;
 use templar_nav::perception::learn_contexts;
 use templar_nav::ring::{PREDICATES, heading_vector, predicate_vector};
-use templar_nav::training::{self, RolloutTask, StartPools, train_library};
+use templar_nav::training::{self, Navigation, StartPools, train_library};
 
 fn tiny_spec() -> ExperimentSpec {
     let mut spec = ExperimentSpec::default().quick();
     spec.seed = 7;
     spec.explore.worlds = 6;
     spec.training.starts_per_world = 80;
-    spec.training.learner = spec.training.learner.episodes(800);
+    spec.training.model_based = spec.training.model_based.episodes(800);
     spec.training.robustness_worlds = 4;
     spec.training.robustness_rollouts = 60;
     spec.complex.joint_rollouts = 40;
@@ -105,7 +105,7 @@ fn training_is_bit_identical_whatever_the_thread_count() {
     let mut spec = tiny_spec();
     spec.explore.worlds = 3;
     spec.training.starts_per_world = 30;
-    spec.training.learner = spec.training.learner.episodes(100);
+    spec.training.model_based = spec.training.model_based.episodes(100);
     spec.training.robustness_worlds = 2;
     spec.training.robustness_rollouts = 10;
     spec.complex.joint_rollouts = 10;
@@ -144,23 +144,29 @@ fn a_rotated_start_executes_the_rotated_heading_and_serves_the_rotated_predicate
     }
     // And in a rollout: a start identified under a non-identity element judges the world
     // predicate g^-1.p~ and executes g^-1.a~.
-    let nav = spec.nav();
+    let domain = Navigation::new(spec).unwrap();
     let worlds =
         training::generate_worlds(spec, templar_nav::streams::WorldKind::Training, 2).unwrap();
-    let pools = StartPools::sample(&nav, contexts, worlds, 60).unwrap();
+    let pools = StartPools::sample(&domain, contexts, worlds, 60, &()).unwrap();
     let (landmark, start) = (0..contexts.len())
         .flat_map(|l| pools.pool(l).iter().map(move |s| (l, *s)))
         .find(|(_, s)| !group.element(s.element).unwrap().is_identity())
         .expect("a start seen under a non-identity element");
     let only = StartPools {
-        worlds: pools.worlds.clone(),
+        instances: pools.instances.clone(),
         pools: (0..contexts.len())
             .map(|l| if l == landmark { vec![start] } else { vec![] })
             .collect(),
     };
-    let goals = Goals::from_spec(&spec.training);
-    let mut task = RolloutTask::new(&nav, contexts, &only, landmark, vec![1], goals, 3);
-    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+    let mut task = RolloutTask::new(
+        &domain,
+        contexts,
+        &only,
+        landmark,
+        vec![1],
+        task_stream(3, 0, 0),
+    );
+    let mut rng = templar::seed::stream(1, 0, 0);
     templar::policy::LocalTask::reset(&mut task, &mut rng).unwrap();
     let inverse = group.inverse(start.element).unwrap();
     assert_eq!(

@@ -291,6 +291,12 @@ pub enum LearnError {
     /// No reset found a start: nothing could be learned.
     #[error("no rollout could be started in {0} attempts")]
     NoStart(u64),
+    /// `sweeps` must be at least 1.
+    #[error("sweeps must be >= 1 (got 0)")]
+    Sweeps,
+    /// `replan_every` must be at least 1.
+    #[error("replan_every must be >= 1 (got 0)")]
+    ReplanEvery,
 }
 
 /// Learns a policy for a [`LocalTask`]. Object-safe, so a domain can hold a `Box<dyn
@@ -600,6 +606,102 @@ impl Default for ModelBased {
     }
 }
 
+impl ModelBased {
+    /// Checks every parameter, one error variant per field.
+    pub fn check(&self) -> Result<(), LearnError> {
+        self.schedule().check()?;
+        if self.sweeps == 0 {
+            return Err(LearnError::Sweeps);
+        }
+        if self.replan_every == 0 {
+            return Err(LearnError::ReplanEvery);
+        }
+        Ok(())
+    }
+
+    /// The epsilon-greedy schedule of the experience rollouts (no learning rate: the model is
+    /// solved, not updated).
+    fn schedule(&self) -> QLearning {
+        QLearning {
+            episodes: self.episodes,
+            max_steps: self.max_steps,
+            alpha: 1.0,
+            gamma: self.gamma,
+            epsilon_start: self.epsilon_start,
+            epsilon_end: self.epsilon_end,
+            initial_q: self.initial_q,
+        }
+    }
+}
+
+/// The configuration of a [`ModelBased`] learner whose step cap is the domain's step budget
+/// (set where the budget is known: [`ModelBasedParams::check`]). Config files write it as
+/// `training.model_based`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ModelBasedParams {
+    /// Experience rollouts per capability.
+    pub episodes: u64,
+    /// Discount in [0, 1].
+    pub gamma: f32,
+    /// Exploration rate of the first rollout (linear decay to `epsilon_end`).
+    pub epsilon_start: f32,
+    /// Exploration rate of the last rollout.
+    pub epsilon_end: f32,
+    /// Value of untried state-action pairs (optimism that drives exploration).
+    pub initial_q: f32,
+    /// Value-iteration sweeps per replanning (>= 1).
+    pub sweeps: u32,
+    /// Replan after this many rollouts (>= 1).
+    pub replan_every: u64,
+}
+
+impl Default for ModelBasedParams {
+    fn default() -> Self {
+        let m = ModelBased::default();
+        Self {
+            episodes: m.episodes,
+            gamma: m.gamma,
+            epsilon_start: m.epsilon_start,
+            epsilon_end: m.epsilon_end,
+            initial_q: m.initial_q,
+            sweeps: m.sweeps,
+            replan_every: m.replan_every,
+        }
+    }
+}
+
+impl ModelBasedParams {
+    /// Sets `episodes`.
+    pub fn episodes(mut self, episodes: u64) -> Self {
+        self.episodes = episodes;
+        self
+    }
+
+    /// Sets the exploration schedule.
+    pub fn epsilon(mut self, start: f32, end: f32) -> Self {
+        self.epsilon_start = start;
+        self.epsilon_end = end;
+        self
+    }
+
+    /// The learner with rollouts capped at `max_steps`, every parameter checked.
+    pub fn check(&self, max_steps: u64) -> Result<ModelBased, LearnError> {
+        let learner = ModelBased {
+            episodes: self.episodes,
+            max_steps,
+            gamma: self.gamma,
+            epsilon_start: self.epsilon_start,
+            epsilon_end: self.epsilon_end,
+            initial_q: self.initial_q,
+            sweeps: self.sweeps,
+            replan_every: self.replan_every,
+        };
+        learner.check()?;
+        Ok(learner)
+    }
+}
+
 /// The empirical model of [`ModelBased`].
 struct EmpiricalModel {
     actions: usize,
@@ -681,16 +783,8 @@ impl PolicyLearner for ModelBased {
         task: &mut dyn LocalTask,
         rng: &mut dyn RngCore,
     ) -> Result<Learned, LearnError> {
-        let schedule = QLearning {
-            episodes: self.episodes,
-            max_steps: self.max_steps,
-            alpha: 1.0,
-            gamma: self.gamma,
-            epsilon_start: self.epsilon_start,
-            epsilon_end: self.epsilon_end,
-            initial_q: self.initial_q,
-        };
-        schedule.check()?;
+        self.check()?;
+        let schedule = self.schedule();
         let (states, actions) = (task.states(), task.actions());
         let mut policy = TabularPolicy::new(states, actions, self.initial_q)?;
         let mut planner = ModelPlanner {
@@ -729,10 +823,46 @@ impl Experience for ModelPlanner<'_> {
     }
 
     fn episode_end(&mut self, policy: &mut TabularPolicy, episode: u64) {
-        if (episode + 1).is_multiple_of(self.learner.replan_every.max(1)) {
+        if (episode + 1).is_multiple_of(self.learner.replan_every) {
             self.solve(policy);
         }
     }
+}
+
+/// The action among those with `allowed[a]` (all of them if none is) maximising
+/// `sum_i weight_i * Q~_i(state, a)`, where `Q~_i` is member `i`'s action values at `state`
+/// normalised to [0, 1] (a constant row counts 0.5), so that no member dominates by scale; ties
+/// to the lowest action. This is how the members of a simplex are executed jointly, in training
+/// and by the agents. `allowed.len()` is the number of actions; `None` when it is 0.
+pub fn blend_among(
+    members: &[(&TabularPolicy, f32)],
+    state: usize,
+    allowed: &[bool],
+) -> Option<usize> {
+    let mut total = vec![0.0f32; allowed.len()];
+    for &(policy, weight) in members {
+        let Some(values) = policy.get(state) else {
+            continue;
+        };
+        debug_assert_eq!(values.len(), allowed.len(), "a member over other actions");
+        let lo = values.iter().copied().fold(f32::INFINITY, f32::min);
+        let hi = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        let span = hi - lo;
+        for (t, &v) in total.iter_mut().zip(values) {
+            *t += weight * if span > 0.0 { (v - lo) / span } else { 0.5 };
+        }
+    }
+    let any = allowed.iter().any(|&a| a);
+    let mut best: Option<usize> = None;
+    for (a, &ok) in allowed.iter().enumerate() {
+        if any && !ok {
+            continue;
+        }
+        if best.is_none_or(|b| total[a] > total[b]) {
+            best = Some(a);
+        }
+    }
+    best
 }
 
 #[cfg(test)]

@@ -74,8 +74,8 @@ pub fn equal_experience(
     };
     let factor = reference as f64 / landmarks as f64;
     let scale = |n: usize, floor: usize| ((n as f64 * factor).round() as usize).max(floor);
-    let episodes = scale(s.training.learner.episodes as usize, 50);
-    s.training.learner = s.training.learner.episodes(episodes as u64);
+    let episodes = scale(s.training.model_based.episodes as usize, 50);
+    s.training.model_based = s.training.model_based.episodes(episodes as u64);
     s.training.robustness_rollouts = scale(s.training.robustness_rollouts, 20);
     s.complex.joint_rollouts = scale(s.complex.joint_rollouts, 20);
     s
@@ -369,17 +369,17 @@ mod tests {
     #[test]
     fn ablations_with_more_contexts_get_the_same_total_experience() {
         let spec = ExperimentSpec::default();
-        let episodes = spec.training.learner.episodes;
+        let episodes = spec.training.model_based.episodes;
         // Ten times the contexts: a tenth of the episodes and rollouts per capability.
         let scaled = equal_experience(&spec, Some(8), 80);
-        assert_eq!(scaled.training.learner.episodes, episodes / 10);
+        assert_eq!(scaled.training.model_based.episodes, episodes / 10);
         assert_eq!(
             scaled.training.robustness_rollouts,
             spec.training.robustness_rollouts / 10
         );
         // Never below the floors, and nothing changes without more contexts.
         let floored = equal_experience(&spec, Some(1), 10_000);
-        assert_eq!(floored.training.learner.episodes, 50);
+        assert_eq!(floored.training.model_based.episodes, 50);
         assert_eq!(floored.training.robustness_rollouts, 20);
         assert_eq!(equal_experience(&spec, Some(8), 5), spec);
         assert_eq!(equal_experience(&spec, None, 500), spec);

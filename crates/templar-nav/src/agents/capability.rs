@@ -52,14 +52,13 @@ use serde::{Deserialize, Serialize};
 use templar::capability::world_action;
 use templar::context::Identification;
 use templar::library::CapabilityLibrary;
-use templar::policy::TabularPolicy;
 use thiserror::Error;
 
+use crate::actions::command as action_command;
 use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
 use crate::experiment::ExperimentSpec;
 use crate::lifelong::{LifelongLearner, LifelongReport};
 use crate::ring::{ACTIONS, HEADINGS, PREDICATES, WAIT, heading_vector, predicate_vector};
-use crate::training::action_command;
 use crate::world::World;
 
 /// The agent's name in result files.
@@ -225,16 +224,9 @@ pub fn heading_action(direction: Vec2) -> Action {
     }
 }
 
-/// The canonical action maximising `sum_i weight_i * Q~_i(state, a~)`, where `Q~_i` is member
-/// `i`'s action values at `state` normalised to [0, 1] (as in the training's joint rollouts, so
-/// no member dominates by scale); ties to the lowest action.
-pub fn blend(members: &[(&TabularPolicy, f32)], state: usize) -> usize {
-    blend_among(members, state, &[true; ACTIONS])
-}
-
-/// [`blend`] restricted to the canonical actions with `allowed[a]` (all of them if none is): the
-/// same blend the training's joint rollouts execute.
-pub use crate::training::blend_among;
+/// The blend of a simplex's members restricted to the canonical actions with `allowed[a]`:
+/// the one the training's joint rollouts execute.
+pub use templar::policy::blend_among;
 
 /// The world action of canonical action `canonical` under identification `id`, as a command.
 pub fn command(library: &CapabilityLibrary, id: &Identification, canonical: usize) -> Action {
@@ -522,7 +514,8 @@ impl CapabilityAgent {
         let canonical = if allowed.iter().all(|&a| a) {
             policy.greedy(state)
         } else {
-            blend_among(&[(policy, 1.0)], state, &allowed)
+            // `allowed` has an entry per action, so the blend has a best one.
+            blend_among(&[(policy, 1.0)], state, &allowed).unwrap_or(WAIT)
         };
         command(&self.library, &id, canonical)
     }

@@ -1065,7 +1065,8 @@ impl Controller for ComplexAgent {
         if let Some(clearances) = self.dodge_clearances(percept) {
             (allowed, retreat) = self.dodge(&clearances, &allowed, group, id.element, desired);
         }
-        let canonical = blend_among(&members, state, &allowed);
+        // `allowed` has an entry per action, so the blend has a best one.
+        let canonical = blend_among(&members, state, &allowed).unwrap_or(WAIT);
         let mut action = command(&library, &id, canonical);
         if retreat {
             action.speed *= self.params.retreat_speed;
