@@ -19,10 +19,12 @@
 //! ```
 
 mod joint;
+mod options;
 pub mod planner;
 mod simplicial;
 mod transitions;
 
 pub use joint::{JointEvidence, JointRule};
+pub use options::{OptionModel, TRANSITION_LAPLACE, TransitionWeighting, choose_simplex};
 pub use simplicial::{ComplexError, MAX_SIMPLEX_VERTICES, SimplicialComplex};
 pub use transitions::TransitionModel;

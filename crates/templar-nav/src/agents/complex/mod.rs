@@ -1,0 +1,378 @@
+//! The complex agent (section 6): the capability simplicial complex, a plan grounded in the
+//! static map and found backwards from the goal, and blended execution of simplices.
+//!
+//! # The abstract model (built at `reset`, walls only)
+//!
+//! *Places* are the cells of a square grid of side `cell` (default two steps) over the world's
+//! bounding box whose centres hold the agent's disc clear of the walls. For each place the
+//! context is predicted from a static scan (the ranges at the centre against the walls alone)
+//! and identified (eq. 2), giving `(L, g)` and the capabilities serving each world predicate.
+//!
+//! *Edges* (8-neighbours; the disc swept between the centres must clear the walls):
+//!
+//! - to the 4-neighbour in direction of world predicate `p`, when `(L, g)` serves `p` with
+//!   capability `c`: success `1 - delta_c`; when no capability serves `p` the move is still
+//!   possible but gets success `unserved_success`, so the graph stays connected where the static
+//!   scan is misidentified;
+//! - to the diagonal neighbour between adjacent predicates `p`, `p + 1` (E+N = NE, ...), only
+//!   when both are served, by `c1`, `c2`, and `{c1, c2}` is a 1-simplex of the complex: success
+//!   = the joint evidence's success rate of the simplex (if none is recorded,
+//!   `(1 - delta_1)(1 - delta_2)`).
+//!
+//! Edge cost (the generic planner's `l - w ln p`): `length * (1 - simplex_bonus * k) -
+//! failure_weight * ln(success)` with `k` the simplex dimension (0 for a single capability): the
+//! small bonus prefers the highest-dimensional simplex on ties ("keep options open").
+//!
+//! *Transition likelihoods* (section 6; [`TransitionWeighting`], default `Available`): each
+//! success above is multiplied by the transition factor of the option `O` (capability `c`, or
+//! simplex `{c1, c2}`) from landmark `L_u` of the place left ([`templar::complex::OptionModel`],
+//! Laplace pseudo-count 1 per outcome):
+//!
+//! - `Available`: `success = (1 - delta_O) * sum_{L' with a capability} P(L' | L_u, O)`: the
+//!   probability that after `O` the agent is in a context where some capability applies (not
+//!   unfamiliar, not a landmark without capabilities), so the plan can be continued;
+//! - `Predicted`: `success = (1 - delta_O) * P(L_v | L_u, O)`, `L_v` the context predicted at the
+//!   place entered.
+//!
+//! (Measurements of the weightings: BENCHMARKS.md.) Backward Dijkstra from the goal's place
+//! ([`templar::complex::planner`]) gives a universal plan: a direction at every place.
+//!
+//! # Execution (each step)
+//!
+//! 1. The final capability when the goal is in sight (as in the capability agent).
+//! 2. Identify the context; look up the planned direction at the current place. The desired
+//!    direction is `percept.guidance` (the exact any-angle direction to the next waypoint) when
+//!    it lies within 45 degrees of the planned direction, else the planned direction: the plan
+//!    says *which way* is reliable, the guidance refines *the angle*. With no plan at the place
+//!    the guidance is used.
+//! 3. Among the capabilities applicable now, those whose world predicate has a positive
+//!    component `w_i` along the desired direction; the highest-dimensional simplex among them
+//!    ([`templar::complex::SimplicialComplex::highest_in`]) is executed as the blend
+//!    `argmax_a~ sum_i w_i (1 - delta_i) Q~_i(fine state, a~)` (normalised action values), so a
+//!    1-simplex {E, N} moves at any angle between East and North. With no simplex the best single
+//!    capability by `w (1 - delta)`; with none, straight along the desired direction. The argmax
+//!    runs over the *admissible* canonical actions only: world heading within `cone_degrees` of
+//!    the desired direction, and, from the rays, nothing within `clearance` ahead nor within the
+//!    radius beside the move (dropping the cone first, then the clearance, if nothing is left).
+//! 4. Replanning: the universal plan gives a direction everywhere, so an unexpected context (the
+//!    identified landmark differs from the place's predicted one; counted) simply re-derives the
+//!    choice from the current context. When the agent stays blocked (moves less than a quarter
+//!    step for `blocked_steps` steps), the success of the planned edge out of its place is
+//!    multiplied by `blocked_success_factor`, Dijkstra is re-run, and the plan's direction
+//!    (not the guidance) is followed for the next `2 * blocked_steps` steps.
+
+mod places;
+mod safety;
+
+use std::sync::Arc;
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+use templar::complex::choose_simplex;
+use templar::context::Identification;
+use templar::library::CapabilityLibrary;
+
+pub use places::{MAX_CELLS_PER_SIDE, Place, PlaceModel, direction_predicates, direction_vector};
+pub use safety::{CLOSING_BRIDGE_STEPS, CLOSING_NOISE, SAFETY_LEVELS, SIDE_MARGIN};
+pub use templar::complex::{TRANSITION_LAPLACE, TransitionWeighting};
+
+use crate::actions::WAIT;
+use crate::agents::capability::{
+    AgentCounters, AgentError, blend_among, check_library, command, final_capability,
+    heading_action,
+};
+use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
+use crate::experiment::ExperimentSpec;
+use crate::ring::{PREDICATES, predicate_vector};
+use crate::sensors::RangeSensor;
+use crate::world::World;
+
+/// The agent's name in result files.
+pub const NAME: &str = "complex";
+
+/// Largest angle (radians) between the plan's string-pulled direction and the guidance for the
+/// route to count as the static shortest path's, whose exact direction is then followed.
+pub const GUIDANCE_AGREEMENT: f32 = std::f32::consts::FRAC_PI_4;
+
+/// Options of the complex agent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ComplexParams {
+    /// How the learned transition likelihoods weight edge success.
+    pub transitions: TransitionWeighting,
+    /// Side of a place, in steps of the agent.
+    pub cell_steps: f32,
+    /// Weight of `-ln(success)` against travel length in edge costs (metres).
+    pub failure_weight: f32,
+    /// Fraction of an edge's length removed per simplex dimension ("keep options open").
+    pub simplex_bonus: f32,
+    /// Success of a 4-neighbour move no capability of the predicted context serves.
+    pub unserved_success: f32,
+    /// Steps with almost no motion that count as blocked.
+    pub blocked_steps: usize,
+    /// Factor applied to the success of the planned edge of a place where the agent is blocked.
+    pub blocked_success_factor: f32,
+    /// Widest half-angle (degrees) around the desired direction the blend's headings widen to
+    /// while the nearest ones are blocked, before every safe heading is admitted; the blend
+    /// starts from the two neighbours of the desired angle. `None`: widen up to every heading.
+    pub cone_degrees: Option<f32>,
+    /// Clearance (metres, beyond the agent's radius) the rays along a heading must read for the
+    /// blend to choose it; `None`: no clearance filter.
+    pub clearance: Option<f32>,
+    /// Steps of its estimated closing speed added to the clearance kept from a seen point that
+    /// approaches (a moving obstacle), and to the reading needed ahead.
+    pub closing_margin_steps: f32,
+    /// Margin (metres) beyond the radius plus two obstacle steps within which a reading puts the
+    /// agent in danger: it then never waits, and moves along a heading that keeps clear of what
+    /// it sees over the next steps (see [`ComplexAgent`]); `None`: no dodging.
+    pub dodge_margin: Option<f32>,
+    /// Whether only an approaching obstacle point (positive closing speed) puts the agent in
+    /// danger; otherwise any obstacle point within the danger distance does.
+    pub dodge_closing_only: bool,
+    /// Whether, in danger with no safe heading of non-negative progress, the agent retreats
+    /// along the safe heading of most progress (else of greatest clearance) instead of keeping
+    /// the admissible headings: on 200 test worlds it doubles the collision-free episodes but
+    /// makes the median path error ~0.25, so it is off by default.
+    pub dodge_retreat: bool,
+    /// Fraction of a full step a retreat moves (a shorter retreat adds less path length).
+    pub retreat_speed: f32,
+}
+
+impl ComplexParams {
+    /// The defaults with the spec's failure weight.
+    pub fn from_spec(spec: &ExperimentSpec) -> Self {
+        Self {
+            failure_weight: spec.complex.failure_weight,
+            ..Self::default()
+        }
+    }
+}
+
+impl Default for ComplexParams {
+    fn default() -> Self {
+        Self {
+            transitions: TransitionWeighting::Available,
+            cell_steps: 2.0,
+            failure_weight: 1.0,
+            simplex_bonus: 0.02,
+            unserved_success: 0.1,
+            blocked_steps: 6,
+            blocked_success_factor: 0.3,
+            cone_degrees: Some(90.0),
+            clearance: Some(0.3),
+            closing_margin_steps: 2.5,
+            dodge_margin: Some(0.08),
+            dodge_closing_only: true,
+            dodge_retreat: false,
+            retreat_speed: 1.0,
+        }
+    }
+}
+
+/// The complex agent (see the module docs).
+pub struct ComplexAgent {
+    library: Arc<CapabilityLibrary>,
+    spec: ExperimentSpec,
+    params: ComplexParams,
+    model: Option<PlaceModel>,
+    last_position: Option<Vec2>,
+    previous_scan: Vec<Option<Vec2>>,
+    closing: Vec<f32>,
+    map_sensor: Option<RangeSensor>,
+    map_ranges: Vec<f32>,
+    still: usize,
+    detour: usize,
+    stats: ControllerStats,
+    counters: AgentCounters,
+}
+
+impl ComplexAgent {
+    /// The agent acting from `library` in the domain of `spec`.
+    pub fn new(
+        library: Arc<CapabilityLibrary>,
+        spec: &ExperimentSpec,
+        params: ComplexParams,
+    ) -> Result<Self, AgentError> {
+        check_library(&library, spec)?;
+        Ok(Self {
+            library,
+            spec: spec.clone(),
+            params,
+            model: None,
+            last_position: None,
+            previous_scan: Vec::new(),
+            closing: Vec::new(),
+            map_sensor: None,
+            map_ranges: Vec::new(),
+            still: 0,
+            detour: 0,
+            stats: ControllerStats::default(),
+            counters: AgentCounters::default(),
+        })
+    }
+
+    /// The place model of the current episode (after `reset`).
+    pub fn model(&self) -> Option<&PlaceModel> {
+        self.model.as_ref()
+    }
+
+    /// The counters of the current episode.
+    pub fn counters(&self) -> AgentCounters {
+        self.counters
+    }
+
+    fn track_blocking(&mut self, position: Vec2) {
+        let moved = self
+            .last_position
+            .map_or(f32::INFINITY, |p| p.distance(position));
+        self.last_position = Some(position);
+        if moved < 0.25 * self.spec.agent.step_length {
+            self.still += 1;
+        } else {
+            self.still = 0;
+        }
+        if self.still >= self.params.blocked_steps.max(1) {
+            self.still = 0;
+            let factor = self.params.blocked_success_factor;
+            if let Some(model) = self.model.as_mut()
+                && let Some(node) = model.node_at(position)
+                && model.penalise(node, factor)
+            {
+                self.counters.replans += 1;
+                self.stats.decisions += 1;
+                self.detour = 2 * self.params.blocked_steps;
+            }
+        }
+    }
+
+    fn desired(&mut self, percept: &Percept<'_>, id: &Identification) -> Vec2 {
+        let guidance = if percept.guidance.length_squared() > 0.0 {
+            percept.guidance
+        } else {
+            (percept.goal - percept.position).normalize_or_zero()
+        };
+        let Some(model) = self.model.as_ref() else {
+            return guidance;
+        };
+        let Some(node) = model.node_at(percept.position) else {
+            return guidance;
+        };
+        if model.places[node].identification.landmark != id.landmark {
+            self.counters.unexpected_contexts += 1;
+        }
+        let reach = self.spec.sensors.max_range;
+        let Some(planned) = model.pulled_direction(node, percept.position, reach) else {
+            return guidance;
+        };
+        if self.detour > 0 {
+            self.detour -= 1;
+            return planned;
+        }
+        // The route agrees with the static shortest path: its exact first leg.
+        if guidance.dot(planned) >= GUIDANCE_AGREEMENT.cos() {
+            guidance
+        } else {
+            planned
+        }
+    }
+}
+
+impl Controller for ComplexAgent {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn reset(&mut self, world: &World, _seed: u64) {
+        self.model = Some(PlaceModel::build(
+            &self.library,
+            &self.spec,
+            world,
+            &self.params,
+        ));
+        self.last_position = None;
+        self.previous_scan.clear();
+        self.closing.clear();
+        self.map_sensor = Some(RangeSensor::with_rays(
+            &world.boundary,
+            self.spec.sensors.rays,
+            self.spec.sensors.max_range,
+        ));
+        self.map_ranges.clear();
+        self.still = 0;
+        self.detour = 0;
+        self.stats = ControllerStats::default();
+        self.counters = AgentCounters::default();
+    }
+
+    fn act(&mut self, percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
+        self.estimate_closing(percept);
+        self.track_blocking(percept.position);
+        if let Some(sensor) = self.map_sensor.as_ref() {
+            self.map_ranges.resize(sensor.rays(), 1.0);
+            sensor.scan(percept.position, &[], &mut self.map_ranges);
+        }
+        let spec = &self.spec;
+        if let Some(action) =
+            final_capability(percept, spec.sensors.max_range, spec.agent.step_length)
+        {
+            self.counters.final_steps += 1;
+            return action;
+        }
+        let library = Arc::clone(&self.library);
+        let Ok(id) = library.contexts.identify(percept.ranges) else {
+            self.counters.fallback_steps += 1;
+            return heading_action(percept.guidance);
+        };
+        if !id.familiar {
+            self.stats.unfamiliar_steps += 1;
+        }
+        let desired = self.desired(percept, &id);
+        let group = library.contexts.group();
+        // (capability, weight w_i (1 - delta_i)) of the applicable capabilities along `desired`.
+        let mut candidates: Vec<(usize, f32)> = Vec::with_capacity(2);
+        for p in 0..PREDICATES {
+            let w = predicate_vector(p).dot(desired);
+            if w <= 1e-3 {
+                continue;
+            }
+            if let Some(c) = library.capabilities.serving(&id, p, group) {
+                let delta = library.capabilities.get(c).map_or(1.0, |c| c.delta());
+                candidates.push((c, w * (1.0 - delta) as f32));
+            }
+        }
+        let chosen = choose_simplex(&library.complex, &candidates);
+        if chosen.is_empty() {
+            self.counters.fallback_steps += 1;
+            return heading_action(desired);
+        }
+        if chosen.len() >= 2 {
+            self.counters.simplex_steps += 1;
+        }
+        // The identification is the library's, so its fine state exists.
+        let Ok(state) = library.contexts.fine_state(&id, percept.ranges) else {
+            debug_assert!(false, "fine state of the library's own identification");
+            self.counters.fallback_steps += 1;
+            return heading_action(desired);
+        };
+        let members: Vec<_> = chosen
+            .iter()
+            .filter_map(|&(c, w)| library.capabilities.get(c).map(|c| (&c.policy, w)))
+            .collect();
+        let mut allowed =
+            self.admissible(percept.ranges, &self.closing, group, id.element, desired);
+        let mut retreat = false;
+        if let Some(clearances) = self.dodge_clearances(percept) {
+            (allowed, retreat) = self.dodge(&clearances, &allowed, group, id.element, desired);
+        }
+        // `allowed` has an entry per action, so the blend has a best one.
+        let canonical = blend_among(&members, state, &allowed).unwrap_or(WAIT);
+        let mut action = command(&library, &id, canonical);
+        if retreat {
+            action.speed *= self.params.retreat_speed;
+        }
+        action
+    }
+
+    fn stats(&self) -> ControllerStats {
+        self.stats
+    }
+}

@@ -1,0 +1,304 @@
+//! The abstract model of the complex agent: places over the static map, edges weighted by the
+//! options' success ([`templar::complex::OptionModel`]), and the backward plan from the goal.
+
+use glam::Vec2;
+use templar::complex::OptionModel;
+use templar::complex::planner::{AbstractGraph, Edge, Planner};
+use templar::context::Identification;
+use templar::library::CapabilityLibrary;
+
+use super::ComplexParams;
+use crate::experiment::ExperimentSpec;
+use crate::geometry;
+use crate::ring::PREDICATES;
+use crate::sensors::RangeSensor;
+use crate::world::World;
+
+/// Largest number of places along one side of the grid, so a huge world cannot exhaust memory.
+pub const MAX_CELLS_PER_SIDE: usize = 400;
+
+/// One place of the model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Place {
+    /// The cell's centre.
+    pub centre: Vec2,
+    /// The context identified from the static scan there.
+    pub identification: Identification,
+}
+
+/// The eight planned directions: `d` points at `d * 45` degrees (0 East, 1 North-East, ...).
+pub fn direction_vector(d: usize) -> Vec2 {
+    Vec2::from_angle(std::f32::consts::FRAC_PI_4 * (d % 8) as f32)
+}
+
+/// The world predicates a direction holds: one for an axis, two adjacent ones for a diagonal.
+pub fn direction_predicates(d: usize) -> ([usize; 2], usize) {
+    let d = d % 8;
+    if d.is_multiple_of(2) {
+        ([d / 2, d / 2], 1)
+    } else {
+        ([d / 2, (d / 2 + 1) % PREDICATES], 2)
+    }
+}
+
+/// Places, edges and the backward plan of one world (see the module docs).
+#[derive(Debug, Clone)]
+pub struct PlaceModel {
+    origin: Vec2,
+    cell: f32,
+    columns: usize,
+    rows: usize,
+    node_of_cell: Vec<Option<usize>>,
+    pub(super) places: Vec<Place>,
+    planner: Option<Planner>,
+    goal_node: Option<usize>,
+    pub(super) boundary: Vec<Vec2>,
+    radius: f32,
+}
+
+impl PlaceModel {
+    /// Builds the model of `world` (walls only) for `library` and plans backwards from the goal.
+    pub fn build(
+        library: &CapabilityLibrary,
+        spec: &ExperimentSpec,
+        world: &World,
+        params: &ComplexParams,
+    ) -> Self {
+        let radius = spec.agent.radius;
+        let cell = (params.cell_steps * spec.agent.step_length).max(1e-3);
+        let (lo, hi) = world.boundary.iter().fold(
+            (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        );
+        let span = (hi - lo).max(Vec2::ZERO);
+        let columns = ((span.x / cell).ceil() as usize).clamp(1, MAX_CELLS_PER_SIDE);
+        let rows = ((span.y / cell).ceil() as usize).clamp(1, MAX_CELLS_PER_SIDE);
+        let cell = cell.max(span.x / columns as f32).max(span.y / rows as f32);
+        let sensor =
+            RangeSensor::with_rays(&world.boundary, spec.sensors.rays, spec.sensors.max_range);
+        let mut ranges = vec![0.0; sensor.rays()];
+        let mut node_of_cell = vec![None; columns * rows];
+        let mut places = Vec::new();
+        for r in 0..rows {
+            for c in 0..columns {
+                let centre = lo + Vec2::new((c as f32 + 0.5) * cell, (r as f32 + 0.5) * cell);
+                if !geometry::disc_inside_polygon(centre, radius, &world.boundary, 0.0) {
+                    continue;
+                }
+                sensor.scan(centre, &[], &mut ranges);
+                let Ok(identification) = library.contexts.identify(&ranges) else {
+                    continue;
+                };
+                node_of_cell[r * columns + c] = Some(places.len());
+                places.push(Place {
+                    centre,
+                    identification,
+                });
+            }
+        }
+        let mut model = Self {
+            origin: lo,
+            cell,
+            columns,
+            rows,
+            node_of_cell,
+            places,
+            planner: None,
+            goal_node: None,
+            boundary: world.boundary.clone(),
+            radius,
+        };
+        let edges = model.edges(library, world, radius, params);
+        model.goal_node = model.node_at(world.goal).or_else(|| {
+            // The goal's own cell may be too tight for the disc: take the nearest place.
+            (0..model.places.len()).min_by(|&a, &b| {
+                let da = model.places[a].centre.distance_squared(world.goal);
+                let db = model.places[b].centre.distance_squared(world.goal);
+                da.total_cmp(&db)
+            })
+        });
+        if let (Some(goal), Ok(graph)) = (
+            model.goal_node,
+            AbstractGraph::new(model.places.len(), edges),
+        ) {
+            model.planner = Planner::new(graph, f64::from(params.failure_weight), &[goal]).ok();
+        }
+        model
+    }
+
+    fn edges(
+        &self,
+        library: &CapabilityLibrary,
+        world: &World,
+        radius: f32,
+        params: &ComplexParams,
+    ) -> Vec<Edge> {
+        let group = library.contexts.group();
+        let options = OptionModel {
+            capabilities: &library.capabilities,
+            complex: &library.complex,
+            joint: &library.joint,
+            transitions: &library.transitions,
+            contexts: library.contexts.len(),
+            weighting: params.transitions,
+        };
+        let mut edges = Vec::new();
+        for r in 0..self.rows {
+            for c in 0..self.columns {
+                let Some(from) = self.node_of_cell[r * self.columns + c] else {
+                    continue;
+                };
+                let place = &self.places[from];
+                let served: Vec<Option<usize>> = (0..PREDICATES)
+                    .map(|p| {
+                        library
+                            .capabilities
+                            .serving(&place.identification, p, group)
+                    })
+                    .collect();
+                for d in 0..8 {
+                    let v = direction_vector(d);
+                    let (dc, dr) = (v.x.round() as isize, v.y.round() as isize);
+                    let (nc, nr) = (c as isize + dc, r as isize + dr);
+                    if nc < 0 || nr < 0 || nc as usize >= self.columns || nr as usize >= self.rows {
+                        continue;
+                    }
+                    let Some(to) = self.node_of_cell[nr as usize * self.columns + nc as usize]
+                    else {
+                        continue;
+                    };
+                    let ([p, q], members) = direction_predicates(d);
+                    let (from_landmark, to_landmark) = (
+                        place.identification.landmark,
+                        self.places[to].identification.landmark,
+                    );
+                    let success = if members == 1 {
+                        served[p].map_or(f64::from(params.unserved_success), |c| {
+                            options.capability_success(c, from_landmark, to_landmark)
+                        })
+                    } else {
+                        let (Some(a), Some(b)) = (served[p], served[q]) else {
+                            continue;
+                        };
+                        let Some(success) =
+                            options.simplex_success(a, b, from_landmark, to_landmark)
+                        else {
+                            continue;
+                        };
+                        success
+                    };
+                    if success <= 0.0 {
+                        continue;
+                    }
+                    let target = self.places[to].centre;
+                    if !geometry::swept_disc_clear_of_walls(
+                        place.centre,
+                        target,
+                        radius,
+                        &world.boundary,
+                    ) {
+                        continue;
+                    }
+                    let bonus = 1.0 - params.simplex_bonus * (members - 1) as f32;
+                    edges.push(Edge {
+                        from,
+                        to,
+                        length: f64::from(place.centre.distance(target) * bonus.max(0.0)),
+                        success: success.clamp(0.0, 1.0),
+                        label: d,
+                    });
+                }
+            }
+        }
+        edges
+    }
+
+    /// The places, in node order.
+    pub fn places(&self) -> &[Place] {
+        &self.places
+    }
+
+    /// The side of a place.
+    pub fn cell(&self) -> f32 {
+        self.cell
+    }
+
+    /// The place whose cell contains `position`, if it is a place.
+    pub fn node_at(&self, position: Vec2) -> Option<usize> {
+        let local = (position - self.origin) / self.cell;
+        if !(local.x >= 0.0 && local.y >= 0.0) {
+            return None;
+        }
+        let (c, r) = (local.x as usize, local.y as usize);
+        if c >= self.columns || r >= self.rows {
+            return None;
+        }
+        self.node_of_cell[r * self.columns + c]
+    }
+
+    /// The goal's place.
+    pub fn goal_node(&self) -> Option<usize> {
+        self.goal_node
+    }
+
+    /// The planned direction index (see [`direction_vector`]) at `node`; `None` at the goal or
+    /// where no plan reaches it.
+    pub fn planned_direction(&self, node: usize) -> Option<usize> {
+        let planner = self.planner.as_ref()?;
+        let edge = planner.next_edge(node)?;
+        planner.graph().edges().get(edge).map(|e| e.label)
+    }
+
+    /// The any-angle direction of the plan from `position` (string pulling): towards the
+    /// farthest place of the planned chain from `node`, within `reach` metres, that the disc can
+    /// reach straight from `position` on the static map; `None` where no plan leaves `node`.
+    pub fn pulled_direction(&self, node: usize, position: Vec2, reach: f32) -> Option<Vec2> {
+        let planner = self.planner.as_ref()?;
+        let edges = planner.graph().edges();
+        let mut current = node;
+        let mut aim = None;
+        // The chain is acyclic (a shortest-path tree), the bound only guards the cost.
+        let limit = ((reach / self.cell).ceil() as usize + 2).min(self.places.len());
+        for _ in 0..limit {
+            let Some(edge) = planner.next_edge(current) else {
+                break;
+            };
+            current = edges.get(edge)?.to;
+            let centre = self.places[current].centre;
+            if centre.distance(position) > reach {
+                break;
+            }
+            if !geometry::swept_disc_clear_of_walls(position, centre, self.radius, &self.boundary) {
+                break;
+            }
+            aim = Some(centre);
+        }
+        let aim = aim.or_else(|| {
+            // Not even the next place is in line of sight: its direction.
+            let edge = planner.next_edge(node)?;
+            Some(self.places[edges.get(edge)?.to].centre)
+        })?;
+        let direction = (aim - position).normalize_or_zero();
+        (direction.length_squared() > 0.0).then_some(direction)
+    }
+
+    /// The planned cost-to-go at `node` (infinite if unreachable).
+    pub fn cost_to_go(&self, node: usize) -> f64 {
+        self.planner
+            .as_ref()
+            .map_or(f64::INFINITY, |p| p.cost_to_go(node))
+    }
+
+    /// Multiplies the success of the planned edge out of `node` by `factor` and replans;
+    /// returns whether there was an edge to penalise.
+    pub fn penalise(&mut self, node: usize, factor: f32) -> bool {
+        let Some(planner) = self.planner.as_mut() else {
+            return false;
+        };
+        let Some(edge) = planner.next_edge(node) else {
+            return false;
+        };
+        let success = planner.graph().edges()[edge].success * f64::from(factor.clamp(0.0, 1.0));
+        planner.set_success(edge, success).is_ok()
+    }
+}

@@ -1,0 +1,431 @@
+//! The complex agent's safety: how fast what each ray sees approaches, the headings safe at
+//! each safety level, the admissible canonical actions of the blend, and dodging in danger.
+//!
+//! Safety levels relax (no clearance, then half a step and the bare radius) within the cone
+//! first; near moving obstacles only once the agent counts as blocked. A wall point already
+//! nearer than the margins forbids only approaching moves, so the agent never waits forever
+//! beside a wall.
+
+use glam::Vec2;
+use templar::capability::world_action;
+
+use super::ComplexAgent;
+use crate::actions::{ACTIONS, HEADINGS, WAIT, heading_vector};
+use crate::episode::Percept;
+use crate::geometry;
+
+/// Clearance kept beside a move from the points the rays see (metres beyond the radius).
+pub const SIDE_MARGIN: f32 = 0.03;
+
+/// Shrinkage of a reading (metres) below what a static scene explains that counts as noise.
+pub const CLOSING_NOISE: f32 = 0.03;
+
+/// Number of safety levels the admissible headings relax through (see
+/// [`ComplexAgent`]'s `safe_headings`).
+pub const SAFETY_LEVELS: usize = 3;
+
+/// Longest gap (in steps) between the previous scan's neighbouring points that still counts as
+/// one surface when predicting the static reading.
+pub const CLOSING_BRIDGE_STEPS: f32 = 2.0;
+
+impl ComplexAgent {
+    /// Estimates, per ray, how fast what it sees approaches (metres per step, 0 when nothing
+    /// does), from this scan and the previous one: the previous scan's points (world frame)
+    /// joined into a polyline are what a static scene would show; a ray reading shorter than
+    /// that polyline along it, by more than noise, sees something that moved towards the agent.
+    /// A reading where the previous scan saw nothing within range, nearer than the agent's own
+    /// motion explains, is something that came into view.
+    pub(super) fn estimate_closing(&mut self, percept: &Percept<'_>) {
+        let n = percept.ranges.len();
+        let max_range = self.spec.sensors.max_range;
+        let step = self.spec.agent.step_length;
+        let cap = step;
+        let bridge = CLOSING_BRIDGE_STEPS * step;
+        let direction = |j: usize| Vec2::from_angle(std::f32::consts::TAU * j as f32 / n as f32);
+        self.closing.clear();
+        self.closing.resize(n, 0.0);
+        if self.previous_scan.len() == n
+            && let Some(origin) = self.last_position
+        {
+            let moved = origin.distance(percept.position);
+            for j in 0..n {
+                if percept.ranges[j] >= 1.0 {
+                    continue;
+                }
+                let reading = percept.ranges[j] * max_range;
+                let u = direction(j);
+                let mut expected: Option<f32> = None;
+                for k in 0..n {
+                    let (Some(a), Some(b)) =
+                        (self.previous_scan[k], self.previous_scan[(k + 1) % n])
+                    else {
+                        continue;
+                    };
+                    if a.distance(b) > bridge {
+                        continue;
+                    }
+                    if let Some(t) = geometry::ray_segment(percept.position, u, a, b) {
+                        expected = Some(expected.map_or(t, |e| e.min(t)));
+                    }
+                }
+                let expected = match expected {
+                    Some(e) => e,
+                    // Unseen before: within range less what the agent's motion brought in.
+                    None if self.previous_scan[j].is_none() => max_range - moved,
+                    None => continue,
+                };
+                let excess = expected - reading - CLOSING_NOISE;
+                if excess > 0.0 {
+                    self.closing[j] = excess.min(cap);
+                }
+            }
+        }
+        self.previous_scan.clear();
+        self.previous_scan.extend((0..n).map(|j| {
+            (percept.ranges[j] < 1.0)
+                .then(|| percept.position + direction(j) * percept.ranges[j] * max_range)
+        }));
+    }
+
+    /// The world headings safe at safety `level` (0: the clearance ahead and the margins
+    /// beside; 1: no clearance beyond a full step ahead; 2: half a step ahead and the bare radius
+    /// beside, seen points not moved on). At every level a seen point already nearer than the
+    /// distance to keep only forbids moves that approach it: moving away from a wall the agent
+    /// stands close to is always safe.
+    pub(super) fn safe_headings(
+        &self,
+        ranges: &[f32],
+        closing: &[f32],
+        level: usize,
+    ) -> [bool; HEADINGS] {
+        let n = ranges.len();
+        let max_range = self.spec.sensors.max_range.max(1e-6);
+        let step = self.spec.agent.step_length;
+        let radius = self.spec.agent.radius;
+        let need = self.params.clearance.map(|c| match level {
+            0 => (radius + step + c) / max_range,
+            1 => (radius + step) / max_range,
+            _ => (radius + 0.5 * step) / max_range,
+        });
+        let margin_steps = if level >= 2 {
+            0.0
+        } else {
+            self.params.closing_margin_steps
+        };
+        // The seen points (agent frame), moved on by one step of their closing speed, each with
+        // the distance the move must keep from it.
+        let points: Vec<(Vec2, f32)> = (0..n)
+            .filter(|&j| ranges[j] < 1.0)
+            .map(|j| {
+                let u = Vec2::from_angle(std::f32::consts::TAU * j as f32 / n as f32);
+                let speed = if level >= 2 {
+                    0.0
+                } else {
+                    closing.get(j).copied().unwrap_or(0.0)
+                };
+                let point = u * (ranges[j] * max_range - speed).max(0.0);
+                let keep = if level >= 2 {
+                    radius
+                } else {
+                    radius + SIDE_MARGIN + margin_steps * speed
+                };
+                // A wall (the static map explains the reading) does not move: once nearer than
+                // the distance to keep, only moves that approach it are unsafe.
+                let wall = self
+                    .map_ranges
+                    .get(j)
+                    .is_some_and(|&m| (m - ranges[j]) * max_range <= CLOSING_NOISE);
+                let keep = if wall || level >= 2 {
+                    keep.min(point.length() - 1e-4)
+                } else {
+                    keep
+                };
+                (point, keep)
+            })
+            .collect();
+        let mut safe_world = [false; HEADINGS];
+        for (world, safe) in safe_world.iter_mut().enumerate() {
+            let heading = heading_vector(world);
+            let ahead = need.is_none_or(|need| {
+                n == 0 || {
+                    // Ahead: the ray along the heading and its two neighbours (the disc's width).
+                    let centre = world * n / HEADINGS;
+                    [n - 1, 0, 1].iter().all(|&o| {
+                        let j = (centre + o) % n;
+                        let speed = closing.get(j).copied().unwrap_or(0.0);
+                        ranges[j] * max_range - margin_steps * speed >= need * max_range
+                    })
+                }
+            });
+            let end = heading * step * 1.2;
+            let beside = need.is_none()
+                || points
+                    .iter()
+                    .all(|&(p, reach)| geometry::distance_to_segment(p, Vec2::ZERO, end) >= reach);
+            *safe = ahead && beside;
+        }
+        safe_world
+    }
+
+    /// The canonical actions the blend may choose: the safe world headings nearest the desired
+    /// direction (the two neighbours of its exact angle, widened by one heading each side while
+    /// none of them is safe, up to `cone_degrees`, then every safe heading), or wait when none is.
+    /// Safe: the rays along the heading read at least the clearance, and no seen point, moved
+    /// on by its estimated closing speed, is within the radius (grown with that speed) of the
+    /// move.
+    pub(super) fn admissible(
+        &self,
+        ranges: &[f32],
+        closing: &[f32],
+        group: &templar::symmetry::SymmetryGroup,
+        element: usize,
+        desired: Vec2,
+    ) -> [bool; ACTIONS] {
+        // Safety levels, strictest first; the first with any safe heading is used, so a narrow
+        // passage or a wall already nearer than the margins never leaves only waiting.
+        // Near a moving obstacle waiting is kept (it lets the obstacle pass, and costs no path
+        // length) until the agent counts as blocked.
+        let max_range = self.spec.sensors.max_range;
+        let obstacle_seen = (0..ranges.len()).any(|j| {
+            ranges[j] < 1.0
+                && self
+                    .map_ranges
+                    .get(j)
+                    .is_none_or(|&m| (m - ranges[j]) * max_range > CLOSING_NOISE)
+        });
+        let levels = if obstacle_seen && self.still < self.params.blocked_steps {
+            1
+        } else {
+            SAFETY_LEVELS
+        };
+        // World headings by angular distance from the desired direction.
+        let per = std::f32::consts::TAU / HEADINGS as f32;
+        let angle = desired.y.atan2(desired.x).rem_euclid(std::f32::consts::TAU) / per;
+        let below = (angle.floor() as usize) % HEADINGS;
+        let widest = self.params.cone_degrees.map_or(HEADINGS / 2, |c| {
+            ((c.to_radians() / per).ceil() as usize).clamp(1, HEADINGS / 2)
+        });
+        let within_cone = |safe_world: &[bool; HEADINGS]| {
+            let mut chosen = [false; HEADINGS];
+            for widen in 0..widest {
+                let h = HEADINGS;
+                let mut any = false;
+                for world in [(below + h - widen) % h, (below + 1 + widen) % h] {
+                    if safe_world[world] {
+                        chosen[world] = true;
+                        any = true;
+                    }
+                }
+                if any {
+                    return Some(chosen);
+                }
+            }
+            None
+        };
+        // Within the cone at the strictest level that has a safe heading there (so a narrow
+        // passage ahead is taken at a relaxed level rather than turned away from at a strict
+        // one), else any safe heading at the strictest level that has one.
+        let mut first_safe: Option<[bool; HEADINGS]> = None;
+        let mut chosen = None;
+        for level in 0..levels {
+            let safe_world = self.safe_headings(ranges, closing, level);
+            if let Some(c) = within_cone(&safe_world) {
+                chosen = Some(c);
+                break;
+            }
+            if first_safe.is_none() && safe_world.iter().any(|&b| b) {
+                first_safe = Some(safe_world);
+            }
+        }
+        let chosen = chosen.or(first_safe).unwrap_or([false; HEADINGS]);
+        let any = chosen.iter().any(|&b| b);
+        let mut allowed = [false; ACTIONS];
+        for (a, slot) in allowed.iter_mut().enumerate() {
+            let world = world_action(group, element, a).unwrap_or(WAIT);
+            *slot = if any {
+                world < HEADINGS && chosen[world]
+            } else {
+                world == WAIT
+            };
+        }
+        allowed
+    }
+
+    /// The clearance (metres between the disc's centre and the nearest seen point, less the
+    /// radius) of a full step along each world heading: the seen points move on by their
+    /// estimated closing speed (one step for the swept move, two for its end, where the agent
+    /// waits for the next decision); `None` when nothing is within the danger distance (the
+    /// radius, two obstacle steps and the dodge margin).
+    pub(super) fn dodge_clearances(&self, percept: &Percept<'_>) -> Option<[f32; HEADINGS]> {
+        let margin = self.params.dodge_margin?;
+        let ranges = percept.ranges;
+        let n = ranges.len();
+        let max_range = self.spec.sensors.max_range;
+        let step = self.spec.agent.step_length;
+        let radius = self.spec.agent.radius;
+        let obstacle_step = self.spec.world.obstacle_speed_ratio * step;
+        let danger = radius + 2.0 * obstacle_step + margin;
+        if self.map_ranges.len() != n {
+            return None;
+        }
+        // Obstacles: what reads nearer than the static map explains (walls are kept by the
+        // admissible headings and by the swept test below).
+        let obstacle: Vec<usize> = (0..n)
+            .filter(|&j| {
+                ranges[j] < 1.0 && (self.map_ranges[j] - ranges[j]) * max_range > CLOSING_NOISE
+            })
+            .collect();
+        let closing_only = self.params.dodge_closing_only;
+        if !obstacle.iter().any(|&j| {
+            ranges[j] * max_range < danger
+                && (!closing_only || self.closing.get(j).copied().unwrap_or(0.0) > 0.0)
+        }) {
+            return None;
+        }
+        let boundary = self.model.as_ref().map(|m| m.boundary.as_slice());
+        let mut clearances = [f32::INFINITY; HEADINGS];
+        for (world, clearance) in clearances.iter_mut().enumerate() {
+            let end = heading_vector(world) * step;
+            if let Some(boundary) = boundary
+                && !geometry::swept_disc_clear_of_walls(
+                    percept.position,
+                    percept.position + end * 1.2,
+                    radius,
+                    boundary,
+                )
+            {
+                *clearance = f32::NEG_INFINITY;
+                continue;
+            }
+            for &j in &obstacle {
+                let u = Vec2::from_angle(std::f32::consts::TAU * j as f32 / n as f32);
+                let reading = ranges[j] * max_range;
+                let speed = self.closing.get(j).copied().unwrap_or(0.0);
+                let swept =
+                    geometry::distance_to_segment(u * (reading - speed).max(0.0), Vec2::ZERO, end);
+                let after = (u * (reading - 2.0 * speed).max(0.0)).distance(end);
+                *clearance = clearance.min(swept.min(after) - radius);
+            }
+        }
+        Some(clearances)
+    }
+
+    /// In danger (see [`Self::dodge_clearances`]), the headings the blend may take instead of
+    /// `allowed`: those of `allowed` that stay an obstacle step clear; else the headings with
+    /// non-negative progress along `desired` that do; else the one heading of greatest clearance
+    /// (moving away beats waiting, which lets an obstacle walk into the agent). `None` outside
+    /// danger, keeping `allowed`.
+    pub(super) fn dodge(
+        &self,
+        clearances: &[f32; HEADINGS],
+        allowed: &[bool; ACTIONS],
+        group: &templar::symmetry::SymmetryGroup,
+        element: usize,
+        desired: Vec2,
+    ) -> ([bool; ACTIONS], bool) {
+        let need = self.spec.world.obstacle_speed_ratio * self.spec.agent.step_length + SIDE_MARGIN;
+        let world_of = |a: usize| world_action(group, element, a).unwrap_or(WAIT);
+        let pick = |keep: &dyn Fn(usize) -> bool| {
+            let mut out = [false; ACTIONS];
+            let mut any = false;
+            for (a, slot) in out.iter_mut().enumerate() {
+                let world = world_of(a);
+                if world < HEADINGS && clearances[world] >= need && keep(a) {
+                    *slot = true;
+                    any = true;
+                }
+            }
+            any.then_some(out)
+        };
+        if let Some(out) = pick(&|a| allowed[a]) {
+            return (out, false);
+        }
+        if let Some(out) = pick(&|a| heading_vector(world_of(a)).dot(desired) >= -1e-3) {
+            return (out, false);
+        }
+        if !self.params.dodge_retreat {
+            return (*allowed, false);
+        }
+        // Backwards: the safe heading of most progress (a sidestep rather than a retreat), else
+        // the heading of greatest clearance.
+        let progress = |w: usize| heading_vector(w).dot(desired);
+        let best = (0..HEADINGS)
+            .filter(|&w| clearances[w] >= need)
+            .max_by(|&a, &b| progress(a).total_cmp(&progress(b)))
+            .or_else(|| (0..HEADINGS).max_by(|&a, &b| clearances[a].total_cmp(&clearances[b])))
+            .unwrap_or(0);
+        let mut out = [false; ACTIONS];
+        for (a, slot) in out.iter_mut().enumerate() {
+            *slot = world_of(a) == best;
+        }
+        (out, true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use templar::context::{ContextSet, RawLandmark};
+    use templar::library::CapabilityLibrary;
+
+    use super::*;
+    use crate::agents::complex::ComplexParams;
+    use crate::experiment::ExperimentSpec;
+    use crate::ring::square_ring;
+
+    /// A complex agent of an open-space library (no simulator, no world).
+    fn agent() -> (ComplexAgent, ExperimentSpec) {
+        let spec = ExperimentSpec::default();
+        let rays = spec.sensors.rays;
+        let raw = RawLandmark {
+            prototype: vec![1.0; rays],
+            fine: vec![vec![1.0; rays]],
+            units: vec![0],
+            samples: 1,
+        };
+        let contexts = ContextSet::build(vec![raw], square_ring(rays).unwrap(), 0.0).unwrap();
+        let names = ["East", "North", "West", "South"]
+            .map(String::from)
+            .to_vec();
+        let library = CapabilityLibrary::new(serde_json::Value::Null, contexts, names);
+        let agent = ComplexAgent::new(Arc::new(library), &spec, ComplexParams::default()).unwrap();
+        (agent, spec)
+    }
+
+    #[test]
+    fn open_space_is_safe_everywhere_and_a_near_point_forbids_only_approaching_it() {
+        let (mut agent, spec) = agent();
+        let rays = spec.sensors.rays;
+        let open = vec![1.0; rays];
+        let still = vec![0.0; rays];
+        for level in 0..SAFETY_LEVELS {
+            assert!(agent.safe_headings(&open, &still, level).iter().all(|&s| s));
+        }
+        // A wall point dead East, nearer than the radius plus a step: moving East is unsafe,
+        // moving West is safe at every level; the static map explains the reading (a wall).
+        let mut near = open.clone();
+        near[0] = (spec.agent.radius + 0.5 * spec.agent.step_length) / spec.sensors.max_range;
+        agent.map_ranges = near.clone();
+        for level in 0..SAFETY_LEVELS {
+            let safe = agent.safe_headings(&near, &still, level);
+            assert!(!safe[0], "level {level}: East into the wall");
+            assert!(safe[HEADINGS / 2], "level {level}: West away from it");
+        }
+    }
+
+    #[test]
+    fn with_no_safe_heading_the_blend_may_only_wait() {
+        let (mut agent, spec) = agent();
+        let rays = spec.sensors.rays;
+        // Walls all around, touching the disc.
+        let boxed = vec![spec.agent.radius / spec.sensors.max_range; rays];
+        agent.map_ranges = boxed.clone();
+        let closing = vec![0.0; rays];
+        let group = agent.library.contexts.group().clone();
+        let allowed = agent.admissible(&boxed, &closing, &group, 0, glam::Vec2::X);
+        for (a, &ok) in allowed.iter().enumerate() {
+            assert_eq!(ok, a == WAIT, "action {a}");
+        }
+    }
+}
