@@ -21,6 +21,7 @@ pub mod obstacles;
 pub mod perception;
 pub mod planning;
 pub mod ring;
+pub mod scene;
 pub mod sensors;
 pub mod sim;
 pub mod spec;

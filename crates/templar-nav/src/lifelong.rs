@@ -27,7 +27,6 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, OnceLock};
 
-use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use templar::capability::Capability;
@@ -37,7 +36,7 @@ use templar::policy::TabularPolicy;
 use thiserror::Error;
 
 use crate::experiment::ExperimentSpec;
-use crate::streams::WorldKind;
+use crate::streams::{self, WorldKind};
 use crate::training::{self, LandmarkCapabilities, Navigation, StartPools, TrainingError};
 use crate::world::World;
 
@@ -315,7 +314,7 @@ impl LifelongLearner {
             buffer: Vec::new(),
             dim: 0,
             report: LifelongReport::default(),
-            rng: ChaCha8Rng::seed_from_u64(params.seed),
+            rng: templar::seed::stream(params.seed, 0, streams::LIFELONG_GNG),
             trainer: None,
         }
     }

@@ -18,9 +18,8 @@ use crate::experiment::{ExperimentError, ExperimentSpec};
 use crate::explore::Observations;
 use crate::ring::{self, ACTIONS, PREDICATES, RingError};
 
-/// Purpose of the GNG's stream: `templar::seed::stream(spec.seed, 0, GNG_STREAM)`. Far from the
-/// per-world purposes of `streams`, which are used with world seeds, not the master seed.
-pub const GNG_STREAM: u64 = 101;
+/// Purpose of the GNG's stream (defined in [`crate::streams`]).
+pub use crate::streams::GNG as GNG_STREAM;
 
 /// Why the contexts could not be learned.
 #[derive(Debug, Error)]

@@ -20,6 +20,14 @@ pub const CONTROLLER: u64 = 4;
 /// Start positions of local training and robustness rollouts.
 pub const ROLLOUTS: u64 = 5;
 
+/// The perception GNG over all observations: `stream(spec.seed, 0, GNG)`. Far from the world
+/// purposes so that a future per-world purpose cannot collide with it.
+pub const GNG: u64 = 101;
+/// The GNG of a context learned online (`--lifelong`): `stream(lifelong.seed, 0, LIFELONG_GNG)`.
+pub const LIFELONG_GNG: u64 = 102;
+/// The bootstrap resamples of a summary row: `stream(spec.seed, row, BOOTSTRAP)`.
+pub const BOOTSTRAP: u64 = 301;
+
 /// Which population a world belongs to (the core's [`Population`]); the index ranges are
 /// disjoint, so no test world is ever a training world, whatever the counts.
 pub use templar::train::Population as WorldKind;

@@ -14,14 +14,12 @@
 //! heuristic score is no longer positive. Committing to the *world* predicate rather than to one
 //! capability is what makes it an option: the context changes almost every step as the agent
 //! moves, so a commitment that ended with the context would end at once. It is off by default:
-//! on 100 test worlds with a quick-size library it did not help (median path error 0.270 with,
-//! 0.268 without; 0.306 vs 0.260 on a second library; success and collisions equal).
+//! it did not help (measurements: BENCHMARKS.md, "Agent design measurements").
 //!
 //! # Staying out of loops
 //!
-//! Three guards keep the scheme from looping where the learned policies are weak (on 200 test
-//! worlds with the paper-default library they raised success from 0.985 to 1.000, and in worlds
-//! without obstacles from 0.845 to 1.000):
+//! Three guards keep the scheme from looping where the learned policies are weak (what they
+//! changed: BENCHMARKS.md, "Agent design measurements"):
 //!
 //! - *Stuck memory* (`escape_stuck`): a world action after which the agent did not move a
 //!   quarter step (a move blocked by a wall, or a wait after [`WAIT_PATIENCE`] waits) is masked
@@ -495,12 +493,17 @@ impl CapabilityAgent {
             self.counters.fallback_steps += 1;
             return self.guided(guidance);
         };
-        let state = self
-            .library
-            .contexts
+        // The identification is the library's and the policy its landmark's, so the state is in
+        // range; were it not, the guidance is followed (counted) rather than a made-up state.
+        let Some(state) = (self.library.contexts)
             .fine_state(&id, percept.ranges)
-            .unwrap_or(0)
-            .min(policy.states().saturating_sub(1));
+            .ok()
+            .filter(|&s| s < policy.states())
+        else {
+            debug_assert!(false, "fine state outside the capability's policy");
+            self.counters.fallback_steps += 1;
+            return self.guided(guidance);
+        };
         let group = self.library.contexts.group();
         let forward = predicate_vector(predicate);
         let mut allowed = [true; ACTIONS];

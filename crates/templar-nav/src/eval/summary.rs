@@ -10,8 +10,8 @@ use super::harness::{Evaluation, OPTIMAL};
 use super::metrics::{self, Statistic};
 use crate::experiment::ExperimentSpec;
 
-/// Purpose of the bootstrap streams (`templar::seed::stream(seed, row, BOOTSTRAP)`).
-pub const BOOTSTRAP: u64 = 301;
+/// Purpose of the bootstrap streams (defined in [`crate::streams`]).
+pub use crate::streams::BOOTSTRAP;
 
 /// One row of the summary.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

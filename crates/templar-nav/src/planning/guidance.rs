@@ -5,7 +5,7 @@ use glam::Vec2;
 
 use super::shapes::{ConvexShape, polygon_contains, wall_shapes};
 use super::{PlanError, checked_boundary};
-use crate::world::World;
+use crate::scene::World;
 
 /// A visibility-graph vertex: a corner of one of the walls' configuration-space shapes.
 #[derive(Debug, Clone, Copy, PartialEq)]

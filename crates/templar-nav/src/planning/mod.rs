@@ -55,7 +55,7 @@ use glam::Vec2;
 use polyanya::{Mesh, Triangulation};
 use thiserror::Error;
 
-use crate::world::{Disc, World};
+use crate::scene::{Disc, World};
 use shapes::{ConvexShape, counter_clockwise, polygon_contains, wall_shapes};
 
 /// Why a plan could not be computed (as opposed to "no path exists", which is `None`).
