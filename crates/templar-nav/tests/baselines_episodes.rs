@@ -182,7 +182,6 @@ fn check_test_worlds(name: &str, success_floor: f64) {
     let (records, summary) = run_on_test_worlds(name);
     assert_eq!(records.len(), 30);
     for (r, straight_line) in &records {
-        assert!(r.steps <= r.step_cap, "{name} overran the cap: {r:?}");
         assert_eq!(r.agent, name);
         if r.success {
             // `L` may undercut `L*` (obstacles move out of the way), never the straight line

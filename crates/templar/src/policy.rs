@@ -941,4 +941,47 @@ mod tests {
         assert!((q.epsilon_at(5) - 0.25).abs() < 1e-6);
         assert!(q.epsilon_at(10).abs() < 1e-6);
     }
+
+    #[test]
+    fn the_blend_normalises_members_masks_actions_and_breaks_ties_low() {
+        // Member a prefers action 2 by a little on a large scale, member b action 1 strongly.
+        let a = TabularPolicy::from_table(1, 3, vec![0.0, 90.0, 100.0]).unwrap();
+        let b = TabularPolicy::from_table(1, 3, vec![0.0, 1.0, 0.0]).unwrap();
+        let all = [true; 3];
+        // Normalised: a = [0, 0.9, 1], b = [0, 1, 0]: action 1 (1.9) beats action 2 (1.0).
+        assert_eq!(blend_among(&[(&a, 1.0), (&b, 1.0)], 0, &all), Some(1));
+        // Weights count: b at 0.05 no longer outweighs a.
+        assert_eq!(blend_among(&[(&a, 1.0), (&b, 0.05)], 0, &all), Some(2));
+        // Masked to actions 0 and 2.
+        assert_eq!(
+            blend_among(&[(&a, 1.0), (&b, 1.0)], 0, &[true, false, true]),
+            Some(2)
+        );
+        // Nothing allowed means everything allowed; a constant row ties to the lowest action.
+        let flat = TabularPolicy::from_table(1, 3, vec![0.5; 3]).unwrap();
+        assert_eq!(blend_among(&[(&flat, 1.0)], 0, &[false; 3]), Some(0));
+        assert_eq!(blend_among(&[(&flat, 1.0)], 0, &[]), None);
+    }
+
+    #[test]
+    fn model_based_parameters_are_checked_by_variant() {
+        let params = ModelBasedParams::default();
+        assert_eq!(params.check(20).unwrap().max_steps, 20);
+        assert_eq!(params.check(0), Err(LearnError::MaxSteps));
+        let bad = ModelBasedParams {
+            sweeps: 0,
+            ..params
+        };
+        assert_eq!(bad.check(20), Err(LearnError::Sweeps));
+        let bad = ModelBasedParams {
+            replan_every: 0,
+            ..params
+        };
+        assert_eq!(bad.check(20), Err(LearnError::ReplanEvery));
+        let bad = ModelBasedParams {
+            gamma: 2.0,
+            ..params
+        };
+        assert_eq!(bad.check(20), Err(LearnError::Gamma(2.0)));
+    }
 }

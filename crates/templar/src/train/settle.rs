@@ -82,3 +82,27 @@ pub fn settle_untried(
     // Same shape as a valid table; fails only on a non-finite prior.
     TabularPolicy::from_table(states, actions, table)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn untried_actions_take_the_worst_tried_value_or_the_prior_where_nothing_was_tried() {
+        // 2 states x 3 actions, optimistic 9 where untried.
+        let policy = TabularPolicy::from_table(2, 3, vec![0.5, 9.0, -0.25, 9.0, 9.0, 9.0]).unwrap();
+        // State 0: actions 0 and 2 tried; state 1: nothing tried.
+        let visits = [3, 0, 1, 0, 0, 0];
+        let prior = [0.1, 0.7, -0.3];
+        let settled = settle_untried(&policy, &visits, |a| prior[a]).unwrap();
+        assert_eq!(settled.values(0), &[0.5, -0.25, -0.25]);
+        assert_eq!(settled.values(1), &prior);
+        assert_eq!(settled.greedy(1), 1);
+    }
+
+    #[test]
+    fn a_non_finite_prior_is_an_error_not_a_table() {
+        let policy = TabularPolicy::new(1, 2, 1.0).unwrap();
+        assert!(settle_untried(&policy, &[0, 0], |_| f32::NAN).is_err());
+    }
+}
