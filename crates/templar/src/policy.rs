@@ -573,35 +573,17 @@ pub fn evaluate_greedy(
 /// transition lists in memory.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ModelBased {
-    /// Experience rollouts.
-    pub episodes: u64,
     /// Step cap of one rollout.
     pub max_steps: u64,
-    /// Discount in [0, 1].
-    pub gamma: f32,
-    /// Exploration rate of the first rollout (linear decay to `epsilon_end`).
-    pub epsilon_start: f32,
-    /// Exploration rate of the last rollout.
-    pub epsilon_end: f32,
-    /// Value of untried state-action pairs.
-    pub initial_q: f32,
-    /// Value-iteration sweeps per replanning.
-    pub sweeps: u32,
-    /// Replan after this many rollouts (>= 1).
-    pub replan_every: u64,
+    /// Everything else.
+    pub params: ModelBasedParams,
 }
 
 impl Default for ModelBased {
     fn default() -> Self {
         Self {
-            episodes: 200,
             max_steps: 100,
-            gamma: 0.95,
-            epsilon_start: 0.3,
-            epsilon_end: 0.0,
-            initial_q: 1.0,
-            sweeps: 50,
-            replan_every: 5,
+            params: ModelBasedParams::default(),
         }
     }
 }
@@ -610,10 +592,10 @@ impl ModelBased {
     /// Checks every parameter, one error variant per field.
     pub fn check(&self) -> Result<(), LearnError> {
         self.schedule().check()?;
-        if self.sweeps == 0 {
+        if self.params.sweeps == 0 {
             return Err(LearnError::Sweeps);
         }
-        if self.replan_every == 0 {
+        if self.params.replan_every == 0 {
             return Err(LearnError::ReplanEvery);
         }
         Ok(())
@@ -622,14 +604,15 @@ impl ModelBased {
     /// The epsilon-greedy schedule of the experience rollouts (no learning rate: the model is
     /// solved, not updated).
     fn schedule(&self) -> QLearning {
+        let p = &self.params;
         QLearning {
-            episodes: self.episodes,
+            episodes: p.episodes,
             max_steps: self.max_steps,
             alpha: 1.0,
-            gamma: self.gamma,
-            epsilon_start: self.epsilon_start,
-            epsilon_end: self.epsilon_end,
-            initial_q: self.initial_q,
+            gamma: p.gamma,
+            epsilon_start: p.epsilon_start,
+            epsilon_end: p.epsilon_end,
+            initial_q: p.initial_q,
         }
     }
 }
@@ -658,15 +641,14 @@ pub struct ModelBasedParams {
 
 impl Default for ModelBasedParams {
     fn default() -> Self {
-        let m = ModelBased::default();
         Self {
-            episodes: m.episodes,
-            gamma: m.gamma,
-            epsilon_start: m.epsilon_start,
-            epsilon_end: m.epsilon_end,
-            initial_q: m.initial_q,
-            sweeps: m.sweeps,
-            replan_every: m.replan_every,
+            episodes: 200,
+            gamma: 0.95,
+            epsilon_start: 0.3,
+            epsilon_end: 0.0,
+            initial_q: 1.0,
+            sweeps: 50,
+            replan_every: 5,
         }
     }
 }
@@ -688,14 +670,8 @@ impl ModelBasedParams {
     /// The learner with rollouts capped at `max_steps`, every parameter checked.
     pub fn check(&self, max_steps: u64) -> Result<ModelBased, LearnError> {
         let learner = ModelBased {
-            episodes: self.episodes,
             max_steps,
-            gamma: self.gamma,
-            epsilon_start: self.epsilon_start,
-            epsilon_end: self.epsilon_end,
-            initial_q: self.initial_q,
-            sweeps: self.sweeps,
-            replan_every: self.replan_every,
+            params: *self,
         };
         learner.check()?;
         Ok(learner)
@@ -786,7 +762,7 @@ impl PolicyLearner for ModelBased {
         self.check()?;
         let schedule = self.schedule();
         let (states, actions) = (task.states(), task.actions());
-        let mut policy = TabularPolicy::new(states, actions, self.initial_q)?;
+        let mut policy = TabularPolicy::new(states, actions, self.params.initial_q)?;
         let mut planner = ModelPlanner {
             model: EmpiricalModel::new(states, actions),
             learner: self,
@@ -806,7 +782,7 @@ struct ModelPlanner<'a> {
 
 impl ModelPlanner<'_> {
     fn solve(&self, policy: &mut TabularPolicy) {
-        let l = self.learner;
+        let l = &self.learner.params;
         self.model.solve(policy, l.gamma, l.initial_q, l.sweeps);
     }
 }
@@ -823,7 +799,7 @@ impl Experience for ModelPlanner<'_> {
     }
 
     fn episode_end(&mut self, policy: &mut TabularPolicy, episode: u64) {
-        if (episode + 1).is_multiple_of(self.learner.replan_every) {
+        if (episode + 1).is_multiple_of(self.learner.params.replan_every) {
             self.solve(policy);
         }
     }

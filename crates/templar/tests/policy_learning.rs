@@ -4,7 +4,8 @@
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use templar::policy::{
-    LocalTask, ModelBased, PolicyLearner, QLearning, Step, evaluate, evaluate_greedy,
+    LocalTask, ModelBased, ModelBasedParams, PolicyLearner, QLearning, Step, evaluate,
+    evaluate_greedy,
 };
 
 /// A 6 x 6 grid with a pit row: start in the left column, goal in the top-right corner, cells
@@ -102,9 +103,8 @@ fn learned_policy_reaches_the_goal_and_beats_a_random_policy() {
 fn model_based_learning_reaches_the_goal_from_fewer_rollouts() {
     let mut task = PitGrid { x: 0, y: 0 };
     let learner: &dyn PolicyLearner = &ModelBased {
-        episodes: 300,
         max_steps: 60,
-        ..ModelBased::default()
+        params: ModelBasedParams::default().episodes(300),
     };
     let learned = learner
         .learn(&mut task, &mut ChaCha8Rng::seed_from_u64(7))
