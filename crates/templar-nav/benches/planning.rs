@@ -4,11 +4,10 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::Vec2;
-use polyanya::Triangulation;
 use std::hint::black_box;
 use templar_nav::agents::replan::Replan;
 use templar_nav::episode::{Controller, EpisodeOptions, Percept, Privileged, WorldPlan};
-use templar_nav::planning::{Guidance, optimal_path, shapes};
+use templar_nav::planning::{Guidance, optimal_path, snapshot_mesh};
 use templar_nav::spec::NavSpec;
 use templar_nav::world::World;
 
@@ -32,22 +31,7 @@ fn bench_planning(c: &mut Criterion) {
             b.iter(|| optimal_path(black_box(world), radius).unwrap())
         });
         // Query only: the same mesh optimal_path builds, built once outside the loop.
-        let boundary = shapes::counter_clockwise(&world.boundary);
-        let mut triangulation = Triangulation::from_outer_edges(&boundary);
-        triangulation.add_obstacles(
-            shapes::wall_shapes(&boundary, radius)
-                .into_iter()
-                .map(|s| s.vertices),
-        );
-        triangulation.add_obstacles(
-            world
-                .obstacles
-                .iter()
-                .map(|d| shapes::ConvexShape::circumscribing(d.center, d.radius + radius).vertices),
-        );
-        let mut mesh = triangulation.as_navmesh();
-        mesh.merge_polygons();
-        mesh.bake();
+        let mesh = snapshot_mesh(world, radius).unwrap();
         group.bench_function(id("optimal_path query only"), |b| {
             b.iter(|| mesh.path(black_box(world.start), world.goal).unwrap())
         });

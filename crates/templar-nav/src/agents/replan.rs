@@ -6,24 +6,22 @@
 //! is the "plan on the current snapshot, replan as it changes" robot, the natural upper
 //! reference for what a reactive agent with perfect perception could do.
 //!
-//! Cost: the walls' part of the constrained Delaunay triangulation (bands and corner discs, see
-//! [`crate::planning`]) is built once in `reset` and kept as polyanya's *prebuilt* part; each
-//! step only inserts the current obstacles' circumscribed polygons, bakes and queries (see
+//! Cost: the walls' free space (the boundary minus bands and corner discs, see
+//! [`crate::planning`]) is computed once in `reset`; each step only subtracts the current
+//! obstacles' circumscribed polygons, triangulates, bakes and queries (see
 //! `benches/planning.rs` for the measured cost per step). No mesh is built for a start or goal
 //! deeper inside an obstacle's shape than polyanya searches: it would find no path.
 //!
 //! When no path exists now (an obstacle sits on the only passage, or on the goal) it follows
 //! the static guidance if that step does not run into an obstacle, and waits otherwise.
 
-use glam::Vec2;
-use polyanya::Triangulation;
-
 use crate::episode::{Action, Controller, Percept, Privileged};
 use crate::planning::{
-    Path, bake, checked_boundary, guarded, mesh_path, obstacle_shapes_with, walls_triangulation,
+    FreeSpace, Path, checked_boundary, mesh_path, obstacle_shapes_with, walls_free_space,
 };
 use crate::spec::AgentSpec;
 use crate::world::{Disc, World};
+use glam::Vec2;
 
 /// Sides of the circumscribed polygons `replan` plans around: fewer than the 32 of `L*` because
 /// the mesh is rebuilt every step; still collision-free (circumscribed), at most
@@ -35,7 +33,7 @@ pub const REPLAN_SIDES: usize = 12;
 pub struct Replan {
     agent_radius: f32,
     step_length: f32,
-    walls: Option<Triangulation>,
+    walls: Option<FreeSpace>,
     last_path: Option<Path>,
     /// Reused buffer of the obstacles grown by their reach.
     grown: Vec<Disc>,
@@ -85,12 +83,7 @@ impl Replan {
         {
             return None;
         }
-        let mesh = guarded(|| {
-            let mut triangulation = walls.clone();
-            triangulation.add_obstacles(shapes.into_iter().map(|s| s.vertices));
-            bake(&triangulation)
-        })
-        .ok()?;
+        let mesh = walls.without(&shapes).mesh().ok()??;
         // The circumscribed shapes are slightly larger than the true forbidden region and the
         // dynamics are noisy, so the agent may stand just outside the mesh: plan from the
         // closest mesh point then (the first leg still starts at `position`).
@@ -130,14 +123,8 @@ impl Controller for Replan {
         self.last_path = None;
         self.walls = checked_boundary(world, self.agent_radius)
             .ok()
-            .and_then(|boundary| {
-                guarded(|| {
-                    let mut walls =
-                        walls_triangulation(&boundary, self.agent_radius + CLEARANCE, REPLAN_SIDES);
-                    walls.prebuild();
-                    walls
-                })
-                .ok()
+            .map(|boundary| {
+                walls_free_space(&boundary, self.agent_radius + CLEARANCE, REPLAN_SIDES)
             });
     }
 

@@ -32,9 +32,11 @@
 //! - each obstacle disc of radius `r` becomes a disc of radius `r + a`;
 //! - every disc is replaced by the regular [`CIRCLE_SIDES`]-gon that circumscribes it.
 //!
-//! These convex pieces are handed to polyanya as overlapping obstacles inside the original
-//! boundary; the triangulation splits crossing constraints and keeps the faces inside the
-//! boundary and outside every piece, so overlaps merge by construction.
+//! The free space is the boundary minus the union of these convex pieces, computed exactly on a
+//! fine integer grid by i_overlay and triangulated from those clean rings (`planning/navmesh.rs`): the
+//! triangulation never sees a crossing or overlapping constraint, so it cannot loop or panic.
+//! Snapping moves a vertex by at most half a grid step, about 1/8,000,000 of the world's
+//! extent (6 micrometres in a 50 m world), negligible against the bound below.
 //!
 //! # Approximation bound
 //!
@@ -46,16 +48,18 @@
 //! `L*` against an independent 8-connected grid A*.
 
 mod guidance;
+pub(crate) mod navmesh;
 pub mod shapes;
 
 pub use guidance::Guidance;
 pub use shapes::CIRCLE_SIDES;
 
 use glam::Vec2;
-use polyanya::{Mesh, Triangulation};
+use polyanya::Mesh;
 use thiserror::Error;
 
 use crate::scene::{Disc, World};
+pub(crate) use navmesh::FreeSpace;
 use shapes::{ConvexShape, counter_clockwise, polygon_contains, wall_shapes};
 
 /// Why a plan could not be computed (as opposed to "no path exists", which is `None`).
@@ -80,32 +84,13 @@ pub enum PlanError {
     /// The goal is not a free position of the agent's centre.
     #[error("goal {0} is not a free position for the agent")]
     GoalBlocked(Vec2),
-    /// The triangulation below polyanya (spade) failed on this geometry: it panics on some
-    /// near-degenerate inputs (about 1% of generated worlds). World generation treats it as a
-    /// rejected draw; elsewhere it is reported, never a crash.
-    #[error("the navmesh triangulation failed on this geometry")]
+    /// The navmesh triangulation met conflicting constraints. Its input is the exact free space
+    /// on an integer grid (`planning/navmesh.rs`), which cannot have any, so this is a bug report, not an
+    /// expected outcome: the property sweep (`bench/geometry_sweep.sh`) counts it and found none.
+    #[error(
+        "the navmesh triangulation met conflicting constraints (a bug: please report the world)"
+    )]
     Triangulation,
-}
-
-/// Runs a triangulation step, turning a panic inside spade/polyanya into
-/// [`PlanError::Triangulation`] so that one degenerate world cannot abort a parallel run.
-pub(crate) fn guarded<T>(step: impl FnOnce() -> T) -> Result<T, PlanError> {
-    thread_local!(static GUARDED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) });
-    // A panic caught here is an expected, handled outcome: keep the default hook from printing
-    // it (once, process-wide; panics elsewhere still print as usual).
-    static QUIET_HOOK: std::sync::Once = std::sync::Once::new();
-    QUIET_HOOK.call_once(|| {
-        let previous = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            if !GUARDED.with(|g| g.get()) {
-                previous(info);
-            }
-        }));
-    });
-    GUARDED.with(|g| g.set(true));
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(step));
-    GUARDED.with(|g| g.set(false));
-    result.map_err(|_| PlanError::Triangulation)
 }
 
 /// A polyline from start to goal (both included) and its length.
@@ -169,27 +154,12 @@ pub(crate) fn is_free(boundary: &[Vec2], shapes: &[ConvexShape], point: Vec2) ->
         && !shapes.iter().any(|s| s.contains(point, 0.0))
 }
 
-/// The walls-only triangulation (bands and vertex discs as obstacles), ready to take more.
-pub(crate) fn walls_triangulation(
-    boundary: &[Vec2],
-    agent_radius: f32,
-    sides: usize,
-) -> Triangulation {
-    let mut triangulation = Triangulation::from_outer_edges(boundary);
-    triangulation.add_obstacles(
-        shapes::wall_shapes_with(boundary, agent_radius, sides)
-            .into_iter()
-            .map(|s| s.vertices),
-    );
-    triangulation
-}
-
-/// A baked navmesh from a triangulation.
-pub(crate) fn bake(triangulation: &Triangulation) -> Mesh {
-    let mut mesh = triangulation.as_navmesh();
-    mesh.merge_polygons();
-    mesh.bake();
-    mesh
+/// The free space of the walls alone for an agent of `agent_radius`, corner discs of `sides`.
+pub(crate) fn walls_free_space(boundary: &[Vec2], agent_radius: f32, sides: usize) -> FreeSpace {
+    FreeSpace::new(
+        boundary,
+        &shapes::wall_shapes_with(boundary, agent_radius, sides),
+    )
 }
 
 /// The shortest path on `mesh`, start and goal included.
@@ -204,12 +174,10 @@ pub(crate) fn mesh_path(mesh: &Mesh, from: Vec2, to: Vec2) -> Option<Path> {
     })
 }
 
-/// `L*`: the exact shortest collision-free path of the agent's disc from `world.start` to
-/// `world.goal` in the stationary snapshot (walls and the obstacles frozen at t = 0).
-///
-/// `Ok(None)` means start and goal are not connected. Errors mean the question itself is
-/// invalid (bad geometry, or a start or goal the agent cannot occupy).
-pub fn optimal_path(world: &World, agent_radius: f32) -> Result<Option<Path>, PlanError> {
+/// The navmesh of the stationary snapshot (walls and the obstacles frozen at t = 0) for the
+/// agent's centre, checked: the start and goal must be free and inside it. The mesh `L*` is
+/// planned on ([`optimal_path`]).
+pub fn snapshot_mesh(world: &World, agent_radius: f32) -> Result<Mesh, PlanError> {
     let boundary = checked_boundary(world, agent_radius)?;
     let mut shapes = wall_shapes(&boundary, agent_radius);
     shapes.extend(obstacle_shapes(&world.obstacles, agent_radius)?);
@@ -219,17 +187,25 @@ pub fn optimal_path(world: &World, agent_radius: f32) -> Result<Option<Path>, Pl
     if !is_free(&boundary, &shapes, world.goal) {
         return Err(PlanError::GoalBlocked(world.goal));
     }
-    let mesh = guarded(|| {
-        let mut triangulation = Triangulation::from_outer_edges(&boundary);
-        triangulation.add_obstacles(shapes.into_iter().map(|s| s.vertices));
-        bake(&triangulation)
-    })?;
+    let mesh = FreeSpace::new(&boundary, &shapes)
+        .mesh()?
+        .ok_or(PlanError::StartBlocked(world.start))?;
     if !mesh.point_in_mesh(world.start) {
         return Err(PlanError::StartBlocked(world.start));
     }
     if !mesh.point_in_mesh(world.goal) {
         return Err(PlanError::GoalBlocked(world.goal));
     }
+    Ok(mesh)
+}
+
+/// `L*`: the exact shortest collision-free path of the agent's disc from `world.start` to
+/// `world.goal` in the stationary snapshot (walls and the obstacles frozen at t = 0).
+///
+/// `Ok(None)` means start and goal are not connected. Errors mean the question itself is
+/// invalid (bad geometry, or a start or goal the agent cannot occupy).
+pub fn optimal_path(world: &World, agent_radius: f32) -> Result<Option<Path>, PlanError> {
+    let mesh = snapshot_mesh(world, agent_radius)?;
     Ok(mesh_path(&mesh, world.start, world.goal))
 }
 
@@ -244,10 +220,10 @@ pub fn static_path(world: &World, agent_radius: f32) -> Result<Option<Path>, Pla
     if !is_free(&boundary, &shapes, world.goal) {
         return Err(PlanError::GoalBlocked(world.goal));
     }
-    guarded(|| {
-        let mesh = bake(&walls_triangulation(&boundary, agent_radius, CIRCLE_SIDES));
-        mesh_path(&mesh, world.start, world.goal)
-    })
+    let Some(mesh) = walls_free_space(&boundary, agent_radius, CIRCLE_SIDES).mesh()? else {
+        return Err(PlanError::StartBlocked(world.start));
+    };
+    Ok(mesh_path(&mesh, world.start, world.goal))
 }
 
 #[cfg(test)]
