@@ -40,15 +40,6 @@ pub enum ExploreError {
         #[source]
         source: WorldError,
     },
-    /// World generation panicked (a bug below this module, reported rather than crashing the
-    /// whole parallel run).
-    #[error("training world {index} (seed {seed}): world generation panicked")]
-    WorldPanicked {
-        /// Index of the world among the training worlds.
-        index: usize,
-        /// Its seed.
-        seed: u64,
-    },
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {
@@ -152,11 +143,7 @@ pub fn collect_observations(
         .into_par_iter()
         .map(|index| {
             let seed = streams::world_seed(spec.seed, WorldKind::Training, index as u64);
-            // The planner used to check connectivity can panic on rare geometry; one bad world
-            // must become an error naming it, not abort the process from a rayon worker.
-            let generated = std::panic::catch_unwind(|| World::generate(&nav, seed))
-                .map_err(|_| ExploreError::WorldPanicked { index, seed })?;
-            let world = generated.map_err(|source| ExploreError::World {
+            let world = World::generate(&nav, seed).map_err(|source| ExploreError::World {
                 index,
                 seed,
                 source,

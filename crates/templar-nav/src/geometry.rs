@@ -42,6 +42,15 @@ fn on_segment(a: Vec2, b: Vec2, p: Vec2) -> bool {
 
 /// Whether the closed segments `a0-a1` and `b0-b1` share at least one point (touching counts).
 pub fn segments_intersect(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> bool {
+    // Disjoint bounding boxes cannot share a point (exact, and most pairs of a polygon's edges
+    // are rejected here: generating a 30-gon runs this millions of times).
+    if a0.x.max(a1.x) < b0.x.min(b1.x)
+        || b0.x.max(b1.x) < a0.x.min(a1.x)
+        || a0.y.max(a1.y) < b0.y.min(b1.y)
+        || b0.y.max(b1.y) < a0.y.min(a1.y)
+    {
+        return false;
+    }
     let o1 = orient(a0, a1, b0);
     let o2 = orient(a0, a1, b1);
     let o3 = orient(b0, b1, a0);
@@ -100,6 +109,22 @@ pub fn is_simple(polygon: &[Vec2]) -> bool {
     polygon.len() >= 3
         && signed_area(polygon).abs() > 1e-9
         && first_self_intersection(polygon).is_none()
+}
+
+/// The largest distance between two vertices (NaN if any vertex is NaN, as a size check
+/// should then fail).
+pub fn diameter(polygon: &[Vec2]) -> f32 {
+    let mut largest = 0.0f32;
+    for (i, a) in polygon.iter().enumerate() {
+        for b in &polygon[i + 1..] {
+            let d = a.distance(*b);
+            if d.is_nan() {
+                return f32::NAN;
+            }
+            largest = largest.max(d);
+        }
+    }
+    largest
 }
 
 /// Whether a (simple) polygon is convex: every turn goes the same way.

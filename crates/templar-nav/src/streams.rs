@@ -19,6 +19,8 @@ pub const DYNAMICS: u64 = 3;
 pub const CONTROLLER: u64 = 4;
 /// Start positions of local training and robustness rollouts.
 pub const ROLLOUTS: u64 = 5;
+/// The geometry property sweep's spec draws and raw worlds (`bench/geometry_sweep.sh`).
+pub const SWEEP: u64 = 6;
 
 /// The perception GNG over all observations: `stream(spec.seed, 0, GNG)`. Far from the world
 /// purposes so that a future per-world purpose cannot collide with it.

@@ -101,14 +101,93 @@ pub enum WorldError {
     /// The planner rejected the world.
     #[error("planner: {0}")]
     Planning(#[from] PlanError),
-    /// Generation hit its bound of tries (the spec asks for something too hard to draw).
-    #[error("no valid world for seed {seed} after {tries} draws; relax the world spec")]
+    /// The world is larger than any the spec generates: its diameter (the largest distance
+    /// between two boundary vertices) exceeds `2 world.scale_max`. Every per-world cost (the
+    /// step cap, the sensors' ranges, the planner's grid) grows with it, so it is refused
+    /// before any work.
+    #[error(
+        "world is {diameter} m across, accepted <= {max} m (2 x world.scale_max = {scale_max})"
+    )]
+    TooLarge {
+        /// The largest distance between two boundary vertices.
+        diameter: f32,
+        /// `2 world.scale_max`.
+        max: f32,
+        /// `world.scale_max`.
+        scale_max: f32,
+    },
+    /// Generation hit its bound of draws (the spec asks for something too hard to draw).
+    #[error(
+        "could not draw a world with a connected start and goal in {tries} tries (seed {seed}, \
+         agent radius {agent_radius}, scale {scale_min}..{scale_max} m, \
+         {obstacles_min}..={obstacles_max} obstacles): {rejections}; relax the world spec"
+    )]
     GenerationFailed {
         /// The world seed.
         seed: u64,
         /// Draws tried.
         tries: usize,
+        /// `agent.radius`.
+        agent_radius: f32,
+        /// `world.scale_min`.
+        scale_min: f32,
+        /// `world.scale_max`.
+        scale_max: f32,
+        /// `world.obstacles_min`.
+        obstacles_min: usize,
+        /// `world.obstacles_max`.
+        obstacles_max: usize,
+        /// How the draws failed.
+        rejections: Rejections,
     },
+}
+
+/// Why a world draw was rejected: the stage of [`World::generate`] that ran out of tries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rejection {
+    /// No simple boundary with long enough edges and a fair area.
+    Boundary,
+    /// No start and goal far enough apart with room for the agent.
+    Endpoints,
+    /// The obstacles did not fit.
+    Obstacles,
+    /// Start and goal not connected in the stationary snapshot (or not free for the planner).
+    Disconnected,
+}
+
+/// How many draws were rejected at each stage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Rejections {
+    /// [`Rejection::Boundary`].
+    pub boundary: usize,
+    /// [`Rejection::Endpoints`].
+    pub endpoints: usize,
+    /// [`Rejection::Obstacles`].
+    pub obstacles: usize,
+    /// [`Rejection::Disconnected`].
+    pub disconnected: usize,
+}
+
+impl Rejections {
+    fn count(&mut self, rejection: Rejection) {
+        *match rejection {
+            Rejection::Boundary => &mut self.boundary,
+            Rejection::Endpoints => &mut self.endpoints,
+            Rejection::Obstacles => &mut self.obstacles,
+            Rejection::Disconnected => &mut self.disconnected,
+        } += 1;
+    }
+}
+
+impl std::fmt::Display for Rejections {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} without a boundary, {} without start and goal, {} without room for the \
+             obstacles, {} disconnected",
+            self.boundary, self.endpoints, self.obstacles, self.disconnected
+        )
+    }
 }
 
 /// A random simple counter-clockwise polygon of `spec.sides_min..=spec.sides_max` sides, drawn
@@ -180,25 +259,53 @@ impl World {
     /// Generates world `seed`: boundary, start and goal, then obstacles, all from
     /// `streams::world_stream(seed, streams::GEOMETRY)`. A draw that fails any check (including
     /// connectivity in the stationary snapshot, via [`planning::optimal_path`]) is discarded
-    /// and the stream continues, up to [`MAX_WORLD_TRIES`] draws.
+    /// and the stream continues, up to [`MAX_WORLD_TRIES`] draws; a draw that finds no boundary
+    /// in [`MAX_PLACEMENT_TRIES`] polygons ends it at once. Out of draws, the error says how
+    /// each draw failed.
     pub fn generate(spec: &NavSpec, seed: u64) -> Result<World, WorldError> {
         spec.validate()?;
+        Self::generate_unchecked(&spec.world, spec.agent.radius, seed)
+    }
+
+    /// [`World::generate`] without validating the spec: for property sweeps over ranges wider
+    /// than a spec accepts (`examples/geometry_sweep.rs`). Still bounded by
+    /// [`MAX_WORLD_TRIES`] draws of at most [`MAX_PLACEMENT_TRIES`] tries per stage.
+    pub fn generate_unchecked(
+        w: &WorldSpec,
+        agent_radius: f32,
+        seed: u64,
+    ) -> Result<World, WorldError> {
         let mut rng = streams::world_stream(seed, streams::GEOMETRY);
-        for _ in 0..MAX_WORLD_TRIES {
-            if let Some(world) = Self::draw(spec, seed, &mut rng) {
-                return Ok(world);
+        let mut rejections = Rejections::default();
+        let mut tries = 0;
+        while tries < MAX_WORLD_TRIES {
+            tries += 1;
+            match Self::draw(w, agent_radius, seed, &mut rng) {
+                Ok(world) => return Ok(world),
+                // The boundary sampler already spent its own budget of tries: polygons with
+                // these sides and edges of at least an agent diameter are out of reach, and
+                // redrawing the world would only repeat that.
+                Err(Rejection::Boundary) => {
+                    rejections.count(Rejection::Boundary);
+                    break;
+                }
+                Err(rejection) => rejections.count(rejection),
             }
         }
         Err(WorldError::GenerationFailed {
             seed,
-            tries: MAX_WORLD_TRIES,
+            tries,
+            agent_radius,
+            scale_min: w.scale_min,
+            scale_max: w.scale_max,
+            obstacles_min: w.obstacles_min,
+            obstacles_max: w.obstacles_max,
+            rejections,
         })
     }
 
-    fn draw(spec: &NavSpec, seed: u64, rng: &mut impl Rng) -> Option<World> {
-        let w = &spec.world;
-        let agent = spec.agent.radius;
-        let boundary = random_boundary(w, 2.0 * agent, rng)?;
+    fn draw(w: &WorldSpec, agent: f32, seed: u64, rng: &mut impl Rng) -> Result<World, Rejection> {
+        let boundary = random_boundary(w, 2.0 * agent, rng).ok_or(Rejection::Boundary)?;
         let free_for_agent =
             |p: Vec2| geometry::disc_inside_polygon(p, agent, &boundary, FREE_MARGIN);
         let mut endpoints = None;
@@ -213,14 +320,14 @@ impl World {
                 break;
             }
         }
-        let (start, goal) = endpoints?;
+        let (start, goal) = endpoints.ok_or(Rejection::Endpoints)?;
         let count = rng.random_range(w.obstacles_min..=w.obstacles_max);
         let mut obstacles: Vec<Disc> = Vec::with_capacity(count);
         let mut tries = 0;
         while obstacles.len() < count {
             tries += 1;
             if tries > MAX_PLACEMENT_TRIES * count.max(1) {
-                return None;
+                return Err(Rejection::Obstacles);
             }
             let radius = if w.obstacle_radius_max > w.obstacle_radius_min {
                 rng.random_range(w.obstacle_radius_min..=w.obstacle_radius_max)
@@ -249,12 +356,12 @@ impl World {
             goal,
         };
         match planning::optimal_path(&world, agent) {
-            Ok(Some(_)) => Some(world),
-            _ => None,
+            Ok(Some(_)) => Ok(world),
+            _ => Err(Rejection::Disconnected),
         }
     }
 
-    /// Checks a loaded world against the spec: side count, simplicity, orientation, obstacles
+    /// Checks a loaded world against the spec: size, side count, simplicity, orientation, obstacles
     /// inside, start and goal free and far enough apart. Connectivity is checked separately by
     /// [`World::validate_connected`] because it needs the planner.
     pub fn validate(&self, spec: &NavSpec) -> Result<(), WorldError> {
@@ -276,6 +383,15 @@ impl World {
                 sides,
                 min: w.sides_min,
                 max: w.sides_max,
+            });
+        }
+        // After the side count: the diameter is quadratic in it.
+        let diameter = geometry::diameter(&self.boundary);
+        if diameter.is_nan() || diameter > 2.0 * w.scale_max {
+            return Err(WorldError::TooLarge {
+                diameter,
+                max: 2.0 * w.scale_max,
+                scale_max: w.scale_max,
             });
         }
         if let Some((i, j)) = geometry::first_self_intersection(&self.boundary) {

@@ -99,7 +99,6 @@ fn every_baseline_ends_every_episode_within_the_cap_on_200_worlds() {
     for e in &run.episodes {
         assert!(e.steps <= e.step_cap, "{e:?}");
         assert!(e.success || e.steps == e.step_cap, "{e:?}");
-        assert!(!e.aborted, "{e:?}");
         assert_eq!(e.path_error.is_some(), e.success, "{e:?}");
     }
     // The privileged planner should reach nearly every goal.

@@ -1,5 +1,6 @@
 //! `L*` (polyanya on the circumscribed configuration space) against an independent 8-connected
-//! grid A* (`pathfinding`) on the exact geometry, and `Guidance` against polyanya on the walls.
+//! grid A* (`planning::grid`) on the exact geometry, within its documented bound
+//! (`grid::bound`), and `Guidance` against polyanya on the walls.
 //!
 //! The worlds are built here (random star polygons + discs) so that the check does not depend
 //! on the world generator; each is seeded.
@@ -7,52 +8,19 @@
 use glam::Vec2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use templar_nav::planning::{CIRCLE_SIDES, Guidance, optimal_path, shapes, static_path};
+use templar_nav::planning::{Guidance, grid, optimal_path, static_path};
 use templar_nav::world::{Disc, World};
 
 const AGENT_RADIUS: f32 = 0.15;
 /// Grid cell: a quarter of the agent radius.
 const CELL: f32 = AGENT_RADIUS / 4.0;
-/// Worst ratio of an 8-connected (octile) path to the straight line it approximates:
-/// `sqrt(4 - 2 sqrt 2)` at 22.5 degrees.
-const OCTILE_RATIO: f32 = 1.082_4;
 
 fn rng(seed: u64) -> ChaCha8Rng {
     templar::seed::stream(seed, 0, 77)
 }
 
-fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
-    let ab = b - a;
-    let t = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
-    p.distance(a + ab * t)
-}
-
-fn inside(polygon: &[Vec2], p: Vec2) -> bool {
-    let n = polygon.len();
-    let mut inside = false;
-    for i in 0..n {
-        let (a, b) = (polygon[i], polygon[(i + 1) % n]);
-        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
-            inside = !inside;
-        }
-    }
-    inside
-}
-
-/// The exact clearance test: the agent's disc at `p` touches nothing (walls or discs), with a
-/// relative `slack` (> 1: stricter).
 fn fits(world: &World, p: Vec2, slack: f32, with_obstacles: bool) -> bool {
-    let n = world.boundary.len();
-    inside(&world.boundary, p)
-        && (0..n).all(|i| {
-            segment_distance(p, world.boundary[i], world.boundary[(i + 1) % n])
-                >= AGENT_RADIUS * slack
-        })
-        && (!with_obstacles
-            || world
-                .obstacles
-                .iter()
-                .all(|d| d.center.distance(p) >= (d.radius + AGENT_RADIUS) * slack))
+    grid::fits(world, AGENT_RADIUS, p, slack, with_obstacles)
 }
 
 /// A seeded star-polygon world, or `None` when sampling found no start and goal 2 apart.
@@ -115,74 +83,8 @@ fn star_world(seed: u64) -> Option<World> {
     None
 }
 
-/// Shortest 8-connected path between the cell centres nearest start and goal, on cells whose
-/// centre fits the disc; plus the two straight snaps to those centres.
-fn grid_length(world: &World) -> Option<f32> {
-    let (low, high) = world
-        .boundary
-        .iter()
-        .fold((Vec2::INFINITY, Vec2::NEG_INFINITY), |(l, h), v| {
-            (l.min(*v), h.max(*v))
-        });
-    let width = ((high.x - low.x) / CELL).ceil() as i32 + 1;
-    let height = ((high.y - low.y) / CELL).ceil() as i32 + 1;
-    let center = |(i, j): (i32, i32)| low + Vec2::new(i as f32, j as f32) * CELL;
-    let free: Vec<bool> = (0..width * height)
-        .map(|k| fits(world, center((k % width, k / width)), 1.0, true))
-        .collect();
-    let is_free = |(i, j): (i32, i32)| {
-        i >= 0 && j >= 0 && i < width && j < height && free[(j * width + i) as usize]
-    };
-    let nearest = |p: Vec2| {
-        let (ci, cj) = (
-            ((p.x - low.x) / CELL).round() as i32,
-            ((p.y - low.y) / CELL).round() as i32,
-        );
-        (-2..=2)
-            .flat_map(|di| (-2..=2).map(move |dj| (ci + di, cj + dj)))
-            .filter(|c| is_free(*c))
-            .min_by(|a, b| center(*a).distance(p).total_cmp(&center(*b).distance(p)))
-    };
-    let from = nearest(world.start)?;
-    let to = nearest(world.goal)?;
-    // Integer costs in 1/1000 of a cell: 1000 straight, 1414 diagonal.
-    let (_, cost) = pathfinding::prelude::astar(
-        &from,
-        |&(i, j)| {
-            let mut next = Vec::with_capacity(8);
-            for (di, dj) in [
-                (1, 0),
-                (-1, 0),
-                (0, 1),
-                (0, -1),
-                (1, 1),
-                (1, -1),
-                (-1, 1),
-                (-1, -1),
-            ] {
-                let c = (i + di, j + dj);
-                if is_free(c) {
-                    next.push((c, if di != 0 && dj != 0 { 1414u32 } else { 1000 }));
-                }
-            }
-            next
-        },
-        |&(i, j)| {
-            let (dx, dy) = ((i - to.0).unsigned_abs(), (j - to.1).unsigned_abs());
-            1000 * dx.max(dy) + 414 * dx.min(dy)
-        },
-        |c| *c == to,
-    )?;
-    Some(
-        cost as f32 / 1000.0 * CELL
-            + world.start.distance(center(from))
-            + world.goal.distance(center(to)),
-    )
-}
-
 #[test]
 fn optimal_length_agrees_with_a_fine_grid_astar() {
-    let excess = shapes::circumscribed_excess(CIRCLE_SIDES);
     let mut ratios = Vec::new();
     let mut disagreements = 0;
     let mut unconnected = 0;
@@ -191,21 +93,16 @@ fn optimal_length_agrees_with_a_fine_grid_astar() {
             continue;
         };
         let optimal = optimal_path(&world, AGENT_RADIUS).expect("valid world");
-        let grid = grid_length(&world);
+        let grid = grid::grid_length(&world, AGENT_RADIUS, CELL);
         match (optimal, grid) {
             (Some(path), Some(grid)) => {
-                // The grid walks between free cell centres, so it can cut a corner by up to half
-                // a cell diagonal per wrapped obstacle; L* can be longer than the truth by the
-                // circumscription excess. Lower bound: a few cells below L* (1 - excess).
-                let lower = path.length * (1.0 - excess) - 4.0 * CELL;
+                // The documented bound (`grid::bound`).
+                let (lower, upper) = grid::bound(path.length, CELL);
                 assert!(
                     grid >= lower,
                     "seed {seed}: grid {grid} < L* {} (lower {lower})",
                     path.length
                 );
-                // Octile paths are at most 8.24% longer than the any-angle path they follow,
-                // plus the snaps at both ends.
-                let upper = path.length * OCTILE_RATIO + 4.0 * CELL;
                 assert!(
                     grid <= upper,
                     "seed {seed}: grid {grid} > {upper} (L* {})",

@@ -129,8 +129,6 @@ pub struct EpisodeResult {
     pub unfamiliar_steps: u64,
     /// Decisions the controller counted.
     pub decisions: u64,
-    /// The controller panicked mid-episode: counted as a failure, not a crash of the run.
-    pub aborted: bool,
 }
 
 impl EpisodeResult {
@@ -152,7 +150,6 @@ impl EpisodeResult {
             step_cap: record.step_cap,
             unfamiliar_steps: record.stats.unfamiliar_steps,
             decisions: record.stats.decisions,
-            aborted: false,
         }
     }
 
@@ -178,40 +175,6 @@ impl EpisodeResult {
             step_cap: plan.step_cap(&nav, world),
             unfamiliar_steps: 0,
             decisions: 0,
-            aborted: false,
-        }
-    }
-}
-
-impl EpisodeResult {
-    /// A controller that panicked: a failure at the cap, with nothing travelled recorded.
-    fn aborted(
-        spec: &ExperimentSpec,
-        world: &World,
-        plan: &WorldPlan,
-        world_index: usize,
-        entry: &AgentEntry,
-    ) -> Self {
-        let nav = spec.nav();
-        let step_cap = plan.step_cap(&nav, world);
-        Self {
-            world_seed: world.seed,
-            world_index,
-            agent: entry.display_name.clone(),
-            privileged: registry::is_privileged(&entry.agent),
-            success: false,
-            path_length: 0.0,
-            optimal_length: plan.optimal.as_ref().map(|p| p.length),
-            path_error: None,
-            collisions: 0,
-            collision_free: true,
-            blocked_steps: 0,
-            struck_steps: 0,
-            steps: step_cap,
-            step_cap,
-            unfamiliar_steps: 0,
-            decisions: 0,
-            aborted: true,
         }
     }
 }
@@ -316,14 +279,6 @@ pub enum EvalError {
         /// Why.
         source: WorldError,
     },
-    /// Generating or planning a test world panicked (in the triangulation).
-    #[error("test world {index} (seed {seed}): world generation or planning panicked")]
-    Panicked {
-        /// Index among the test worlds.
-        index: usize,
-        /// Its seed.
-        seed: u64,
-    },
     /// A test world could not be planned.
     #[error("test world {index} (seed {seed}): planning: {source}")]
     Plan {
@@ -407,22 +362,16 @@ pub fn test_world_seed(spec: &ExperimentSpec, index: usize) -> u64 {
 pub fn test_world(spec: &ExperimentSpec, index: usize) -> Result<(World, WorldPlan), EvalError> {
     let nav = spec.nav();
     let seed = test_world_seed(spec, index);
-    // The navmesh triangulation can panic on rare geometry; one such world must be reported,
-    // not abort the run from a rayon worker.
-    let world = std::panic::catch_unwind(|| World::generate(&nav, seed))
-        .map_err(|_| EvalError::Panicked { index, seed })?
-        .map_err(|source| EvalError::World {
-            index,
-            seed,
-            source,
-        })?;
-    let plan = std::panic::catch_unwind(|| WorldPlan::new(&nav, &world))
-        .map_err(|_| EvalError::Panicked { index, seed })?
-        .map_err(|source| EvalError::Plan {
-            index,
-            seed,
-            source,
-        })?;
+    let world = World::generate(&nav, seed).map_err(|source| EvalError::World {
+        index,
+        seed,
+        source,
+    })?;
+    let plan = WorldPlan::new(&nav, &world).map_err(|source| EvalError::Plan {
+        index,
+        seed,
+        source,
+    })?;
     Ok((world, plan))
 }
 
@@ -478,14 +427,12 @@ fn evaluate_world(
             inner: controller.as_mut(),
             timing: DecisionTiming::default(),
         };
-        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            run_episode_with(&plan, &nav, &world, &mut timed, &EpisodeOptions::default())
-        }));
-        let result = match outcome {
-            Ok(record) => EpisodeResult::from_record(&record, index, &entry.display_name),
-            Err(_) => EpisodeResult::aborted(spec, &world, &plan, index, entry),
-        };
-        results.push(result);
+        let record = run_episode_with(&plan, &nav, &world, &mut timed, &EpisodeOptions::default());
+        results.push(EpisodeResult::from_record(
+            &record,
+            index,
+            &entry.display_name,
+        ));
         timings.push(timed.timing);
     }
     Ok(WorldOutcome::Done(results, timings))

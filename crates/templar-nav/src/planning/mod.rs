@@ -44,9 +44,11 @@
 //! `L*` is never shorter than the true optimum. A taut path follows straight legs (exact) and
 //! arcs around discs; around the circumscribed `k`-gon an arc is lengthened by at most the
 //! factor `(k / pi) tan(pi / k)`, so `L*` exceeds the true optimum by less than
-//! [`shapes::circumscribed_excess`]`(32)` = 0.32%. The test `tests/planning_cross_check.rs` checks
-//! `L*` against an independent 8-connected grid A*.
+//! [`shapes::circumscribed_excess`]`(32)` = 0.32%. The test `tests/planning_cross_check.rs` and
+//! the property sweep (`bench/geometry_sweep.sh`) check `L*` against an independent 8-connected
+//! grid A* on the exact geometry, within [`grid::bound`].
 
+pub mod grid;
 mod guidance;
 pub(crate) mod navmesh;
 pub mod shapes;

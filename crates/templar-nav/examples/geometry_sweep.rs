@@ -1,0 +1,156 @@
+//! The full geometry property sweep (run by `bench/geometry_sweep.sh`): sweep worlds
+//! `first..first + worlds` of `tests/sweep_support`, on `threads` worker threads, with a
+//! watchdog that reports any world running past `--hang-seconds` and exits 2 (a hang must not
+//! stall the sweep silently). Prints a JSON summary on stdout.
+//!
+//! `cargo run --release -p templar-nav --example geometry_sweep -- --worlds 100000`
+
+#[path = "../tests/sweep_support/mod.rs"]
+mod sweep_support;
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use sweep_support::{Totals, run};
+
+struct Args {
+    seed: u64,
+    first: u64,
+    worlds: u64,
+    grid_every: u64,
+    threads: usize,
+    bound_seconds: f64,
+    hang_seconds: f64,
+}
+
+fn parse() -> Result<Args, String> {
+    let mut args = Args {
+        seed: 2012,
+        first: 0,
+        worlds: 100_000,
+        grid_every: 20,
+        threads: 1,
+        bound_seconds: 1.0,
+        hang_seconds: 60.0,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let value = it.next().ok_or(format!("{flag} needs a value"))?;
+        let bad = |e: &dyn std::fmt::Display| format!("{flag} {value}: {e}");
+        match flag.as_str() {
+            "--seed" => args.seed = value.parse().map_err(|e| bad(&e))?,
+            "--first" => args.first = value.parse().map_err(|e| bad(&e))?,
+            "--worlds" => args.worlds = value.parse().map_err(|e| bad(&e))?,
+            "--grid-every" => args.grid_every = value.parse().map_err(|e| bad(&e))?,
+            "--threads" => args.threads = value.parse().map_err(|e| bad(&e))?,
+            "--bound-seconds" => args.bound_seconds = value.parse().map_err(|e| bad(&e))?,
+            "--hang-seconds" => args.hang_seconds = value.parse().map_err(|e| bad(&e))?,
+            _ => return Err(format!("unknown flag {flag}")),
+        }
+    }
+    if args.threads == 0 || args.threads > 64 || args.grid_every == 0 {
+        return Err("--threads must be 1..=64 and --grid-every >= 1".into());
+    }
+    Ok(args)
+}
+
+fn main() {
+    let args = match parse() {
+        Ok(args) => args,
+        Err(e) => {
+            eprintln!("geometry_sweep: {e}");
+            std::process::exit(2);
+        }
+    };
+    let clock = Instant::now();
+    let totals = Arc::new(Mutex::new(Totals::default()));
+    let next = Arc::new(AtomicU64::new(args.first));
+    let end = args.first + args.worlds;
+    // Per worker: the world it runs and when it started (ms since `clock`), u64::MAX when idle.
+    let busy: Arc<Vec<(AtomicU64, AtomicU64)>> = Arc::new(
+        (0..args.threads)
+            .map(|_| (AtomicU64::new(u64::MAX), AtomicU64::new(0)))
+            .collect(),
+    );
+    let workers: Vec<_> = (0..args.threads)
+        .map(|w| {
+            let (totals, next, busy) = (totals.clone(), next.clone(), busy.clone());
+            let (seed, grid_every, bound) = (args.seed, args.grid_every, args.bound_seconds);
+            // One line per world on stderr, for profiling.
+            let verbose = std::env::var_os("SWEEP_VERBOSE").is_some();
+            std::thread::spawn(move || {
+                loop {
+                    let index = next.fetch_add(1, Ordering::Relaxed);
+                    if index >= end {
+                        break;
+                    }
+                    busy[w]
+                        .1
+                        .store(clock.elapsed().as_millis() as u64, Ordering::Relaxed);
+                    busy[w].0.store(index, Ordering::Relaxed);
+                    let outcome = run(seed, index, index % grid_every == 0);
+                    if verbose {
+                        eprintln!(
+                            "{index} {:.3} s, stages {:?}, {:?}",
+                            outcome.seconds, outcome.stages, outcome.rejections
+                        );
+                    }
+                    busy[w].0.store(u64::MAX, Ordering::Relaxed);
+                    totals
+                        .lock()
+                        .expect("no worker panics")
+                        .add(index, &outcome, bound);
+                }
+            })
+        })
+        .collect();
+    let hang_ms = (args.hang_seconds * 1000.0) as u64;
+    while workers.iter().any(|w| !w.is_finished()) {
+        std::thread::sleep(Duration::from_millis(200));
+        let now = clock.elapsed().as_millis() as u64;
+        for (index, since) in busy.iter() {
+            let index = index.load(Ordering::Relaxed);
+            let since = since.load(Ordering::Relaxed);
+            if index != u64::MAX && now.saturating_sub(since) > hang_ms {
+                let (_, _, seed) = sweep_support::draw_spec(args.seed, index);
+                eprintln!(
+                    "geometry_sweep: world {index} (seed {seed}) still running after {} s: HANG",
+                    args.hang_seconds
+                );
+                std::process::exit(2);
+            }
+        }
+    }
+    for w in workers {
+        if w.join().is_err() {
+            eprintln!("geometry_sweep: a worker panicked (see above): FAIL");
+            std::process::exit(1);
+        }
+    }
+    let totals = totals.lock().expect("workers are done");
+    let summary = serde_json::json!({
+        "seed": args.seed,
+        "first": args.first,
+        "worlds": totals.worlds,
+        "threads": args.threads,
+        "seconds": clock.elapsed().as_secs_f64(),
+        "generated": totals.generated,
+        "refused_by_draw_budget": totals.refused,
+        "raw_planned": totals.raw_planned,
+        "raw_connected": totals.raw_connected,
+        "grid_every": args.grid_every,
+        "grid_checked": totals.grid_checked,
+        "grid_within_bound": totals.grid_within,
+        "grid_disconnected": totals.grid_disconnected,
+        "bound_seconds": args.bound_seconds,
+        "max_world_seconds": totals.max_seconds,
+        "stage_seconds_generation_guidance_grid_raw": totals.stage_seconds,
+        "slow_worlds": totals.slow.iter().map(|(i, s, t)| serde_json::json!([i, s, t])).collect::<Vec<_>>(),
+        "failures": totals.failures.iter().map(|(i, s, f)| serde_json::json!([i, s, f])).collect::<Vec<_>>(),
+    });
+    println!("{summary:#}");
+    if !totals.failures.is_empty() {
+        std::process::exit(1);
+    }
+}
