@@ -8,7 +8,7 @@
 use glam::Vec2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use templar_nav::planning::{Guidance, grid, optimal_path, static_path};
+use templar_nav::planning::{Guidance, grid, optimal_path, shapes, static_path};
 use templar_nav::world::{Disc, World};
 
 const AGENT_RADIUS: f32 = 0.15;
@@ -51,7 +51,7 @@ fn star_world(seed: u64) -> Option<World> {
             rng.random_range(-scale..scale),
             rng.random_range(-scale..scale),
         );
-        if inside(&world.boundary, center) {
+        if shapes::polygon_contains(&world.boundary, center) {
             world.obstacles.push(Disc {
                 center,
                 radius: rng.random_range(0.15..0.35),
