@@ -6,19 +6,44 @@
 # most 400,000 cells. Zero failures required; any world over BOUND seconds is listed, any
 # over HANG seconds stops the sweep with exit 2.
 #
-#   bench/geometry_sweep.sh [WORLDS] [THREADS] [OUT]
-#   bench/geometry_sweep.sh 100000 2 /tmp/geometry_sweep.json     # the BENCHMARKS.md row
+# Runs in chunks of CHUNK worlds, one JSON file each under OUT_DIR (written atomically); a
+# rerun skips the chunks already done, so an interrupted sweep resumes. The totals of all
+# chunks are printed at the end (and written to OUT_DIR/total.json).
+#
+#   bench/geometry_sweep.sh [WORLDS] [THREADS] [OUT_DIR]
+#   bench/geometry_sweep.sh 100000 2 /tmp/geometry_sweep      # the BENCHMARKS.md row
 set -euo pipefail
 cd "$(dirname "$0")/.."
 WORLDS=${1:-100000}
 THREADS=${2:-1}
-OUT=${3:-/tmp/geometry_sweep.json}
+OUT_DIR=${3:-/tmp/geometry_sweep}
+CHUNK=${CHUNK:-5000}
 GRID_EVERY=${GRID_EVERY:-20}
 BOUND=${BOUND:-1}
 HANG=${HANG:-60}
 cargo build --release -p templar-nav --example geometry_sweep
-tmp="$OUT.tmp.$$"
-nice -n 19 target/release/examples/geometry_sweep --worlds "$WORLDS" --threads "$THREADS" \
-    --grid-every "$GRID_EVERY" --bound-seconds "$BOUND" --hang-seconds "$HANG" >"$tmp"
-mv "$tmp" "$OUT"
-cat "$OUT"
+mkdir -p "$OUT_DIR"
+for ((first = 0; first < WORLDS; first += CHUNK)); do
+    count=$((WORLDS - first < CHUNK ? WORLDS - first : CHUNK))
+    out="$OUT_DIR/chunk-$first-$count.json"
+    [[ -e $out ]] && continue
+    nice -n 19 target/release/examples/geometry_sweep --first "$first" --worlds "$count" \
+        --threads "$THREADS" --grid-every "$GRID_EVERY" --bound-seconds "$BOUND" \
+        --hang-seconds "$HANG" >"$out.tmp"
+    mv "$out.tmp" "$out"
+done
+python3 - "$OUT_DIR" <<'PY'
+import glob, json, os, sys
+chunks = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(sys.argv[1], "chunk-*.json")))]
+total = {k: sum(c[k] for c in chunks) for k in ["worlds", "generated", "refused_by_draw_budget",
+         "raw_planned", "raw_connected", "grid_checked", "grid_within_bound", "grid_disconnected",
+         "seconds"]}
+total["chunks"] = len(chunks)
+total["max_world_seconds"] = max(c["max_world_seconds"] for c in chunks)
+total["slow_worlds"] = [w for c in chunks for w in c["slow_worlds"]]
+total["failures"] = [f for c in chunks for f in c["failures"]]
+text = json.dumps(total, indent=2)
+open(os.path.join(sys.argv[1], "total.json.tmp"), "w").write(text)
+os.replace(os.path.join(sys.argv[1], "total.json.tmp"), os.path.join(sys.argv[1], "total.json"))
+print(text)
+PY

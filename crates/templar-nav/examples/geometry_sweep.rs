@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use sweep_support::{Totals, run};
+use sweep_support::{Checks, Totals, run};
 
 struct Args {
     seed: u64,
@@ -89,7 +89,12 @@ fn main() {
                         .1
                         .store(clock.elapsed().as_millis() as u64, Ordering::Relaxed);
                     busy[w].0.store(index, Ordering::Relaxed);
-                    let outcome = run(seed, index, index % grid_every == 0);
+                    let checks = if index % grid_every == 0 {
+                        Checks::Grid
+                    } else {
+                        Checks::Generated
+                    };
+                    let outcome = run(seed, index, checks);
                     if verbose {
                         eprintln!(
                             "{index} {:.3} s, stages {:?}, {:?}",

@@ -84,24 +84,42 @@ pub fn draw_spec(sweep_seed: u64, index: u64) -> (WorldSpec, f32, u64) {
     (spec, agent_radius, templar::seed::mix(sweep_seed, index))
 }
 
-/// Runs sweep world `index`; `grid_check` asks for the grid A* comparison.
-pub fn run(sweep_seed: u64, index: u64, grid_check: bool) -> Outcome {
+/// What to run on a sweep world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Checks {
+    /// The raw world only (about a millisecond).
+    Raw,
+    /// Generation, `L*` and guidance too (tens of milliseconds at 30 sides).
+    Generated,
+    /// And the grid A* comparison (where the grid is small enough).
+    Grid,
+}
+
+/// Runs sweep world `index`.
+pub fn run(sweep_seed: u64, index: u64, checks: Checks) -> Outcome {
     let clock = Instant::now();
     let (spec, agent_radius, seed) = draw_spec(sweep_seed, index);
     let mut outcome = Outcome {
         seed,
         ..Outcome::default()
     };
-    match World::generate_unchecked(&spec, agent_radius, seed) {
-        Ok(world) => {
-            outcome.stages[0] = clock.elapsed().as_secs_f64();
-            check_generated(&world, agent_radius, grid_check, &mut outcome)
+    let generated = match checks {
+        Checks::Raw => None,
+        Checks::Generated | Checks::Grid => {
+            Some(World::generate_unchecked(&spec, agent_radius, seed))
         }
-        Err(WorldError::GenerationFailed { rejections, .. }) => {
+    };
+    match generated {
+        None => {}
+        Some(Ok(world)) => {
+            outcome.stages[0] = clock.elapsed().as_secs_f64();
+            check_generated(&world, agent_radius, checks == Checks::Grid, &mut outcome)
+        }
+        Some(Err(WorldError::GenerationFailed { rejections, .. })) => {
             outcome.refused = true;
             outcome.rejections = Some(rejections);
         }
-        Err(e) => outcome.failures.push(format!("generation: {e}")),
+        Some(Err(e)) => outcome.failures.push(format!("generation: {e}")),
     }
     let raw_clock = Instant::now();
     let mut rng = templar::seed::stream(seed, 1, streams::SWEEP);
