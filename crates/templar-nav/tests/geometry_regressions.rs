@@ -80,21 +80,32 @@ fn world_scaled_1e5_is_refused_as_too_large() {
     ));
 }
 
-/// Even planned directly (no validation), the 1e5x world is bounded: the navmesh is built on
-/// a grid scaled to the world, so `L*` and the plan come back (the corner discs, 0.15 m in
-/// 660 km, vanish below the grid).
+/// Even planned directly (no validation), the 1e5x world is bounded and right: the navmesh
+/// grid scales with the world, so `L*` comes back, at least the straight line and at most the
+/// original `L*` scaled (that path, scaled, stays clear of the walls and of the obstacles,
+/// whose radii were not scaled).
 #[test]
 fn world_scaled_1e5_plans_in_bounded_time_without_validation() {
     let spec = NavSpec::default();
     let world = World::generate(&spec, 7).unwrap();
+    let original = WorldPlan::new(&spec, &world).unwrap().optimal.unwrap();
     let huge = scaled(&world, 1e5);
-    let plan = WorldPlan::new(&spec, &huge);
-    // Either a plan or a clear error; the point is that it returns.
-    if let Ok(plan) = plan {
-        if let Some(path) = plan.optimal {
-            assert!(path.length >= huge.start.distance(huge.goal) * 0.999);
-        }
-    }
+    let optimal = WorldPlan::new(&spec, &huge)
+        .expect("plans")
+        .optimal
+        .expect("connected");
+    let straight = huge.start.distance(huge.goal);
+    assert!(
+        optimal.length >= straight * (1.0 - 1e-6),
+        "{} < {straight}",
+        optimal.length
+    );
+    let scaled_original = original.length * 1e5;
+    assert!(
+        optimal.length <= scaled_original * (1.0 + 1e-5),
+        "{} > {scaled_original}",
+        optimal.length
+    );
 }
 
 /// Generated worlds never exceed the size limit loaded worlds are held to.

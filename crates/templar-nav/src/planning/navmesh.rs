@@ -251,8 +251,10 @@ fn build_mesh(cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>, free: &[bool]
     let mut layer = Layer::default();
     layer.vertices = vertices;
     layer.polygons = polygons;
-    let mut mesh = Mesh::default();
-    mesh.layers = vec![layer];
+    let mut mesh = Mesh {
+        layers: vec![layer],
+        ..Mesh::default()
+    };
     mesh.merge_polygons();
     mesh.bake();
     Some(mesh)
