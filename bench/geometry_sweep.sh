@@ -27,9 +27,12 @@ for ((first = 0; first < WORLDS; first += CHUNK)); do
     count=$((WORLDS - first < CHUNK ? WORLDS - first : CHUNK))
     out="$OUT_DIR/chunk-$first-$count.json"
     [[ -e $out ]] && continue
+    # Exit 1 (failures, listed in the chunk) does not stop the sweep; 2 (a hang) does.
+    status=0
     nice -n 19 target/release/examples/geometry_sweep --first "$first" --worlds "$count" \
         --threads "$THREADS" --grid-every "$GRID_EVERY" --bound-seconds "$BOUND" \
-        --hang-seconds "$HANG" >"$out.tmp"
+        --hang-seconds "$HANG" >"$out.tmp" || status=$?
+    [[ $status -le 1 ]] || { echo "chunk $first: exit $status" >&2; exit "$status"; }
     mv "$out.tmp" "$out"
 done
 python3 - "$OUT_DIR" <<'PY'
@@ -46,4 +49,5 @@ text = json.dumps(total, indent=2)
 open(os.path.join(sys.argv[1], "total.json.tmp"), "w").write(text)
 os.replace(os.path.join(sys.argv[1], "total.json.tmp"), os.path.join(sys.argv[1], "total.json"))
 print(text)
+sys.exit(1 if total["failures"] else 0)
 PY
