@@ -71,6 +71,60 @@ pub fn table(summary: &Summary) -> String {
     out
 }
 
+fn num(v: Option<f64>, ci: Option<[f64; 2]>, digits: usize) -> String {
+    match (v, ci) {
+        (Some(v), Some([lo, hi])) => {
+            format!("{v:.digits$}<span class=\"ci\"> [{lo:.digits$}, {hi:.digits$}]</span>")
+        }
+        (Some(v), None) => format!("{v:.digits$}"),
+        _ => "&ndash;".to_owned(),
+    }
+}
+
+/// The collision table as HTML: collision-free overall and over the worlds the `oracle*`
+/// showed avoidable, contacts, minimum clearance, time to goal, collision steps by cause.
+pub fn collision_table(summary: &Summary) -> String {
+    let mut out = format!(
+        "<p>{} of {} test worlds avoidable (the <code>oracle*</code> found a collision-free plan from the start).</p>\n",
+        summary
+            .avoidable_worlds
+            .map_or("&ndash;".into(), |n| n.to_string()),
+        summary.test_worlds
+    );
+    out.push_str(
+        "<table><tr><th>agent</th><th>collision-free %</th><th>collision-free % (avoidable worlds)</th>\
+         <th>contacts / episode</th><th>min clearance (m)</th><th>time to goal (steps)</th>\
+         <th>wall steps</th><th>own-move steps</th><th>struck steps</th></tr>\n",
+    );
+    for name in &summary.agent_order {
+        let Some(a) = summary.agents.get(name) else {
+            continue;
+        };
+        if name == OPTIMAL {
+            continue;
+        }
+        let mark = if a.privileged { " *" } else { "" };
+        let _ = writeln!(
+            out,
+            "<tr><td>{}{mark}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            escape(name),
+            pct(a.collision_free_rate, a.collision_free_rate_ci),
+            pct(
+                a.collision_free_rate_avoidable,
+                a.collision_free_rate_avoidable_ci
+            ),
+            num(a.mean_contacts, a.mean_contacts_ci, 2),
+            num(a.mean_min_clearance, a.mean_min_clearance_ci, 3),
+            num(a.mean_time_to_goal, a.mean_time_to_goal_ci, 1),
+            num(a.mean_wall_steps, None, 2),
+            num(a.mean_obstacle_steps, None, 2),
+            num(a.mean_struck_steps, None, 2),
+        );
+    }
+    out.push_str("</table>\n");
+    out
+}
+
 /// The inline form of an SVG file: without its XML declaration.
 fn inline_svg(text: &str) -> &str {
     text.find("<svg").map_or(text, |i| &text[i..])
@@ -89,6 +143,9 @@ pub fn render(summary: &Summary, dir: &Path) -> Result<String> {
     html.push_str("<h2>Agents side by side</h2>\n");
     html.push_str(&table(summary));
     html.push_str("<p>Intervals: 95% bootstrap percentile. Path error over successes. * privileged: sees the true obstacle states.</p>\n");
+    html.push_str("<h2>Collisions</h2>\n");
+    html.push_str(&collision_table(summary));
+    html.push_str("<p>A step counts as a collision when the agent's move was blocked (by a wall, or by an obstacle it moved into) or it ends the step overlapping an obstacle (struck); at most one per step. Clearance: the smallest gap between the agent's disc and any wall or obstacle over the episode, negative while overlapping. Time to goal over successes.</p>\n");
     html.push_str(
         "<h2>Pipeline</h2>\n<table><tr><th>quantity</th><th>this run</th><th>paper</th></tr>\n",
     );

@@ -18,6 +18,12 @@
 //!    does not increase the distance between their centres, so the agent can always back away;
 //! 3. the step **counts as a collision** if the move was blocked, or if the agent ends the step
 //!    overlapping any obstacle. At most one collision is counted per step.
+//!
+//! Each collision step has one [`CollisionCause`], the first that applies: the move was blocked
+//! by a **wall**, the agent's own move was blocked by an **obstacle**, or the move was allowed
+//! and an obstacle that moved into the agent overlaps it at the end (**struck**). The rule
+//! itself is [`resolve`], a pure function, so planners (the `oracle*`) predict exactly what the
+//! episode will count.
 
 use glam::Vec2;
 use rand_chacha::ChaCha8Rng;
@@ -29,6 +35,17 @@ use crate::spec::{AgentSpec, NavSpec};
 use crate::streams;
 use crate::world::{Disc, World};
 
+/// Why a step counted as a collision (see the module doc for the order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CollisionCause {
+    /// The move was blocked by a wall (or would have left the world).
+    Wall,
+    /// The agent's own move was blocked by an obstacle.
+    Obstacle,
+    /// The move was allowed, but an obstacle that walked into the agent overlaps it.
+    Struck,
+}
+
 /// What happened in one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOutcome {
@@ -38,6 +55,62 @@ pub struct StepOutcome {
     pub blocked: bool,
     /// Whether this step counts as a collision (blocked, or overlapping an obstacle at its end).
     pub collision: bool,
+    /// Why, when it is a collision.
+    pub cause: Option<CollisionCause>,
+}
+
+/// The collision rule of the module doc for the agent's disc of `radius` moving from
+/// `position` to `target` among the walls of `boundary` and the `obstacles` after they moved.
+pub fn resolve(
+    position: Vec2,
+    target: Vec2,
+    radius: f32,
+    boundary: &[Vec2],
+    obstacles: &[Disc],
+) -> StepOutcome {
+    let moving = target != position;
+    let wall = moving && !geometry::swept_disc_clear_of_walls(position, target, radius, boundary);
+    let obstacle = moving
+        && !wall
+        && !obstacles.iter().all(|o| {
+            let reach = o.radius + radius;
+            let now = position.distance(o.center);
+            if now < reach {
+                target.distance(o.center) > now
+            } else {
+                geometry::distance_to_segment(o.center, position, target) >= reach
+            }
+        });
+    let blocked = wall || obstacle;
+    let position = if blocked { position } else { target };
+    let overlapping = obstacles
+        .iter()
+        .any(|o| position.distance(o.center) < o.radius + radius);
+    let cause = if wall {
+        Some(CollisionCause::Wall)
+    } else if obstacle {
+        Some(CollisionCause::Obstacle)
+    } else if overlapping {
+        Some(CollisionCause::Struck)
+    } else {
+        None
+    };
+    StepOutcome {
+        position,
+        blocked,
+        collision: cause.is_some(),
+        cause,
+    }
+}
+
+/// The gap between the agent's disc of `radius` at `position` and the nearest wall or obstacle
+/// (negative while overlapping an obstacle): CrowdNav's minimum separation, walls included.
+pub fn clearance(position: Vec2, radius: f32, boundary: &[Vec2], obstacles: &[Disc]) -> f32 {
+    let wall = geometry::distance_to_boundary(position, boundary) - radius;
+    obstacles
+        .iter()
+        .map(|o| position.distance(o.center) - o.radius - radius)
+        .fold(wall, f32::min)
 }
 
 /// The agent's noisy motion in one world.
@@ -81,28 +154,7 @@ impl Dynamics {
         obstacles: &[Disc],
     ) -> StepOutcome {
         let target = position + self.displacement(action);
-        let radius = self.agent.radius;
-        let allowed = target == position
-            || (geometry::swept_disc_clear_of_walls(position, target, radius, boundary)
-                && obstacles.iter().all(|o| {
-                    let reach = o.radius + radius;
-                    let now = position.distance(o.center);
-                    if now < reach {
-                        target.distance(o.center) > now
-                    } else {
-                        geometry::distance_to_segment(o.center, position, target) >= reach
-                    }
-                }));
-        let blocked = !allowed;
-        let position = if allowed { target } else { position };
-        let overlapping = obstacles
-            .iter()
-            .any(|o| position.distance(o.center) < o.radius + radius);
-        StepOutcome {
-            position,
-            blocked,
-            collision: blocked || overlapping,
-        }
+        resolve(position, target, self.agent.radius, boundary, obstacles)
     }
 }
 
@@ -169,7 +221,8 @@ mod tests {
             StepOutcome {
                 position: at,
                 blocked: true,
-                collision: true
+                collision: true,
+                cause: Some(CollisionCause::Wall),
             }
         );
     }
@@ -193,6 +246,7 @@ mod tests {
             &ahead,
         );
         assert!(out.blocked && out.collision && out.position == at);
+        assert_eq!(out.cause, Some(CollisionCause::Obstacle));
         // An obstacle that ran into the agent: backing away is allowed but still a collision
         // while they overlap.
         let onto = [Disc {
@@ -209,6 +263,7 @@ mod tests {
             &onto,
         );
         assert!(!out.blocked && out.collision);
+        assert_eq!(out.cause, Some(CollisionCause::Struck));
         assert!((out.position.x - 1.85).abs() < 1e-5);
         let out = dynamics.step(
             at,
@@ -220,6 +275,39 @@ mod tests {
             &onto,
         );
         assert!(out.blocked);
+    }
+
+    #[test]
+    fn clearance_is_the_nearest_gap_and_negative_inside_an_obstacle() {
+        let walls = square();
+        // 1 m from the West wall, 0.5 m from the disc's centre.
+        let at = Vec2::new(1.0, 2.0);
+        let near = [Disc {
+            center: Vec2::new(1.5, 2.0),
+            radius: 0.2,
+        }];
+        assert!((clearance(at, 0.15, &walls, &near) - 0.15).abs() < 1e-6);
+        assert!((clearance(at, 0.15, &walls, &[]) - 0.85).abs() < 1e-6);
+        let onto = [Disc {
+            center: Vec2::new(1.2, 2.0),
+            radius: 0.2,
+        }];
+        assert!((clearance(at, 0.15, &walls, &onto) + 0.15).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_wall_is_the_cause_even_when_an_obstacle_is_also_in_the_way() {
+        let walls = square();
+        let at = Vec2::new(3.7, 2.0);
+        let beside = [Disc {
+            center: Vec2::new(3.8, 2.0),
+            radius: 0.02,
+        }];
+        let out = resolve(at, Vec2::new(3.95, 2.0), 0.15, &walls, &beside);
+        assert_eq!(out.cause, Some(CollisionCause::Wall));
+        // The same move without the wall: the obstacle blocks it.
+        let out = resolve(at, Vec2::new(3.82, 2.0), 0.15, &walls, &beside);
+        assert_eq!(out.cause, Some(CollisionCause::Obstacle));
     }
 
     #[test]

@@ -7,7 +7,7 @@ use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
 pub use crate::actions::Action;
-use crate::dynamics::Dynamics;
+use crate::dynamics::{self, CollisionCause, Dynamics};
 use crate::obstacles::ObstacleSim;
 use crate::planning::{self, Guidance, Path, PlanError};
 use crate::sensors::RangeSensor;
@@ -70,6 +70,10 @@ pub struct ControllerStats {
     pub unfamiliar_steps: u64,
     /// Decisions taken (capability choices, replans...), as the controller counts them.
     pub decisions: u64,
+    /// Whether a collision-free plan existed from the start state, for controllers that can
+    /// tell (the `oracle*`; see its module doc for the exact definition); `None` otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub avoidable: Option<bool>,
 }
 
 /// What to record beyond the summary numbers.
@@ -113,6 +117,16 @@ pub struct EpisodeRecord {
     /// Collision steps whose move was not blocked: the agent ended overlapping an obstacle that
     /// moved into it. `blocked_steps + struck_steps == collisions`.
     pub struck_steps: u64,
+    /// The blocked steps where a wall was in the way.
+    pub wall_steps: u64,
+    /// The blocked steps where the agent's own move ran into an obstacle
+    /// (`wall_steps + obstacle_steps == blocked_steps`).
+    pub obstacle_steps: u64,
+    /// The smallest gap between the agent's disc and any wall or obstacle, at t = 0 and after
+    /// every step (negative while overlapping an obstacle).
+    pub min_clearance: f32,
+    /// Steps to reach the goal, for a success.
+    pub time_to_goal: Option<usize>,
     /// Whether the controller was given the true obstacle states.
     pub privileged: bool,
     /// The controller's own counters.
@@ -203,7 +217,15 @@ pub fn run_episode_with(
         .then(|| obstacles.discs().iter().map(|d| vec![d.center]).collect());
     let reached = |p: Vec2| p.distance(world.goal) <= spec.episode.goal_radius;
     let (mut steps, mut path_length, mut collisions) = (0usize, 0.0f32, 0u64);
-    let (mut blocked_steps, mut struck_steps) = (0u64, 0u64);
+    let [
+        mut blocked_steps,
+        mut struck_steps,
+        mut wall_steps,
+        mut obstacle_steps,
+    ] = [0u64; 4];
+    let radius = spec.agent.radius;
+    let mut min_clearance =
+        dynamics::clearance(position, radius, &world.boundary, obstacles.discs());
     while steps < step_cap && !reached(position) {
         sensor.scan(position, obstacles.discs(), &mut ranges);
         let (guidance, static_distance) = plan
@@ -233,7 +255,18 @@ pub fn run_episode_with(
         position = outcome.position;
         collisions += u64::from(outcome.collision);
         blocked_steps += u64::from(outcome.blocked);
-        struck_steps += u64::from(outcome.collision && !outcome.blocked);
+        match outcome.cause {
+            Some(CollisionCause::Wall) => wall_steps += 1,
+            Some(CollisionCause::Obstacle) => obstacle_steps += 1,
+            Some(CollisionCause::Struck) => struck_steps += 1,
+            None => {}
+        }
+        min_clearance = min_clearance.min(dynamics::clearance(
+            position,
+            radius,
+            &world.boundary,
+            obstacles.discs(),
+        ));
         steps += 1;
         if let Some(t) = trajectory.as_mut() {
             t.push(position);
@@ -262,6 +295,10 @@ pub fn run_episode_with(
         collision_free: collisions == 0,
         blocked_steps,
         struck_steps,
+        wall_steps,
+        obstacle_steps,
+        min_clearance,
+        time_to_goal: success.then_some(steps),
         privileged,
         stats: controller.stats(),
         trajectory,
@@ -340,6 +377,13 @@ mod tests {
         assert_eq!(record.struck_steps, 10);
         assert_eq!(record.blocked_steps, 0);
         assert_eq!(record.collisions, 10);
+        // Centres pass within 0.09 m * k of each other: the deepest overlap is at t = 11
+        // (|1 - 0.99| = 0.01), a gap of 0.01 - 0.45.
+        assert!(
+            (record.min_clearance + 0.44).abs() < 1e-3,
+            "{}",
+            record.min_clearance
+        );
         assert!(!record.collision_free);
         assert_eq!(record.path_length, 0.0);
     }
@@ -358,7 +402,12 @@ mod tests {
         // Five 0.15 m moves reach x = 9.75 (edge at 9.9); the sixth would cross x = 10, so the
         // remaining fifteen steps are all blocked.
         assert_eq!(record.blocked_steps, 15);
+        assert_eq!(record.wall_steps, 15);
+        assert_eq!(record.obstacle_steps, 0);
         assert_eq!(record.struck_steps, 0);
+        // Stopped 0.1 m short of the wall (x = 9.75 + 0.15 radius = 9.9).
+        assert!((record.min_clearance - 0.1).abs() < 1e-4);
+        assert_eq!(record.time_to_goal, None);
         assert_eq!(record.collisions, 15);
         assert!((record.path_length - 0.75).abs() < 1e-4);
     }

@@ -121,6 +121,24 @@ pub struct EpisodeResult {
     /// (`blocked_steps + struck_steps == collisions`).
     #[serde(default)]
     pub struck_steps: u64,
+    /// The blocked steps where a wall was in the way.
+    #[serde(default)]
+    pub wall_steps: u64,
+    /// The blocked steps where the agent's own move ran into an obstacle
+    /// (`wall_steps + obstacle_steps == blocked_steps`).
+    #[serde(default)]
+    pub obstacle_steps: u64,
+    /// The smallest gap between the agent's disc and any wall or obstacle over the episode
+    /// (negative while overlapping an obstacle); `None` for the reference row.
+    #[serde(default)]
+    pub min_clearance: Option<f32>,
+    /// Steps to reach the goal, for a success.
+    #[serde(default)]
+    pub time_to_goal: Option<usize>,
+    /// Whether a collision-free plan existed from the start (reported by the `oracle*`; see
+    /// `agents::oracle`); absent for the other rows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub avoidable: Option<bool>,
     /// Steps taken.
     pub steps: usize,
     /// The step cap.
@@ -146,6 +164,11 @@ impl EpisodeResult {
             collision_free: record.collision_free,
             blocked_steps: record.blocked_steps,
             struck_steps: record.struck_steps,
+            wall_steps: record.wall_steps,
+            obstacle_steps: record.obstacle_steps,
+            min_clearance: Some(record.min_clearance),
+            time_to_goal: record.time_to_goal,
+            avoidable: record.stats.avoidable,
             steps: record.steps,
             step_cap: record.step_cap,
             unfamiliar_steps: record.stats.unfamiliar_steps,
@@ -171,6 +194,11 @@ impl EpisodeResult {
             collision_free: true,
             blocked_steps: 0,
             struck_steps: 0,
+            wall_steps: 0,
+            obstacle_steps: 0,
+            min_clearance: None,
+            time_to_goal: length.map(|_| steps),
+            avoidable: None,
             steps,
             step_cap: plan.step_cap(&nav, world),
             unfamiliar_steps: 0,

@@ -1,7 +1,7 @@
 //! `summary.json`: every row side by side, with 95% bootstrap intervals, the pipeline's counts,
 //! the stage times, the full spec and the paper's reference numbers.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
@@ -37,6 +37,39 @@ pub struct AgentSummary {
     /// Mean per episode of the collision steps where an obstacle moved into the agent.
     #[serde(default)]
     pub mean_struck_steps: Option<f64>,
+    /// Mean per episode of the blocked steps where a wall was in the way.
+    #[serde(default)]
+    pub mean_wall_steps: Option<f64>,
+    /// Mean per episode of the blocked steps where the agent's own move ran into an obstacle.
+    #[serde(default)]
+    pub mean_obstacle_steps: Option<f64>,
+    /// Episodes in worlds the `oracle*` showed avoidable (a collision-free plan existed).
+    #[serde(default)]
+    pub avoidable_episodes: usize,
+    /// Share of those episodes without a collision.
+    #[serde(default)]
+    pub collision_free_rate_avoidable: Option<f64>,
+    /// Its 95% bootstrap interval.
+    #[serde(default)]
+    pub collision_free_rate_avoidable_ci: Option<[f64; 2]>,
+    /// Mean collision steps ("contacts") per episode.
+    #[serde(default)]
+    pub mean_contacts: Option<f64>,
+    /// Its 95% bootstrap interval.
+    #[serde(default)]
+    pub mean_contacts_ci: Option<[f64; 2]>,
+    /// Mean over episodes of the smallest gap to any wall or obstacle (metres).
+    #[serde(default)]
+    pub mean_min_clearance: Option<f64>,
+    /// Its 95% bootstrap interval.
+    #[serde(default)]
+    pub mean_min_clearance_ci: Option<[f64; 2]>,
+    /// Mean steps to the goal over successes.
+    #[serde(default)]
+    pub mean_time_to_goal: Option<f64>,
+    /// Its 95% bootstrap interval.
+    #[serde(default)]
+    pub mean_time_to_goal_ci: Option<[f64; 2]>,
     /// Successful episodes (the path-error statistics are over these).
     pub successes: usize,
     /// Median of `(L - L*) / L*` over successes.
@@ -119,6 +152,9 @@ pub struct Summary {
     pub seed: u64,
     /// Test worlds evaluated.
     pub test_worlds: usize,
+    /// Test worlds the `oracle*` showed avoidable; `None` when it did not run.
+    #[serde(default)]
+    pub avoidable_worlds: Option<usize>,
     /// Test worlds left out (generation or planning failed), with why.
     pub skipped_worlds: Vec<super::harness::SkippedWorld>,
     /// Rows in the order they were given.
@@ -146,7 +182,25 @@ fn name_index(name: &str) -> u64 {
     })
 }
 
-fn row(spec: &ExperimentSpec, evaluation: &Evaluation, name: &str) -> AgentSummary {
+/// The test worlds some row (the `oracle*`) showed avoidable; `None` when no row tells.
+fn avoidable_worlds(evaluation: &Evaluation) -> Option<BTreeSet<usize>> {
+    let told = evaluation.episodes.iter().any(|e| e.avoidable.is_some());
+    told.then(|| {
+        evaluation
+            .episodes
+            .iter()
+            .filter(|e| e.avoidable == Some(true))
+            .map(|e| e.world_index)
+            .collect()
+    })
+}
+
+fn row(
+    spec: &ExperimentSpec,
+    evaluation: &Evaluation,
+    name: &str,
+    avoidable: Option<&BTreeSet<usize>>,
+) -> AgentSummary {
     let episodes: Vec<_> = evaluation.of(name).collect();
     let resamples = spec.eval.bootstrap;
     let mut rng = templar::seed::stream(spec.seed, name_index(name), BOOTSTRAP);
@@ -184,6 +238,44 @@ fn row(spec: &ExperimentSpec, evaluation: &Evaluation, name: &str) -> AgentSumma
         resamples,
         &mut rng,
     ));
+    let free_avoidable: Vec<bool> = avoidable.map_or_else(Vec::new, |worlds| {
+        episodes
+            .iter()
+            .filter(|e| worlds.contains(&e.world_index))
+            .map(|e| e.collision_free)
+            .collect()
+    });
+    let contacts: Vec<f64> = episodes.iter().map(|e| e.collisions as f64).collect();
+    let clearances: Vec<f64> = episodes
+        .iter()
+        .filter_map(|e| e.min_clearance.map(f64::from))
+        .collect();
+    let to_goal: Vec<f64> = episodes
+        .iter()
+        .filter_map(|e| e.time_to_goal.map(|t| t as f64))
+        .collect();
+    let [free_avoidable_ci] = take1(metrics::bootstrap_many(
+        &metrics::indicator(&free_avoidable),
+        &mean_only,
+        resamples,
+        &mut rng,
+    ));
+    let [contacts_ci] = take1(metrics::bootstrap_many(
+        &contacts, &mean_only, resamples, &mut rng,
+    ));
+    let [clearance_ci] = take1(metrics::bootstrap_many(
+        &clearances,
+        &mean_only,
+        resamples,
+        &mut rng,
+    ));
+    let [to_goal_ci] = take1(metrics::bootstrap_many(
+        &to_goal, &mean_only, resamples, &mut rng,
+    ));
+    let count_mean = |f: fn(&super::harness::EpisodeResult) -> u64| {
+        let values: Vec<f64> = episodes.iter().map(|e| f(e) as f64).collect();
+        metrics::mean(&values)
+    };
     let total_steps: usize = episodes.iter().map(|e| e.steps).sum();
     let unfamiliar: u64 = episodes.iter().map(|e| e.unfamiliar_steps).sum();
     AgentSummary {
@@ -196,6 +288,17 @@ fn row(spec: &ExperimentSpec, evaluation: &Evaluation, name: &str) -> AgentSumma
         no_blocked_move_rate: metrics::rate(&no_block),
         no_blocked_move_rate_ci: no_block_ci,
         mean_struck_steps: metrics::mean(&struck),
+        mean_wall_steps: count_mean(|e| e.wall_steps),
+        mean_obstacle_steps: count_mean(|e| e.obstacle_steps),
+        avoidable_episodes: free_avoidable.len(),
+        collision_free_rate_avoidable: metrics::rate(&free_avoidable),
+        collision_free_rate_avoidable_ci: free_avoidable_ci,
+        mean_contacts: metrics::mean(&contacts),
+        mean_contacts_ci: contacts_ci,
+        mean_min_clearance: metrics::mean(&clearances),
+        mean_min_clearance_ci: clearance_ci,
+        mean_time_to_goal: metrics::mean(&to_goal),
+        mean_time_to_goal_ci: to_goal_ci,
         successes: errors.len(),
         median_path_error: metrics::median(&errors),
         median_path_error_ci: error_cis[0],
@@ -227,17 +330,23 @@ pub fn summarise(
     pipeline: PipelineSummary,
     stage_seconds: BTreeMap<String, f64>,
 ) -> Summary {
+    let avoidable = avoidable_worlds(evaluation);
     let agents = evaluation
         .agents
         .iter()
-        .map(|name| (name.clone(), row(spec, evaluation, name)))
+        .map(|name| {
+            (
+                name.clone(),
+                row(spec, evaluation, name, avoidable.as_ref()),
+            )
+        })
         .collect();
-    let worlds: std::collections::BTreeSet<usize> =
-        evaluation.episodes.iter().map(|e| e.world_index).collect();
+    let worlds: BTreeSet<usize> = evaluation.episodes.iter().map(|e| e.world_index).collect();
     Summary {
         version: env!("CARGO_PKG_VERSION").to_owned(),
         seed: spec.seed,
         test_worlds: worlds.len(),
+        avoidable_worlds: avoidable.map(|w| w.len()),
         skipped_worlds: evaluation.skipped.clone(),
         agent_order: evaluation.agents.clone(),
         agents,
@@ -254,6 +363,18 @@ fn percent(x: Option<f64>) -> String {
     x.map_or_else(|| "-".to_owned(), |v| format!("{:.1}", 100.0 * v))
 }
 
+fn number_ci(x: Option<f64>, ci: Option<[f64; 2]>, digits: usize) -> String {
+    match (x, ci) {
+        (Some(v), Some([lo, hi])) => format!("{v:.digits$} [{lo:.digits$}, {hi:.digits$}]"),
+        (Some(v), None) => format!("{v:.digits$}"),
+        _ => "-".to_owned(),
+    }
+}
+
+fn number(x: Option<f64>, digits: usize) -> String {
+    number_ci(x, None, digits)
+}
+
 fn percent_ci(x: Option<f64>, ci: Option<[f64; 2]>) -> String {
     match (x, ci) {
         (Some(v), Some([lo, hi])) => {
@@ -264,6 +385,64 @@ fn percent_ci(x: Option<f64>, ci: Option<[f64; 2]>) -> String {
 }
 
 impl Summary {
+    /// The collision table: collision-free overall and over the worlds the `oracle*` showed
+    /// avoidable, contacts per episode, the minimum clearance, time to goal, and the collision
+    /// steps by cause (wall / own move into an obstacle / struck by an obstacle).
+    pub fn collision_table(&self) -> String {
+        let mut out = String::new();
+        let avoidable = self
+            .avoidable_worlds
+            .map_or_else(|| "-".to_owned(), |n| n.to_string());
+        let _ = writeln!(
+            out,
+            "collisions ({avoidable} of {} worlds avoidable per oracle*):",
+            self.test_worlds
+        );
+        let _ = writeln!(
+            out,
+            "{:<24} {:>20} {:>20} {:>20} {:>22} {:>20} {:>6} {:>6} {:>6}",
+            "agent",
+            "collision-free %",
+            "cf % avoidable",
+            "contacts / ep",
+            "min clearance m",
+            "time to goal",
+            "wall",
+            "own",
+            "struck"
+        );
+        for name in &self.agent_order {
+            let Some(a) = self.agents.get(name) else {
+                continue;
+            };
+            if name == OPTIMAL {
+                continue;
+            }
+            let label = if a.privileged {
+                format!("{name} *")
+            } else {
+                name.clone()
+            };
+            let _ = writeln!(
+                out,
+                "{:<24} {:>20} {:>20} {:>20} {:>22} {:>20} {:>6} {:>6} {:>6}",
+                label,
+                percent_ci(a.collision_free_rate, a.collision_free_rate_ci),
+                percent_ci(
+                    a.collision_free_rate_avoidable,
+                    a.collision_free_rate_avoidable_ci
+                ),
+                number_ci(a.mean_contacts, a.mean_contacts_ci, 2),
+                number_ci(a.mean_min_clearance, a.mean_min_clearance_ci, 3),
+                number_ci(a.mean_time_to_goal, a.mean_time_to_goal_ci, 1),
+                number(a.mean_wall_steps, 2),
+                number(a.mean_obstacle_steps, 2),
+                number(a.mean_struck_steps, 2),
+            );
+        }
+        out
+    }
+
     /// The side-by-side table (percentages; intervals in brackets), privileged rows marked
     /// `*`, and the paper's row.
     pub fn table(&self) -> String {
@@ -315,6 +494,7 @@ impl Summary {
             out,
             "* privileged: sees the true obstacle states. optimal = L* (stationary snapshot)."
         );
+        out.push_str(&self.collision_table());
         for name in &self.agent_order {
             if let Some(l) = self.agents.get(name).and_then(|a| a.lifelong) {
                 let _ = writeln!(
