@@ -68,8 +68,22 @@ pub fn resolve(
     boundary: &[Vec2],
     obstacles: &[Disc],
 ) -> StepOutcome {
+    let walls_clear = target == position
+        || geometry::swept_disc_clear_of_walls(position, target, radius, boundary);
+    resolve_among(position, target, radius, walls_clear, obstacles)
+}
+
+/// [`resolve`] with the wall test already done: `walls_clear` says whether the swept disc stays
+/// clear of the walls (a planner that knows it is far from every wall skips the test).
+pub fn resolve_among(
+    position: Vec2,
+    target: Vec2,
+    radius: f32,
+    walls_clear: bool,
+    obstacles: &[Disc],
+) -> StepOutcome {
     let moving = target != position;
-    let wall = moving && !geometry::swept_disc_clear_of_walls(position, target, radius, boundary);
+    let wall = moving && !walls_clear;
     let obstacle = moving
         && !wall
         && !obstacles.iter().all(|o| {

@@ -223,6 +223,7 @@ impl Default for EvalSpec {
             worlds: 1549,
             agents: [
                 "optimal",
+                "oracle",
                 "capability",
                 "complex",
                 "dwa",

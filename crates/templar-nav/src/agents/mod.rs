@@ -3,6 +3,7 @@
 pub mod capability;
 pub mod complex;
 pub mod dwa;
+pub mod oracle;
 pub mod orca;
 pub mod potential_field;
 pub mod registry;

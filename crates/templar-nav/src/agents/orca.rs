@@ -46,6 +46,21 @@ pub struct OrcaParams {
     /// Obstacles farther than this (sensor ranges) from the agent are ignored, as RVO2's
     /// neighbour distance does.
     pub neighbour_distance: f32,
+    /// How much of the random walk's spread the velocity obstacle extrapolates: each obstacle's
+    /// radius grows by `spread` standard deviations of its lateral position after
+    /// `time_horizon` steps of the walk (see [`walk_spread`]); 0 = its current velocity only.
+    pub spread: f32,
+}
+
+/// The standard deviation of a random walker's lateral displacement after `steps` steps at
+/// `speed` per step when its heading turns by `Normal(0, sigma)` each step: to first order in
+/// `sigma`, the heading after `j` steps has variance `j sigma^2` and the lateral position is
+/// `speed` times the sum of the headings, of variance
+/// `speed^2 sigma^2 k (k + 1) (2k + 1) / 6`. Capped at `speed * steps`, the farthest it gets.
+pub fn walk_spread(speed: f32, sigma: f32, steps: f32) -> f32 {
+    let k = steps.max(0.0);
+    let sd = speed * sigma * (k * (k + 1.0) * (2.0 * k + 1.0) / 6.0).sqrt();
+    sd.min(speed * k)
 }
 
 impl Default for OrcaParams {
@@ -56,6 +71,7 @@ impl Default for OrcaParams {
             safety_margin: 0.5,
             slow_distance: 2.0,
             neighbour_distance: 2.0,
+            spread: 0.0,
         }
     }
 }
@@ -78,6 +94,9 @@ pub enum OrcaParamsError {
     /// `neighbour_distance` must be in (0, 1000].
     #[error("orca.neighbour_distance must be in (0, 1000], got {0}")]
     NeighbourDistance(f32),
+    /// `spread` must be in [0, 10].
+    #[error("orca.spread must be in [0, 10], got {0}")]
+    Spread(f32),
 }
 
 fn positive_up_to(x: f32, high: f32) -> bool {
@@ -104,6 +123,9 @@ impl OrcaParams {
         if !positive_up_to(p.neighbour_distance, 1000.0) {
             return Err(E::NeighbourDistance(p.neighbour_distance));
         }
+        if !(p.spread >= 0.0 && p.spread <= 10.0) {
+            return Err(E::Spread(p.spread));
+        }
         Ok(())
     }
 }
@@ -119,6 +141,8 @@ pub struct Orca {
     radius: f32,
     max_speed: f32,
     max_range: f32,
+    /// What every obstacle's radius grows by for the walk's spread (metres).
+    spread_radius: f32,
     velocity: Vec2,
     walls: Vec<Cow<'static, Obstacle>>,
     neighbours: Vec<Cow<'static, Agent>>,
@@ -128,8 +152,16 @@ impl Orca {
     /// An ORCA controller scaled to the agent and sensors of `spec`.
     pub fn new(spec: &NavSpec, params: OrcaParams) -> Result<Self, OrcaParamsError> {
         params.check()?;
+        let obstacle_speed = spec.world.obstacle_speed_ratio * spec.agent.step_length;
+        let spread_radius = params.spread
+            * walk_spread(
+                obstacle_speed,
+                spec.world.obstacle_turn_sigma,
+                params.time_horizon,
+            );
         Ok(Self {
             params,
+            spread_radius,
             radius: spec.agent.radius,
             max_speed: spec.agent.step_length,
             max_range: spec.sensors.max_range,
@@ -179,7 +211,7 @@ impl Controller for Orca {
                 self.neighbours.push(Cow::Owned(Agent {
                     position: to_dodgy(disc.center),
                     velocity: to_dodgy(velocity),
-                    radius: disc.radius + margin,
+                    radius: disc.radius + margin + self.spread_radius,
                     avoidance_responsibility: 0.0,
                 }));
             }
@@ -268,6 +300,34 @@ mod tests {
             Orca::new(&NavSpec::default(), bad),
             Err(OrcaParamsError::TimeHorizon(_))
         ));
+    }
+
+    #[test]
+    fn walk_spread_matches_a_simulated_walk() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        // 20000 walks of 3 steps at 0.09 per step turning by Normal(0, 0.1): the sample
+        // standard deviation of the lateral position against the first-order formula.
+        let (speed, sigma, steps) = (0.09f32, 0.1f32, 3);
+        let turn = Normal::new(0.0f32, sigma).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let n = 20_000;
+        let mut sum2 = 0.0f64;
+        for _ in 0..n {
+            let (mut heading, mut y) = (0.0f32, 0.0f32);
+            for _ in 0..steps {
+                heading += turn.sample(&mut rng);
+                y += speed * heading.sin();
+            }
+            sum2 += f64::from(y * y);
+        }
+        let sample = (sum2 / f64::from(n)).sqrt() as f32;
+        let formula = walk_spread(speed, sigma, steps as f32);
+        assert!(
+            (sample - formula).abs() < 0.03 * formula,
+            "{sample} vs {formula}"
+        );
+        assert_eq!(walk_spread(speed, 5.0, 2.0), speed * 2.0);
     }
 
     #[test]

@@ -12,6 +12,7 @@ use thiserror::Error;
 use crate::agents::capability::{AgentError, CapabilityAgent, CapabilityParams};
 use crate::agents::complex::{ComplexAgent, ComplexParams};
 use crate::agents::dwa::{Dwa, DwaParams, DwaParamsError};
+use crate::agents::oracle::{Oracle, OracleParams, OracleParamsError};
 use crate::agents::orca::{Orca, OrcaParams, OrcaParamsError};
 use crate::agents::potential_field::{
     PotentialField, PotentialFieldParams, PotentialFieldParamsError,
@@ -23,6 +24,7 @@ use crate::lifelong::LifelongTrainer;
 
 /// Every name [`build`] knows.
 pub const KNOWN: &[&str] = &[
+    "oracle",
     "replan",
     "dwa",
     "potential-field",
@@ -73,11 +75,14 @@ pub enum RegistryError {
     /// The ORCA defaults do not fit the spec.
     #[error("orca: {0}")]
     Orca(#[from] OrcaParamsError),
+    /// The oracle's defaults do not fit the spec.
+    #[error("oracle: {0}")]
+    Oracle(#[from] OracleParamsError),
 }
 
 /// Whether the agent `name` is given the true obstacle states.
 pub fn is_privileged(name: &str) -> bool {
-    matches!(name, "orca" | "replan")
+    matches!(name, "oracle" | "orca" | "replan")
 }
 
 /// The controller `name` for `spec`, with its default parameters; the capability agents act
@@ -100,6 +105,7 @@ pub fn build_with_lifelong(
 ) -> Result<Box<dyn Controller + Send>, RegistryError> {
     let nav = spec.nav();
     match name {
+        "oracle" => Ok(Box::new(Oracle::new(&nav, OracleParams::default())?)),
         "replan" => Ok(Box::new(Replan::new(&nav.agent))),
         "dwa" => Ok(Box::new(Dwa::new(&nav, DwaParams::default())?)),
         "potential-field" => Ok(Box::new(PotentialField::new(
@@ -145,7 +151,7 @@ mod tests {
     #[test]
     fn baselines_are_built_under_their_own_names() {
         let spec = ExperimentSpec::default();
-        for name in ["replan", "dwa", "potential-field", "orca"] {
+        for name in ["oracle", "replan", "dwa", "potential-field", "orca"] {
             let agent = build(name, &spec, None).unwrap();
             assert_eq!(agent.name(), name);
             assert_eq!(agent.privileged(), is_privileged(name), "{name}");

@@ -1,0 +1,795 @@
+//! `oracle*`: the clairvoyant reference, **privileged**. Its collision-free rate is the ceiling
+//! every other agent is measured against.
+//!
+//! The obstacles' random walk draws from the world's own stream and never reads the agent
+//! (see [`crate::obstacles`]), so their whole future is a function of the world alone. In
+//! `reset` the oracle builds its *own copy* of the obstacle simulation from the world and the
+//! spec, exactly as the episode does, and steps that copy forward as far as it needs: the real
+//! simulation is never touched, and every step it checks that its copy agrees with the true
+//! obstacle states it is given ([`Oracle::desynchronised_steps`] counts disagreements; a test
+//! asserts there are none).
+//!
+//! # The plan
+//!
+//! A best-first search in space-time `(x, y, t)` over the agent's 17 actions (16 headings at
+//! the lattice step, and waiting), each move judged by the episode's own collision rule
+//! ([`crate::dynamics::resolve`]) against the obstacles where they will be after that step.
+//! Moves the rule would block are dropped (a blocked move is a wait that also counts a
+//! collision, so waiting dominates it). The order is lexicographic: **fewest collision steps
+//! first**, then path length plus a small cost per step of time (so that among equally short
+//! plans the one that waits less wins, and waiting is not free to explore), with the static
+//! walls-only distance to the goal ([`Guidance`]) as the heuristic, weighted by
+//! `heuristic_weight`. States are merged on a `cell` grid per time step. A search ends at the
+//! goal, when the open list is empty, or after `expansions` expansions; then it returns the
+//! partial plan that got closest to the goal with the fewest collisions.
+//!
+//! In the search, a step that passes within `margin` of an obstacle or a wall counts as a
+//! collision too: the executed motion is noisy, so a plan that grazes an obstacle touches it on
+//! some steps. When no plan keeps the margin, the search is repeated without it.
+//!
+//! # Execution
+//!
+//! The oracle acts under the same noisy dynamics as every agent. Each step it commands the
+//! displacement to the plan's next waypoint (clamped to one full step), which corrects the
+//! heading noise every step. The lattice moves at `lattice_speed` (0.9) of the full step, so
+//! the tracking has headroom to catch up the step-length noise (10% per step) instead of
+//! falling behind a full-speed plan. It **replans from the true state when the executed state
+//! deviates** from the plan by more than `tolerance` (or the plan runs out), not every step:
+//! one search costs about a millisecond, a few hundred per episode would cost more than every
+//! other agent together; between replans the deviation stays inside the margin the plan keeps.
+//!
+//! # Avoidable
+//!
+//! `avoidable` (reported in the episode's stats) is decided at t = 0 from the start state, with
+//! the noise-free lattice: `Some(true)` if a search found a plan to the goal with no collision
+//! step under the episode's rule (with or without the margin); `Some(false)` if the search
+//! without the margin ran out of collision-free states (every plan on this lattice, within
+//! the episode's step cap, collides); `None` if it hit the expansion budget first (unknown). It
+//! is a statement about this lattice, its cell merging and the budget: a world marked
+//! unavoidable might be avoidable with finer moves.
+
+use std::collections::{BinaryHeap, HashMap};
+use std::hash::{BuildHasherDefault, Hasher};
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::dynamics;
+use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
+use crate::geometry;
+use crate::obstacles::ObstacleSim;
+use crate::planning::Guidance;
+use crate::ring;
+use crate::spec::NavSpec;
+use crate::world::{Disc, World};
+
+/// The oracle's tunables (lengths in metres).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OracleParams {
+    /// Extra clearance the plan keeps from obstacles and walls.
+    pub margin: f32,
+    /// Cost of a step that comes within `margin` of an obstacle or a wall, in lattice moves.
+    pub margin_cost: f32,
+    /// One lattice move as a fraction of the full step (headroom for the step noise).
+    pub lattice_speed: f32,
+    /// Distance from the planned position that triggers a replan.
+    pub tolerance: f32,
+    /// Expansions per search.
+    pub expansions: usize,
+    /// Weight of the heuristic (1 = A*, optimal on the lattice; more = faster, longer).
+    pub heuristic_weight: f32,
+    /// Side of the grid cells states are merged on.
+    pub cell: f32,
+    /// Cost of one step of time, in lattice moves (a wait costs this, a move 1 + this).
+    pub time_cost: f32,
+}
+
+impl Default for OracleParams {
+    fn default() -> Self {
+        Self {
+            margin: 0.03,
+            margin_cost: 3.0,
+            lattice_speed: 0.9,
+            tolerance: 0.03,
+            expansions: 20_000,
+            heuristic_weight: 1.5,
+            cell: 0.05,
+            time_cost: 0.05,
+        }
+    }
+}
+
+/// An invalid oracle parameter: one variant per field.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum OracleParamsError {
+    /// `margin` must be in [0, 1].
+    #[error("oracle.margin must be in [0, 1], got {0}")]
+    Margin(f32),
+    /// `margin_cost` must be in [0, 1000].
+    #[error("oracle.margin_cost must be in [0, 1000], got {0}")]
+    MarginCost(f32),
+    /// `lattice_speed` must be in (0, 1].
+    #[error("oracle.lattice_speed must be in (0, 1], got {0}")]
+    LatticeSpeed(f32),
+    /// `tolerance` must be in (0, 1].
+    #[error("oracle.tolerance must be in (0, 1], got {0}")]
+    Tolerance(f32),
+    /// `expansions` must be in [1, 10^7].
+    #[error("oracle.expansions must be in [1, 10000000], got {0}")]
+    Expansions(usize),
+    /// `heuristic_weight` must be in [1, 10].
+    #[error("oracle.heuristic_weight must be in [1, 10], got {0}")]
+    HeuristicWeight(f32),
+    /// `cell` must be in (0, 1].
+    #[error("oracle.cell must be in (0, 1], got {0}")]
+    Cell(f32),
+    /// `time_cost` must be in (0, 10].
+    #[error("oracle.time_cost must be in (0, 10], got {0}")]
+    TimeCost(f32),
+}
+
+impl OracleParams {
+    /// Checks every field; the first invalid one is reported.
+    pub fn check(&self) -> Result<(), OracleParamsError> {
+        use OracleParamsError as E;
+        let in_range = |x: f32, lo: f32, hi: f32| x >= lo && x <= hi;
+        let p = self;
+        if !in_range(p.margin, 0.0, 1.0) {
+            return Err(E::Margin(p.margin));
+        }
+        if !in_range(p.margin_cost, 0.0, 1000.0) {
+            return Err(E::MarginCost(p.margin_cost));
+        }
+        if !(p.lattice_speed > 0.0 && p.lattice_speed <= 1.0) {
+            return Err(E::LatticeSpeed(p.lattice_speed));
+        }
+        if !(p.tolerance > 0.0 && p.tolerance <= 1.0) {
+            return Err(E::Tolerance(p.tolerance));
+        }
+        if !(1..=10_000_000).contains(&p.expansions) {
+            return Err(E::Expansions(p.expansions));
+        }
+        if !in_range(p.heuristic_weight, 1.0, 10.0) {
+            return Err(E::HeuristicWeight(p.heuristic_weight));
+        }
+        if !(p.cell > 0.0 && p.cell <= 1.0) {
+            return Err(E::Cell(p.cell));
+        }
+        if !(p.time_cost > 0.0 && p.time_cost <= 10.0) {
+            return Err(E::TimeCost(p.time_cost));
+        }
+        Ok(())
+    }
+}
+
+/// FxHash (rustc's hasher) for the small integer keys of the search: the standard SipHash
+/// costs more than a whole successor check.
+#[derive(Default, Clone, Copy)]
+struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u32(&mut self, x: u32) {
+        self.write_u64(u64::from(x));
+    }
+    fn write_i32(&mut self, x: i32) {
+        self.write_u64(u64::from(x as u32));
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+}
+
+type CellMap<K, V> = HashMap<K, V, BuildHasherDefault<CellHasher>>;
+
+/// A state reached by the search.
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    position: Vec2,
+    /// Absolute time step.
+    t: usize,
+    /// Collision steps on the way (margin violations included in a margin search).
+    collisions: u32,
+    /// Cost so far, in lattice moves.
+    g: f32,
+    /// Heuristic cost to go, in lattice moves.
+    h: f32,
+    parent: u32,
+}
+
+/// Whether the step `from -> to` of a disc of `radius` keeps `margin` from the `walls` (edges)
+/// and the `obstacles` after it.
+fn keeps_margin(
+    from: Vec2,
+    to: Vec2,
+    radius: f32,
+    walls: &[(Vec2, Vec2)],
+    obstacles: &[Disc],
+    margin: f32,
+) -> bool {
+    let walls_clear = from == to
+        || walls
+            .iter()
+            .all(|&(a, b)| geometry::segment_segment_distance(from, to, a, b) >= radius + margin);
+    walls_clear
+        && obstacles.iter().all(|o| {
+            geometry::distance_to_segment(o.center, from, to) >= o.radius + radius + margin
+        })
+}
+
+/// An entry of the open list: smallest (collisions, f) first, then the deepest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Open {
+    collisions: u32,
+    f: f32,
+    g: f32,
+    index: u32,
+}
+
+impl Eq for Open {}
+
+impl Ord for Open {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other
+            .collisions
+            .cmp(&self.collisions)
+            .then(other.f.total_cmp(&self.f))
+            .then(self.g.total_cmp(&other.g))
+            .then(other.index.cmp(&self.index))
+    }
+}
+
+impl PartialOrd for Open {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// What one search found.
+#[derive(Debug, Clone, PartialEq)]
+struct SearchResult {
+    /// Positions at times `t0, t0 + 1, ...`.
+    path: Vec<Vec2>,
+    /// Collision steps on it (margin violations included in a margin search).
+    collisions: u32,
+    /// Whether it ends at the goal.
+    reaches_goal: bool,
+    /// Whether every collision-free state was expanded without reaching the goal.
+    proved_colliding: bool,
+    /// Expansions used.
+    expansions: usize,
+}
+
+/// The clairvoyant space-time planner (`oracle`), **privileged**.
+#[derive(Debug, Clone)]
+pub struct Oracle {
+    params: OracleParams,
+    spec: NavSpec,
+    boundary: Vec<Vec2>,
+    goal: Vec2,
+    guidance: Option<Guidance>,
+    /// The copy of the obstacle simulation, and the obstacles at every time it reached.
+    future_sim: Option<ObstacleSim>,
+    future: Vec<Vec<Disc>>,
+    horizon: usize,
+    plan: Vec<Vec2>,
+    plan_start: usize,
+    plan_reaches_goal: bool,
+    avoidable: Option<bool>,
+    searches: u64,
+    expansions: u64,
+    desynchronised: u64,
+    // Reused search buffers.
+    nodes: Vec<Node>,
+    open: BinaryHeap<Open>,
+    best: CellMap<(i32, i32, u32), (u32, f32)>,
+    heuristic: CellMap<(i32, i32), f32>,
+    near_walls: Vec<(Vec2, Vec2)>,
+    near_obstacles: Vec<Disc>,
+    /// The 17 displacements of the lattice (index = action, `ring::WAIT` = zero).
+    moves: [Vec2; ring::ACTIONS],
+}
+
+impl Oracle {
+    /// An oracle for the agent, obstacles and episodes of `spec`.
+    pub fn new(spec: &NavSpec, params: OracleParams) -> Result<Self, OracleParamsError> {
+        params.check()?;
+        let params_step = params.lattice_speed * spec.agent.step_length;
+        Ok(Self {
+            params,
+            spec: spec.clone(),
+            boundary: Vec::new(),
+            goal: Vec2::ZERO,
+            guidance: None,
+            future_sim: None,
+            future: Vec::new(),
+            horizon: 0,
+            plan: Vec::new(),
+            plan_start: 0,
+            plan_reaches_goal: false,
+            avoidable: None,
+            searches: 0,
+            expansions: 0,
+            desynchronised: 0,
+            nodes: Vec::new(),
+            open: BinaryHeap::new(),
+            best: CellMap::default(),
+            heuristic: CellMap::default(),
+            near_walls: Vec::new(),
+            near_obstacles: Vec::new(),
+            moves: std::array::from_fn(|k| {
+                if k == ring::WAIT {
+                    Vec2::ZERO
+                } else {
+                    ring::heading_vector(k) * params_step
+                }
+            }),
+        })
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &OracleParams {
+        &self.params
+    }
+
+    /// Steps whose true obstacle states differed from the oracle's own copy (0 unless the
+    /// episode's obstacles are not the world's).
+    pub fn desynchronised_steps(&self) -> u64 {
+        self.desynchronised
+    }
+
+    /// Searches run this episode and their expansions in total.
+    pub fn search_effort(&self) -> (u64, u64) {
+        (self.searches, self.expansions)
+    }
+
+    /// The current plan: positions from `plan_start` on.
+    pub fn plan(&self) -> (usize, &[Vec2]) {
+        (self.plan_start, &self.plan)
+    }
+
+    /// Whether a collision-free plan existed from the start (see the module doc).
+    pub fn avoidable(&self) -> Option<bool> {
+        self.avoidable
+    }
+
+    /// The obstacles at time `t` (after `t` steps), stepping the copy forward as needed.
+    fn obstacles_at(&mut self, t: usize) -> &[Disc] {
+        if let Some(sim) = self.future_sim.as_mut() {
+            while self.future.len() <= t {
+                sim.step();
+                self.future.push(sim.discs().to_vec());
+            }
+        }
+        self.future.get(t).map_or(&[][..], Vec::as_slice)
+    }
+
+    fn lattice_step(&self) -> f32 {
+        self.params.lattice_speed * self.spec.agent.step_length
+    }
+
+    /// Cost to go from `p`, in lattice moves; `None` where the static map has no path.
+    fn heuristic_at(&mut self, p: Vec2) -> Option<f32> {
+        let cell = self.params.cell;
+        let key = ((p.x / cell).floor() as i32, (p.y / cell).floor() as i32);
+        if let Some(&h) = self.heuristic.get(&key) {
+            return h.is_finite().then_some(h);
+        }
+        let scale = (1.0 + self.params.time_cost) / self.lattice_step();
+        let h = self
+            .guidance
+            .as_ref()
+            .and_then(|g| g.at(p))
+            .map_or(f32::INFINITY, |(_, d)| d * scale);
+        self.heuristic.insert(key, h);
+        h.is_finite().then_some(h)
+    }
+
+    /// A search from `from` at time `t0` (see the module doc).
+    fn search(&mut self, from: Vec2, t0: usize, margin: f32) -> SearchResult {
+        self.searches += 1;
+        self.nodes.clear();
+        self.open.clear();
+        self.best.clear();
+        let p = self.params.clone();
+        let cell = p.cell;
+        let key = |q: Vec2, t: usize| {
+            (
+                (q.x / cell).floor() as i32,
+                (q.y / cell).floor() as i32,
+                t as u32,
+            )
+        };
+        let goal_radius = (self.spec.episode.goal_radius - p.tolerance).max(0.0);
+        let step = self.lattice_step();
+        let radius = self.spec.agent.radius;
+        self.obstacles_at(t0);
+        let h0 = self.heuristic_at(from).unwrap_or(0.0);
+        self.nodes.push(Node {
+            position: from,
+            t: t0,
+            collisions: 0,
+            g: 0.0,
+            h: h0,
+            parent: u32::MAX,
+        });
+        self.open.push(Open {
+            collisions: 0,
+            f: p.heuristic_weight * h0,
+            g: 0.0,
+            index: 0,
+        });
+        self.best.insert(key(from, t0), (0, 0.0));
+        let mut closest = 0u32;
+        let mut goal = None;
+        let mut proved_colliding = false;
+        let mut expansions = 0usize;
+        while let Some(entry) = self.open.pop() {
+            let node = self.nodes[entry.index as usize];
+            if self
+                .best
+                .get(&key(node.position, node.t))
+                .is_some_and(|&(c, g)| (c, g) < (node.collisions, node.g))
+            {
+                continue;
+            }
+            if node.collisions > 0 && goal.is_none() && !proved_colliding {
+                proved_colliding = true;
+            }
+            let best = self.nodes[closest as usize];
+            if (node.collisions, node.h) < (best.collisions, best.h) {
+                closest = entry.index;
+            }
+            if node.position.distance(self.goal) <= goal_radius {
+                goal = Some(entry.index);
+                break;
+            }
+            if expansions >= p.expansions || node.t >= self.horizon {
+                if expansions >= p.expansions {
+                    break;
+                }
+                continue;
+            }
+            expansions += 1;
+            let next = node.t + 1;
+            self.obstacles_at(next);
+            // Only walls and obstacles within one step (plus reach) can touch a move from here.
+            let near = radius + margin + step;
+            self.near_walls.clear();
+            self.near_walls.extend(
+                geometry::edges(&self.boundary)
+                    .filter(|&(a, b)| geometry::distance_to_segment(node.position, a, b) <= near),
+            );
+            self.near_obstacles.clear();
+            self.near_obstacles.extend(
+                self.future[next]
+                    .iter()
+                    .filter(|o| o.center.distance(node.position) <= near + o.radius),
+            );
+            // Taken out and put back, so the heuristic cache can be updated in the loop.
+            let obstacles = std::mem::take(&mut self.near_obstacles);
+            let walls = std::mem::take(&mut self.near_walls);
+            for action in 0..ring::ACTIONS {
+                let target = node.position + self.moves[action];
+                // The search stays inside the world, so a move that touches no wall stays in it.
+                let walls_clear = action == ring::WAIT
+                    || walls.iter().all(|&(a, b)| {
+                        geometry::segment_segment_distance(node.position, target, a, b) >= radius
+                    });
+                let outcome =
+                    dynamics::resolve_among(node.position, target, radius, walls_clear, &obstacles);
+                if outcome.blocked {
+                    continue;
+                }
+                let grazes = margin > 0.0
+                    && !outcome.collision
+                    && !keeps_margin(node.position, target, radius, &walls, &obstacles, margin);
+                let Some(h) = self.heuristic_at(target) else {
+                    continue;
+                };
+                let collisions = node.collisions + u32::from(outcome.collision);
+                let moved = if action == ring::WAIT { 0.0 } else { 1.0 };
+                let graze = if grazes { p.margin_cost } else { 0.0 };
+                let g = node.g + moved + p.time_cost + graze;
+                let k = key(target, next);
+                if self
+                    .best
+                    .get(&k)
+                    .is_some_and(|&(c, bg)| (c, bg) <= (collisions, g))
+                {
+                    continue;
+                }
+                self.best.insert(k, (collisions, g));
+                let index = self.nodes.len() as u32;
+                self.nodes.push(Node {
+                    position: target,
+                    t: next,
+                    collisions,
+                    g,
+                    h,
+                    parent: entry.index,
+                });
+                self.open.push(Open {
+                    collisions,
+                    f: g + p.heuristic_weight * h,
+                    g,
+                    index,
+                });
+            }
+            self.near_obstacles = obstacles;
+            self.near_walls = walls;
+        }
+        if self.open.is_empty() && goal.is_none() {
+            // Nothing left: no collision-free state was cut off by the budget.
+            proved_colliding = true;
+        }
+        self.expansions += expansions as u64;
+        let end = goal.unwrap_or(closest);
+        let mut path = Vec::new();
+        let mut i = end;
+        while i != u32::MAX {
+            let n = self.nodes[i as usize];
+            path.push(n.position);
+            i = n.parent;
+        }
+        path.reverse();
+        SearchResult {
+            path,
+            collisions: self.nodes[end as usize].collisions,
+            reaches_goal: goal.is_some(),
+            proved_colliding: proved_colliding
+                && goal.map_or(true, |g| self.nodes[g as usize].collisions > 0),
+            expansions,
+        }
+    }
+
+    /// Plans from `from` at `t` and keeps the plan. Returns whether a collision-free plan was
+    /// found, as [`Oracle::avoidable`] defines it.
+    fn replan(&mut self, from: Vec2, t: usize) -> Option<bool> {
+        let result = self.search(from, t, self.params.margin);
+        let found = if result.reaches_goal && result.collisions == 0 {
+            Some(true)
+        } else if result.proved_colliding {
+            Some(false)
+        } else {
+            None
+        };
+        self.plan = result.path;
+        self.plan_start = t;
+        self.plan_reaches_goal = result.reaches_goal;
+        found
+    }
+}
+
+impl Controller for Oracle {
+    fn name(&self) -> &str {
+        "oracle"
+    }
+
+    fn privileged(&self) -> bool {
+        true
+    }
+
+    fn reset(&mut self, world: &World, _seed: u64) {
+        self.boundary = world.boundary.clone();
+        self.goal = world.goal;
+        self.guidance = Guidance::new(world, self.spec.agent.radius).ok();
+        let sim = ObstacleSim::new(world, &self.spec);
+        self.future = vec![sim.discs().to_vec()];
+        self.future_sim = Some(sim);
+        // The episode's step cap, with the static distance standing in for L* (never longer).
+        let distance = self
+            .guidance
+            .as_ref()
+            .and_then(|g| g.at(world.start))
+            .map_or(0.0, |(_, d)| d);
+        let episode = &self.spec.episode;
+        let scaled = (episode.cap_factor * distance / self.spec.agent.step_length).ceil();
+        self.horizon = scaled.clamp(0.0, 1e6) as usize + episode.cap_extra;
+        self.plan.clear();
+        self.plan_start = 0;
+        self.plan_reaches_goal = false;
+        self.avoidable = None;
+        self.searches = 0;
+        self.expansions = 0;
+        self.desynchronised = 0;
+        self.heuristic.clear();
+    }
+
+    fn act(&mut self, percept: &Percept<'_>, privileged: Option<&Privileged<'_>>) -> Action {
+        let t = percept.step;
+        let position = percept.position;
+        if let Some(state) = privileged
+            && state.obstacles != self.obstacles_at(t)
+        {
+            self.desynchronised += 1;
+        }
+        let planned = t
+            .checked_sub(self.plan_start)
+            .and_then(|k| self.plan.get(k).copied());
+        let on_plan = planned.is_some_and(|p| p.distance(position) <= self.params.tolerance);
+        let has_next = t + 1 - self.plan_start < self.plan.len();
+        if t == 0 && self.searches == 0 {
+            self.avoidable = self.replan(position, t);
+        } else if !(on_plan && has_next) {
+            self.replan(position, t);
+        }
+        let k = t - self.plan_start;
+        let Some(&target) = self.plan.get(k + 1) else {
+            return Action {
+                heading: 0.0,
+                speed: 0.0,
+            };
+        };
+        let leg = target - position;
+        let length = leg.length();
+        if length < 1e-6 {
+            return Action {
+                heading: 0.0,
+                speed: 0.0,
+            };
+        }
+        Action {
+            heading: leg.y.atan2(leg.x),
+            speed: (length / self.spec.agent.step_length).min(1.0),
+        }
+    }
+
+    fn stats(&self) -> ControllerStats {
+        ControllerStats {
+            unfamiliar_steps: 0,
+            decisions: self.searches,
+            avoidable: self.avoidable,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::episode::{EpisodeOptions, WorldPlan, run_episode, run_episode_with};
+
+    /// Always the same command.
+    struct Straight;
+
+    impl Controller for Straight {
+        fn name(&self) -> &str {
+            "straight"
+        }
+        fn reset(&mut self, _world: &World, _seed: u64) {}
+        fn act(&mut self, _percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
+            Action {
+                heading: 0.0,
+                speed: 1.0,
+            }
+        }
+    }
+
+    fn room(obstacles: Vec<Disc>, start: Vec2, goal: Vec2) -> World {
+        World {
+            seed: 21,
+            boundary: vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(10.0, 0.0),
+                Vec2::new(10.0, 10.0),
+                Vec2::new(0.0, 10.0),
+            ],
+            obstacles,
+            start,
+            goal,
+        }
+    }
+
+    /// Noise-free agent, obstacles walking straight lines: every trajectory is known.
+    fn known_spec() -> NavSpec {
+        let mut spec = NavSpec::default();
+        spec.world.obstacle_turn_sigma = 0.0;
+        spec.agent.heading_noise = 0.0;
+        spec.agent.step_noise = 0.0;
+        spec
+    }
+
+    /// A room where a straight walk East from (1, 5) meets a disc crossing (5, 5) at step 27.
+    fn crossing_world(spec: &NavSpec) -> World {
+        let (start, goal) = (Vec2::new(1.0, 5.0), Vec2::new(9.0, 5.0));
+        let probe = room(
+            vec![Disc {
+                center: Vec2::new(5.0, 5.0),
+                radius: 0.3,
+            }],
+            start,
+            goal,
+        );
+        // The heading is the world stream's first draw, whatever the disc's position.
+        let velocity = ObstacleSim::new(&probe, spec).velocities()[0];
+        room(
+            vec![Disc {
+                center: Vec2::new(5.0, 5.0) - velocity * 27.0,
+                radius: 0.3,
+            }],
+            start,
+            goal,
+        )
+    }
+
+    #[test]
+    fn plans_around_an_obstacle_whose_trajectory_it_knows() {
+        let spec = known_spec();
+        let world = crossing_world(&spec);
+        let options = EpisodeOptions {
+            record_obstacles: true,
+            ..EpisodeOptions::default()
+        };
+        let straight = run_episode(&spec, &world, &mut Straight, &options).unwrap();
+        assert!(
+            straight.collisions > 0,
+            "the straight walk must meet the disc"
+        );
+        let mut oracle = Oracle::new(&spec, OracleParams::default()).unwrap();
+        let record = run_episode(&spec, &world, &mut oracle, &options).unwrap();
+        assert!(record.success);
+        assert_eq!(record.collisions, 0);
+        assert!(record.min_clearance >= 0.0);
+        assert_eq!(oracle.avoidable(), Some(true));
+        assert_eq!(record.stats.avoidable, Some(true));
+        assert_eq!(oracle.desynchronised_steps(), 0);
+        // Reading the future did not move the real obstacles: the same traces as without it.
+        let (ours, theirs) = (
+            &record.obstacle_traces.unwrap()[0],
+            &straight.obstacle_traces.unwrap()[0],
+        );
+        let common = ours.len().min(theirs.len());
+        assert!(common > 20);
+        assert_eq!(ours[..common], theirs[..common]);
+    }
+
+    #[test]
+    fn a_disc_on_the_start_is_proved_unavoidable() {
+        let spec = known_spec();
+        let (start, goal) = (Vec2::new(5.0, 5.0), Vec2::new(9.0, 5.0));
+        // Centred on the agent: one step apart they still overlap (0.09 + 0.135 < 0.45).
+        let world = room(
+            vec![Disc {
+                center: start,
+                radius: 0.3,
+            }],
+            start,
+            goal,
+        );
+        let mut oracle = Oracle::new(&spec, OracleParams::default()).unwrap();
+        // The snapshot has no L* (the start is inside the disc): plan the walls only.
+        let plan = WorldPlan {
+            optimal: None,
+            guidance: Guidance::new(&world, spec.agent.radius).unwrap(),
+        };
+        let options = EpisodeOptions::default();
+        let record = run_episode_with(&plan, &spec, &world, &mut oracle, &options);
+        assert_eq!(oracle.avoidable(), Some(false));
+        assert!(record.collisions > 0 && record.success);
+    }
+
+    #[test]
+    fn is_privileged_named_and_checks_its_parameters() {
+        let spec = NavSpec::default();
+        let oracle = Oracle::new(&spec, OracleParams::default()).unwrap();
+        assert!(oracle.privileged());
+        assert_eq!(oracle.name(), "oracle");
+        let bad = OracleParams {
+            lattice_speed: 1.5,
+            ..OracleParams::default()
+        };
+        assert!(matches!(
+            Oracle::new(&spec, bad),
+            Err(OracleParamsError::LatticeSpeed(_))
+        ));
+    }
+}
