@@ -84,10 +84,15 @@ fn reproduce_quick_writes_every_artefact_and_summary_key() {
         assert!(summary["gng"][key].is_number(), "gng.{key}");
     }
     assert_eq!(summary["seed"], 3);
+    assert!(
+        summary["avoidable_worlds"].is_number(),
+        "the oracle* reports avoidable worlds"
+    );
     assert_eq!(summary["paper"]["landmarks"], 9);
     let agents = summary["agents"].as_object().unwrap();
     for name in [
         "optimal",
+        "oracle",
         "capability",
         "dwa",
         "potential-field",

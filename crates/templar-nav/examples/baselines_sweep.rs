@@ -43,15 +43,31 @@ fn orca_configs() -> Vec<Config> {
             ));
         }
     }
-    for spread in [0.5f32, 1.0, 2.0] {
-        for margin in [0.5f32, 1.0] {
+    for (horizon, spread, margin) in [
+        (3.0f32, 0.5f32, 0.5f32),
+        (3.0, 1.0, 0.5),
+        (3.0, 2.0, 0.5),
+        (3.0, 0.5, 1.0),
+        (3.0, 1.0, 1.0),
+        (2.0, 0.5, 0.5),
+        (2.0, 1.0, 0.5),
+        (2.0, 1.0, 0.25),
+        (3.0, 0.5, 0.25),
+        (3.0, 0.75, 0.25),
+        (3.0, 0.75, 0.5),
+        (5.0, 0.25, 0.5),
+        (5.0, 0.5, 0.25),
+    ] {
+        {
             let params = OrcaParams {
+                time_horizon: horizon,
+                obstacle_time_horizon: horizon,
                 safety_margin: margin,
                 spread,
                 ..OrcaParams::default()
             };
             out.push((
-                format!("orca horizon 3 margin {margin} spread {spread}"),
+                format!("orca horizon {horizon} margin {margin} spread {spread}"),
                 Box::new(move |spec| Box::new(Orca::new(spec, params.clone()).unwrap())),
             ));
         }
@@ -61,17 +77,30 @@ fn orca_configs() -> Vec<Config> {
 
 fn dwa_configs() -> Vec<Config> {
     let mut out: Vec<Config> = Vec::new();
-    for margin in [0.2f32, 0.5, 1.0, 1.5] {
-        for gain in [1.0f32, 3.0] {
+    let mut push = |label: String, params: DwaParams| {
+        out.push((
+            label,
+            Box::new(move |spec: &NavSpec| -> Box<dyn Controller + Send> {
+                Box::new(Dwa::new(spec, params.clone()).unwrap())
+            }),
+        ));
+    };
+    push(
+        "dwa default (cost radius / distance)".into(),
+        DwaParams::default(),
+    );
+    for margin in [0.2f32, 0.5, 1.0] {
+        for gain in [0.3f32, 1.0, 3.0] {
             let params = DwaParams {
                 safety_margin: margin,
                 obstacle_cost_gain: gain,
+                margin_in_cost: true,
                 ..DwaParams::default()
             };
-            out.push((
-                format!("dwa margin {margin} obstacle gain {gain}"),
-                Box::new(move |spec| Box::new(Dwa::new(spec, params.clone()).unwrap())),
-            ));
+            push(
+                format!("dwa margin {margin} gain {gain}, cost radius / gap beyond margin"),
+                params,
+            );
         }
     }
     out
@@ -110,6 +139,13 @@ fn main() {
     }
     if matches!(what, "orca" | "all") {
         configs.extend(orca_configs());
+    }
+    if what == "orca-spread" {
+        configs.extend(
+            orca_configs()
+                .into_iter()
+                .filter(|(l, _)| l.contains("spread")),
+        );
     }
     if matches!(what, "dwa" | "all") {
         configs.extend(dwa_configs());
@@ -216,7 +252,7 @@ fn effort(planned: &[(World, WorldPlan)], spec: &NavSpec) {
         })
         .collect();
     let mut by_cost = rows.clone();
-    by_cost.sort_by(|a, b| b.1.cmp(&a.1));
+    by_cost.sort_by_key(|r| std::cmp::Reverse(r.1));
     let total: u64 = rows.iter().map(|r| r.1).sum();
     println!(
         "expansions per episode: mean {:.0}, top 10 {:?}",

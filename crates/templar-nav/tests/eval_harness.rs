@@ -37,11 +37,11 @@ fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
 #[test]
 fn episodes_file_is_byte_identical_on_one_and_two_threads() {
     let spec = spec(6);
-    let agents = entries(&["optimal", "dwa", "potential-field", "orca"]);
+    let agents = entries(&["optimal", "oracle", "dwa", "potential-field", "orca"]);
     let one = in_pool(1, || eval::evaluate(&spec, &agents, &|| {}).unwrap());
     let two = in_pool(2, || eval::evaluate(&spec, &agents, &|| {}).unwrap());
     assert_eq!(one.episodes_jsonl(), two.episodes_jsonl());
-    assert_eq!(one.episodes.len(), 6 * 4);
+    assert_eq!(one.episodes.len(), 6 * 5);
     // World order, then agent order within a world.
     let order: Vec<(usize, &str)> = one
         .episodes
@@ -49,14 +49,20 @@ fn episodes_file_is_byte_identical_on_one_and_two_threads() {
         .map(|e| (e.world_index, e.agent.as_str()))
         .take(5)
         .collect();
+    // Only the oracle* tells whether a world was avoidable.
+    assert!(
+        one.episodes
+            .iter()
+            .all(|e| e.avoidable.is_some() == (e.agent == "oracle"))
+    );
     assert_eq!(
         order,
         [
             (0, "optimal"),
+            (0, "oracle"),
             (0, "dwa"),
             (0, "potential-field"),
             (0, "orca"),
-            (1, "optimal")
         ]
     );
 }
@@ -172,7 +178,8 @@ fn a_goal_behind_a_narrow_passage_ends_within_the_cap() {
 #[test]
 fn summary_has_every_row_and_its_intervals() {
     let spec = spec(8);
-    let run = eval::evaluate(&spec, &entries(&["optimal", "dwa", "orca"]), &|| {}).unwrap();
+    let names = ["optimal", "oracle", "dwa", "orca"];
+    let run = eval::evaluate(&spec, &entries(&names), &|| {}).unwrap();
     let stages = BTreeMap::from([("evaluate".to_owned(), run.seconds)]);
     let summary = eval::summarise(&spec, &run, PipelineSummary::default(), stages);
     let optimal = &summary.agents["optimal"];
@@ -194,6 +201,16 @@ fn summary_has_every_row_and_its_intervals() {
         "no_blocked_move_rate",
         "no_blocked_move_rate_ci",
         "mean_struck_steps",
+        "mean_wall_steps",
+        "mean_obstacle_steps",
+        "collision_free_rate_avoidable",
+        "collision_free_rate_avoidable_ci",
+        "mean_contacts",
+        "mean_contacts_ci",
+        "mean_min_clearance",
+        "mean_min_clearance_ci",
+        "mean_time_to_goal",
+        "mean_time_to_goal_ci",
         "median_path_error",
         "mean_path_error",
         "p90_path_error",
@@ -220,6 +237,34 @@ fn summary_has_every_row_and_its_intervals() {
     for e in &run.episodes {
         assert_eq!(e.blocked_steps + e.struck_steps, e.collisions, "{e:?}");
     }
+    // Wall and own-move steps split the blocked ones; a collision-free episode never overlapped.
+    for e in &run.episodes {
+        assert_eq!(e.wall_steps + e.obstacle_steps, e.blocked_steps, "{e:?}");
+        if e.collision_free && e.agent != "optimal" {
+            assert!(e.min_clearance.unwrap() >= 0.0, "{e:?}");
+        }
+        assert_eq!(e.time_to_goal.is_some(), e.success, "{e:?}");
+    }
+    let avoidable = run
+        .episodes
+        .iter()
+        .filter(|e| e.avoidable == Some(true))
+        .count();
+    assert_eq!(summary.avoidable_worlds, Some(avoidable));
+    for name in &names[1..] {
+        let row = &summary.agents[*name];
+        assert_eq!(row.avoidable_episodes, avoidable, "{name}");
+        let contacts = run.of(name).map(|e| e.collisions as f64).sum::<f64>() / 8.0;
+        assert!(
+            (row.mean_contacts.unwrap() - contacts).abs() < 1e-9,
+            "{name}"
+        );
+        let [lo, hi] = row.mean_min_clearance_ci.unwrap();
+        let m = row.mean_min_clearance.unwrap();
+        assert!(lo <= m && m <= hi, "{name}: {lo} {m} {hi}");
+    }
+    assert!(summary.agents["oracle"].privileged);
+    assert!(summary.collision_table().contains("oracle *"));
     assert_eq!(optimal.no_blocked_move_rate, Some(1.0));
     assert_eq!(optimal.mean_struck_steps, Some(0.0));
     for a in summary.agents.values() {

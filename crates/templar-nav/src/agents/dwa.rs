@@ -72,6 +72,10 @@ pub struct DwaParams {
     pub obstacle_cost_gain: f32,
     /// Extra clearance beyond the agent's radius, as a fraction of the radius.
     pub safety_margin: f32,
+    /// Whether the clearance cost measures the gap beyond the agent's disc *and* the safety
+    /// margin (`radius / (distance - radius (1 + safety_margin))`), as the other agents' margins
+    /// do, instead of PythonRobotics' distance from the centre (`radius / distance`).
+    pub margin_in_cost: bool,
     /// Distance of the guidance target along the guidance direction, in sensor ranges.
     pub lookahead: f32,
     /// Distance to the goal, in agent radii, inside which the desired speed falls to zero.
@@ -96,6 +100,7 @@ impl Default for DwaParams {
             speed_cost_gain: 1.0,
             obstacle_cost_gain: 1.0,
             safety_margin: 0.2,
+            margin_in_cost: false,
             lookahead: 1.0,
             slow_distance: 4.0,
             stuck_threshold: 0.001,
@@ -398,10 +403,15 @@ impl Dwa {
             0.0
         };
         let speed_deficit = (desired_speed - v).abs() / self.max_speed;
-        let clearance = if min_sq.is_finite() {
-            self.radius / min_sq.sqrt().max(1e-6)
-        } else {
+        let clearance = if !min_sq.is_finite() {
             0.0
+        } else if p.margin_in_cost {
+            // The gap beyond the margin disc; floored so a sample already inside it is
+            // expensive, not infinite, and the least deep one still wins.
+            let gap = min_sq.sqrt() - self.radius * (1.0 + p.safety_margin);
+            self.radius / gap.max(0.05 * self.radius)
+        } else {
+            self.radius / min_sq.sqrt().max(1e-6)
         };
         Some(
             p.to_goal_cost_gain * heading_error

@@ -547,7 +547,7 @@ impl Oracle {
             collisions: self.nodes[end as usize].collisions,
             reaches_goal: goal.is_some(),
             proved_colliding: proved_colliding
-                && goal.map_or(true, |g| self.nodes[g as usize].collisions > 0),
+                && goal.is_none_or(|g| self.nodes[g as usize].collisions > 0),
             expansions,
         }
     }
