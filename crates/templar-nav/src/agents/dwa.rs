@@ -30,6 +30,11 @@
 //! - The desired speed falls linearly to zero inside `slow_distance` of the goal (PythonRobotics
 //!   stops at the goal by a separate check), so the speed cost does not make it orbit the goal.
 //! - If every sample collides the agent stops and rotates in place (PythonRobotics' stuck rule).
+//! - The clearance cost measures the gap beyond the agent's disc and the safety margin,
+//!   `radius / (distance - radius (1 + safety_margin))`, the clearance every other agent keeps,
+//!   instead of PythonRobotics' centre distance (`margin_in_cost`; on 200 training worlds
+//!   collision-free 32.0% -> 45.5% with gain 0.3 and margin 0.5, success 100%, median error
+//!   6.0% -> 8.9%; sweep in BENCHMARKS.md).
 //! - Hit points beyond the reach of every rollout (top speed x `predict_time` + clearance + one
 //!   diameter) are dropped before scoring: they cannot collide, and their clearance term is
 //!   nearly equal for every sample.
@@ -68,9 +73,11 @@ pub struct DwaParams {
     pub to_goal_cost_gain: f32,
     /// Weight of the speed deficit, as a fraction of top speed (PythonRobotics: 1.0).
     pub speed_cost_gain: f32,
-    /// Weight of the clearance cost `radius / distance` (PythonRobotics: 1.0).
+    /// Weight of the clearance cost (PythonRobotics: 1.0; 0.3 chosen by the training-world
+    /// sweep in BENCHMARKS.md, with `margin_in_cost`).
     pub obstacle_cost_gain: f32,
-    /// Extra clearance beyond the agent's radius, as a fraction of the radius.
+    /// Extra clearance beyond the agent's radius, as a fraction of the radius (0.5 chosen by
+    /// the same sweep).
     pub safety_margin: f32,
     /// Whether the clearance cost measures the gap beyond the agent's disc *and* the safety
     /// margin (`radius / (distance - radius (1 + safety_margin))`), as the other agents' margins
@@ -98,9 +105,9 @@ impl Default for DwaParams {
             sub_steps: 10,
             to_goal_cost_gain: 0.15,
             speed_cost_gain: 1.0,
-            obstacle_cost_gain: 1.0,
-            safety_margin: 0.2,
-            margin_in_cost: false,
+            obstacle_cost_gain: 0.3,
+            safety_margin: 0.5,
+            margin_in_cost: true,
             lookahead: 1.0,
             slow_distance: 4.0,
             stuck_threshold: 0.001,

@@ -12,6 +12,9 @@
 //! - The preferred velocity is the static-map guidance direction times the top speed
 //!   (`step_length` per step), slowed linearly inside `slow_distance` of the goal.
 //! - Time is in steps: `time_step` is 1, horizons are counted in steps.
+//! - The obstacles' future is a random walk, not a constant velocity: each obstacle's radius also
+//!   grows by `spread` standard deviations of the walk's lateral spread at the time horizon
+//!   ([`walk_spread`]), so the velocity obstacle covers where the walk may turn to.
 //!
 //! `dodgy_2d` uses glam 0.29 while we use glam 0.33; vectors cross over by components.
 
@@ -49,6 +52,9 @@ pub struct OrcaParams {
     /// How much of the random walk's spread the velocity obstacle extrapolates: each obstacle's
     /// radius grows by `spread` standard deviations of its lateral position after
     /// `time_horizon` steps of the walk (see [`walk_spread`]); 0 = its current velocity only.
+    /// At the default horizon this grows each obstacle (not the walls) by 0.084 m. 0.5 chosen
+    /// by the training-world sweep in BENCHMARKS.md: collision-free 76.0% -> 86.5% on 200
+    /// training worlds, success 99.0%, median error 2.5% -> 4.5%.
     pub spread: f32,
 }
 
@@ -71,7 +77,7 @@ impl Default for OrcaParams {
             safety_margin: 0.5,
             slow_distance: 2.0,
             neighbour_distance: 2.0,
-            spread: 0.0,
+            spread: 0.5,
         }
     }
 }
