@@ -108,14 +108,21 @@ fn dwa_configs() -> Vec<Config> {
 
 fn oracle_configs() -> Vec<Config> {
     let mut out: Vec<Config> = Vec::new();
-    for (margin, expansions) in [(0.03f32, 20_000usize), (0.0, 20_000), (0.05, 20_000)] {
+    for (margin, margin_cost, expansions) in [
+        (0.03f32, 3.0f32, 20_000usize),
+        (0.03, 1.0, 20_000),
+        (0.0, 0.0, 20_000),
+        (0.05, 1.0, 20_000),
+        (0.03, 3.0, 5_000),
+    ] {
         let params = OracleParams {
             margin,
+            margin_cost,
             expansions,
             ..OracleParams::default()
         };
         out.push((
-            format!("oracle margin {margin} expansions {expansions}"),
+            format!("oracle margin {margin} cost {margin_cost} expansions {expansions}"),
             Box::new(move |spec| Box::new(Oracle::new(spec, params.clone()).unwrap())),
         ));
     }

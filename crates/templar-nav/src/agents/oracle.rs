@@ -555,7 +555,15 @@ impl Oracle {
     /// Plans from `from` at `t` and keeps the plan. Returns whether a collision-free plan was
     /// found, as [`Oracle::avoidable`] defines it.
     fn replan(&mut self, from: Vec2, t: usize) -> Option<bool> {
-        let result = self.search(from, t, self.params.margin);
+        let mut result = self.search(from, t, self.params.margin);
+        if !(result.reaches_goal || result.proved_colliding) && self.params.margin > 0.0 {
+            // The margin's cost widened the search past the budget (a long narrow passage):
+            // without it the search is about collisions and length alone.
+            let exact = self.search(from, t, 0.0);
+            if exact.reaches_goal || exact.proved_colliding {
+                result = exact;
+            }
+        }
         let found = if result.reaches_goal && result.collisions == 0 {
             Some(true)
         } else if result.proved_colliding {
