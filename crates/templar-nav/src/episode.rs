@@ -324,18 +324,7 @@ mod tests {
     }
 
     fn room(obstacles: Vec<Disc>, start: Vec2) -> World {
-        World {
-            seed: 7,
-            boundary: vec![
-                Vec2::new(0.0, 0.0),
-                Vec2::new(10.0, 0.0),
-                Vec2::new(10.0, 10.0),
-                Vec2::new(0.0, 10.0),
-            ],
-            obstacles,
-            start,
-            goal: Vec2::new(1.0, 1.0),
-        }
+        World::test_room(7, obstacles, start, Vec2::new(1.0, 1.0))
     }
 
     fn options(steps: usize) -> EpisodeOptions {

@@ -256,6 +256,23 @@ fn random_point_in(polygon: &[Vec2], rng: &mut impl Rng) -> Vec2 {
 }
 
 impl World {
+    /// A 10 m x 10 m square room with corner (0, 0), for unit tests with hand-placed discs.
+    #[cfg(test)]
+    pub(crate) fn test_room(seed: u64, obstacles: Vec<Disc>, start: Vec2, goal: Vec2) -> Self {
+        World {
+            seed,
+            boundary: vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(10.0, 0.0),
+                Vec2::new(10.0, 10.0),
+                Vec2::new(0.0, 10.0),
+            ],
+            obstacles,
+            start,
+            goal,
+        }
+    }
+
     /// Generates world `seed`: boundary, start and goal, then obstacles, all from
     /// `streams::world_stream(seed, streams::GEOMETRY)`. A draw that fails any check (including
     /// connectivity in the stationary snapshot, via [`planning::optimal_path`]) is discarded

@@ -683,18 +683,7 @@ mod tests {
     }
 
     fn room(obstacles: Vec<Disc>, start: Vec2, goal: Vec2) -> World {
-        World {
-            seed: 21,
-            boundary: vec![
-                Vec2::new(0.0, 0.0),
-                Vec2::new(10.0, 0.0),
-                Vec2::new(10.0, 10.0),
-                Vec2::new(0.0, 10.0),
-            ],
-            obstacles,
-            start,
-            goal,
-        }
+        World::test_room(21, obstacles, start, goal)
     }
 
     /// Noise-free agent, obstacles walking straight lines: every trajectory is known.
