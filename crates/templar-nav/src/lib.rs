@@ -17,6 +17,7 @@ pub mod geojson;
 pub mod geometry;
 pub mod goals;
 pub mod lifelong;
+pub mod motion;
 pub mod obstacles;
 pub mod perception;
 pub mod planning;

@@ -1,0 +1,171 @@
+//! Motion perception from successive scans: which rays see a moving obstacle, how fast it
+//! closes in, and from which direction, in a form the symmetry group can permute.
+//!
+//! A ring of range readings alone cannot tell "an obstacle approaching from the East" from "a
+//! wall to the East". Two things can: the **walls-only scan** (the same rays cast against the
+//! static map, which a navigation stack has as its global map, like the guidance), and the
+//! **range rate** between successive scans. A ray that reads shorter than the walls-only ray
+//! sees an obstacle; its range rate, with the agent's own displacement taken out
+//! (a static point at range `r` along ray direction `u` reads `r - d.u` after the agent moved
+//! by `d`), is the obstacle's own closing speed along the ray.
+//!
+//! [`estimate`] returns the per-ray closing speeds and the ray of the nearest approaching
+//! obstacle; [`canonical_class`] maps that ray through a symmetry element (the `g` of context
+//! identification) to one of 8 canonical directions (octants, 0 = East, counter-clockwise), so
+//! that a capability's fine state can include "approaching from canonical direction k".
+
+use glam::Vec2;
+use templar::symmetry::SymmetryGroup;
+
+/// The tunables of [`estimate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionParams {
+    /// Least gap (metres) between the walls-only range and the reading for a ray to see an
+    /// obstacle (the agent's noisy motion makes both scans agree only to a few millimetres).
+    pub obstacle_gap: f32,
+    /// Least closing speed (metres per step) for an obstacle to count as approaching.
+    pub approach_speed: f32,
+}
+
+impl Default for MotionParams {
+    fn default() -> Self {
+        Self {
+            obstacle_gap: 0.02,
+            approach_speed: 0.02,
+        }
+    }
+}
+
+/// What [`estimate`] saw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MotionEstimate {
+    /// Per ray: the obstacle's closing speed along the ray (metres per step, positive =
+    /// approaching), 0 where the ray sees no obstacle now or did not one step ago.
+    pub closing: Vec<f32>,
+    /// The ray of the nearest obstacle closing faster than `approach_speed`, if any.
+    pub approaching: Option<usize>,
+}
+
+/// Motion from the `previous` and `current` scans (normalised by `max_range`, ray `i` at angle
+/// `2 pi i / n`), the `walls_only` scan at the current position, and the agent's
+/// `displacement` over the step (see the module doc). Slices of unequal lengths give no
+/// obstacle on the rays they do not share.
+pub fn estimate(
+    previous: &[f32],
+    current: &[f32],
+    walls_only: &[f32],
+    displacement: Vec2,
+    max_range: f32,
+    params: &MotionParams,
+) -> MotionEstimate {
+    let n = current.len();
+    let mut raw = vec![None; n];
+    for i in 0..n {
+        let (Some(&before), Some(&wall)) = (previous.get(i), walls_only.get(i)) else {
+            continue;
+        };
+        let now = current[i] * max_range;
+        let sees_obstacle = (wall - current[i]) * max_range >= params.obstacle_gap;
+        // A ray at its maximum range one step ago saw nothing that can be tracked.
+        if !sees_obstacle || before >= 1.0 {
+            continue;
+        }
+        let direction = Vec2::from_angle(std::f32::consts::TAU * i as f32 / n as f32);
+        let expected = before * max_range - displacement.dot(direction);
+        raw[i] = Some(expected - now);
+    }
+    // A ray grazing a disc's edge hits a different point of it after a move, which reads as a
+    // fast approach; the least closing speed among a ray and its neighbours on the same
+    // obstacle is the central ray's, the one the static-point model holds for.
+    let mut closing = vec![0.0; n];
+    let mut best: Option<(usize, f32)> = None;
+    for i in 0..n {
+        let Some(own) = raw[i] else {
+            continue;
+        };
+        let speed = [raw[(i + n - 1) % n], raw[(i + 1) % n]]
+            .into_iter()
+            .flatten()
+            .fold(own, f32::min);
+        closing[i] = speed;
+        let now = current[i] * max_range;
+        // The nearest approaching obstacle is the most imminent one; on a disc the oblique rays
+        // close faster than the central one (the chord shortens), so speed would pick an edge.
+        if speed >= params.approach_speed && best.is_none_or(|(_, r)| now < r) {
+            best = Some((i, now));
+        }
+    }
+    MotionEstimate {
+        closing,
+        approaching: best.map(|(i, _)| i),
+    }
+}
+
+/// The canonical octant (0 = East, counter-clockwise, of 8) of ray `ray` of `rays` after the
+/// group element `g` (`None` if `g` or `ray` is out of range).
+pub fn canonical_class(group: &SymmetryGroup, g: usize, ray: usize) -> Option<usize> {
+    let element = group.element(g)?;
+    let rays = element.observation.len();
+    let image = element.observation.map(ray)?;
+    Some(((image * 8 + rays / 2) / rays) % 8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ring::square_ring;
+    use crate::sensors::RangeSensor;
+    use crate::spec::NavSpec;
+    use crate::world::{Disc, World};
+
+    #[test]
+    fn an_approaching_disc_is_told_from_a_wall_and_from_a_receding_one() {
+        let spec = NavSpec::default();
+        let max_range = spec.sensors.max_range;
+        let agent = Vec2::new(5.0, 5.0);
+        let world = World::test_room(3, vec![], agent, agent);
+        let sensor = RangeSensor::new(&world, &spec);
+        let walls = sensor.scan_vec(agent, &[]);
+        let disc = |x: f32| Disc {
+            center: Vec2::new(x, 5.0),
+            radius: 0.3,
+        };
+        // A disc 1.5 m East closing by 0.09 m while the agent waits; the walls are 5 m away.
+        let before = sensor.scan_vec(agent, &[disc(6.5)]);
+        let after = sensor.scan_vec(agent, &[disc(6.41)]);
+        let params = MotionParams::default();
+        let seen = estimate(&before, &after, &walls, Vec2::ZERO, max_range, &params);
+        assert_eq!(seen.approaching, Some(0));
+        assert!((seen.closing[0] - 0.09).abs() < 1e-3, "{}", seen.closing[0]);
+        // Going away: nothing approaches. Walls alone: nothing is an obstacle.
+        let away = estimate(&after, &before, &walls, Vec2::ZERO, max_range, &params);
+        assert_eq!(away.approaching, None);
+        let static_scan = estimate(&walls, &walls, &walls, Vec2::ZERO, max_range, &params);
+        assert!(static_scan.closing.iter().all(|&c| c == 0.0));
+        // The agent driving 0.15 m at a disc that stands still: its own motion is taken out.
+        let moved = agent + Vec2::new(0.15, 0.0);
+        let walls_moved = sensor.scan_vec(moved, &[]);
+        let driving = estimate(
+            &sensor.scan_vec(agent, &[disc(6.5)]),
+            &sensor.scan_vec(moved, &[disc(6.5)]),
+            &walls_moved,
+            Vec2::new(0.15, 0.0),
+            max_range,
+            &params,
+        );
+        assert_eq!(driving.approaching, None, "{:?}", driving.closing[0]);
+    }
+
+    #[test]
+    fn the_canonical_class_turns_with_the_symmetry() {
+        let group = square_ring(32).unwrap();
+        let identity = group.find("identity").unwrap();
+        let rot90 = group.find("rot90").unwrap();
+        // Ray 0 (East) is octant 0; a quarter turn makes it North (octant 2); ray 4 is North-East.
+        assert_eq!(canonical_class(&group, identity, 0), Some(0));
+        assert_eq!(canonical_class(&group, rot90, 0), Some(2));
+        assert_eq!(canonical_class(&group, identity, 4), Some(1));
+        assert_eq!(canonical_class(&group, identity, 31), Some(0));
+        assert_eq!(canonical_class(&group, 99, 0), None);
+    }
+}
