@@ -14,6 +14,7 @@ pub mod cli;
 pub mod commands;
 pub mod config;
 pub mod figures;
+pub mod library_file;
 pub mod output;
 pub mod report;
 pub mod world_file;
@@ -93,13 +94,24 @@ pub fn exit_code(err: &anyhow::Error) -> ExitCode {
     }
 }
 
-/// The error as the one line `main` prints (without the `templar: error: ` prefix).
+/// The error as the one line `main` prints (without the `templar: error: ` prefix): the chain
+/// joined with ": ", skipping a cause whose text its parent already shows (many errors embed
+/// their source as `{0}`), so nothing is said twice.
 pub fn error_line(err: &anyhow::Error) -> String {
-    // `{:#}` joins the chain with ": "; newlines inside a message would break grep-ability.
-    format!("{err:#}")
-        .split_whitespace()
-        .collect::<Vec<_>>()
-        .join(" ")
+    let mut parts: Vec<String> = Vec::new();
+    for cause in err.chain() {
+        // Newlines inside a message would break grep-ability.
+        let text = cause
+            .to_string()
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        if parts.last().is_some_and(|parent| parent.contains(&text)) {
+            continue;
+        }
+        parts.push(text);
+    }
+    parts.join(": ")
 }
 
 #[cfg(test)]
@@ -129,6 +141,15 @@ mod tests {
             "{}",
             clap_message(&err)
         );
+    }
+
+    #[test]
+    fn a_cause_its_parent_already_shows_is_not_repeated() {
+        let err = templar_nav::experiment::ExperimentSpec::from_toml_str("[gng]\nmax_nodes = 1\n")
+            .unwrap_err();
+        let line = error_line(&anyhow::Error::from(err).context("config file c.toml"));
+        assert_eq!(line.matches("max_nodes must be >= 2").count(), 1, "{line}");
+        assert!(line.starts_with("config file c.toml: gng: "), "{line}");
     }
 
     #[test]

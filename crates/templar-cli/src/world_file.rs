@@ -1,5 +1,12 @@
 //! Reading a world back from the GeoJSON that `templar world --geojson` writes, so a world can
 //! be edited by hand (or drawn in QGIS) and then run: two stages, parse then validate.
+//!
+//! Strict on structure: exactly one boundary (a closed ring, matching its `sides` property when
+//! present), one start and one goal, obstacle `index` properties unique. The collection's
+//! `properties.seed` seeds the obstacles' motion; without it `--seed` does, else 0 with a
+//! warning, and `--seed` contradicting it is refused. An embedded `properties.spec` must be a
+//! valid spec; the world runs under the run's spec, with a warning naming the fields where the
+//! two differ.
 
 use std::path::{Path, PathBuf};
 
@@ -70,8 +77,152 @@ fn position(path: &Path, field: &str, value: &Value) -> Result<Vec2, WorldFileEr
     }
 }
 
-/// Parses the GeoJSON `text` of a world (stage 1: structure only, no geometry checks).
-pub fn parse(path: &Path, text: &str, default_seed: u64) -> Result<World, WorldFileError> {
+/// The seed a world file's world gets, and the note to print about it.
+///
+/// The file's `properties.seed` is the world's seed (it drives the obstacles' motion). A file
+/// without one (drawn by hand) takes `--seed`, or 0 with a warning. `--seed` together with a
+/// file that has a different seed is refused: the two would name different worlds.
+fn world_seed(path: &Path, doc: &Value, cli_seed: Option<u64>) -> Result<Seeded, WorldFileError> {
+    let file_seed = match &doc["properties"]["seed"] {
+        Value::Null => None,
+        v => Some(v.as_u64().ok_or_else(|| {
+            field_error(path, "properties.seed", "expected an integer in 0..=2^64-1")
+        })?),
+    };
+    match (file_seed, cli_seed) {
+        (Some(f), Some(c)) if f != c => Err(field_error(
+            path,
+            "properties.seed",
+            &format!(
+                "the file's seed {f} conflicts with --seed {c} (drop --seed, or edit the file)"
+            ),
+        )),
+        (Some(seed), _) | (None, Some(seed)) => Ok(Seeded {
+            seed,
+            warning: None,
+        }),
+        (None, None) => Ok(Seeded {
+            seed: 0,
+            warning: Some(format!(
+                "world file {}: no properties.seed; the obstacles move with seed 0 (pass --seed to choose)",
+                path.display()
+            )),
+        }),
+    }
+}
+
+struct Seeded {
+    seed: u64,
+    warning: Option<String>,
+}
+
+/// A world read from a file, with what the reader should be told about it.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The world.
+    pub world: World,
+    /// Things that are accepted but worth a line on stderr (a missing seed, an embedded spec
+    /// that differs from the run's).
+    pub warnings: Vec<String>,
+}
+
+/// The embedded `properties.spec` (as `templar world --geojson` writes it), checked: it must be
+/// a valid spec; where it differs from the run's `spec` the world is still run under the run's
+/// spec, with a warning naming the fields.
+fn embedded_spec(
+    path: &Path,
+    doc: &Value,
+    spec: &NavSpec,
+) -> Result<Option<String>, WorldFileError> {
+    let value = &doc["properties"]["spec"];
+    if value.is_null() {
+        return Ok(None);
+    }
+    let embedded: NavSpec = serde_json::from_value(value.clone())
+        .map_err(|e| field_error(path, "properties.spec", &e.to_string()))?;
+    embedded
+        .validate()
+        .map_err(|e| field_error(path, "properties.spec", &e.to_string()))?;
+    let differing = crate::config::differing_fields(
+        &serde_json::to_value(&embedded).unwrap_or(Value::Null),
+        &serde_json::to_value(spec).unwrap_or(Value::Null),
+        "",
+    );
+    if differing.is_empty() {
+        return Ok(None);
+    }
+    Ok(Some(format!(
+        "world file {}: its properties.spec differs from this run's spec in {}; running under this run's spec",
+        path.display(),
+        differing.join(", ")
+    )))
+}
+
+/// The boundary ring: closed (first position repeated last, as RFC 7946 asks), returned open;
+/// `sides`, when present, must count its vertices.
+fn boundary_ring(path: &Path, i: usize, feature: &Value) -> Result<Vec<Vec2>, WorldFileError> {
+    let at = |rest: &str| format!("features[{i}].{rest}");
+    let ring = feature["geometry"]["coordinates"][0]
+        .as_array()
+        .ok_or_else(|| field_error(path, at("geometry.coordinates"), "expected a polygon ring"))?;
+    let mut vertices = ring
+        .iter()
+        .enumerate()
+        .map(|(j, v)| position(path, &at(&format!("geometry.coordinates[0][{j}]")), v))
+        .collect::<Result<Vec<_>, _>>()?;
+    if vertices.len() < 4 || vertices.first() != vertices.last() {
+        return Err(field_error(
+            path,
+            at("geometry.coordinates[0]"),
+            "expected a closed ring: at least 4 positions, the last equal to the first",
+        ));
+    }
+    vertices.pop();
+    match &feature["properties"]["sides"] {
+        Value::Null => {}
+        v if v.as_u64() == Some(vertices.len() as u64) => {}
+        v => {
+            return Err(field_error(
+                path,
+                at("properties.sides"),
+                &format!("is {v} but the ring has {} vertices", vertices.len()),
+            ));
+        }
+    }
+    Ok(vertices)
+}
+
+/// Puts `value` into `slot`, refusing a second feature of the same kind.
+fn once<T>(
+    path: &Path,
+    i: usize,
+    slot: &mut Option<T>,
+    kind: &str,
+    value: T,
+) -> Result<(), WorldFileError> {
+    if slot.is_some() {
+        return Err(field_error(
+            path,
+            format!("features[{i}]"),
+            &format!("a second {kind} feature (a world has exactly one)"),
+        ));
+    }
+    *slot = Some(value);
+    Ok(())
+}
+
+/// Parses the GeoJSON `text` of a world (stage 1: structure only, no geometry checks);
+/// `cli_seed` is `--seed`: it seeds a file without `properties.seed` and must agree with one
+/// that has it.
+pub fn parse(path: &Path, text: &str, cli_seed: Option<u64>) -> Result<World, WorldFileError> {
+    parse_with(path, text, cli_seed).map(|(world, _)| world)
+}
+
+fn parse_with(
+    path: &Path,
+    text: &str,
+    cli_seed: Option<u64>,
+) -> Result<(World, Option<String>), WorldFileError> {
     let doc: Value = serde_json::from_str(text).map_err(|source| WorldFileError::Json {
         path: path.to_owned(),
         source,
@@ -82,14 +233,11 @@ pub fn parse(path: &Path, text: &str, default_seed: u64) -> Result<World, WorldF
     let features = doc["features"]
         .as_array()
         .ok_or_else(|| field_error(path, "features", "expected an array of features"))?;
-    let seed = match &doc["properties"]["seed"] {
-        Value::Null => default_seed,
-        v => v.as_u64().ok_or_else(|| {
-            field_error(path, "properties.seed", "expected an integer in 0..=2^64-1")
-        })?,
-    };
+    let seeded = world_seed(path, &doc, cli_seed)?;
     let (mut boundary, mut start, mut goal) = (None, None, None);
-    let mut obstacles = Vec::new();
+    // Obstacles by their `index` property when given (so a reordered file keeps its numbering),
+    // else in file order; each index at most once.
+    let mut obstacles: Vec<(u64, Disc)> = Vec::new();
     for (i, feature) in features.iter().enumerate() {
         let at = |rest: &str| format!("features[{i}].{rest}");
         let kind = feature["properties"]["kind"].as_str().ok_or_else(|| {
@@ -102,19 +250,8 @@ pub fn parse(path: &Path, text: &str, default_seed: u64) -> Result<World, WorldF
         let coordinates = &feature["geometry"]["coordinates"];
         match kind {
             "boundary" => {
-                let ring = coordinates[0].as_array().ok_or_else(|| {
-                    field_error(path, at("geometry.coordinates"), "expected a polygon ring")
-                })?;
-                let mut vertices = ring
-                    .iter()
-                    .enumerate()
-                    .map(|(j, v)| position(path, &at(&format!("geometry.coordinates[0][{j}]")), v))
-                    .collect::<Result<Vec<_>, _>>()?;
-                // GeoJSON rings repeat the first position last; worlds do not.
-                if vertices.len() > 1 && vertices.first() == vertices.last() {
-                    vertices.pop();
-                }
-                boundary = Some(vertices);
+                let ring = boundary_ring(path, i, feature)?;
+                once(path, i, &mut boundary, kind, ring)?;
             }
             "obstacle" => {
                 let center = position(path, &at("geometry.coordinates"), coordinates)?;
@@ -125,10 +262,29 @@ pub fn parse(path: &Path, text: &str, default_seed: u64) -> Result<World, WorldF
                     .ok_or_else(|| {
                         field_error(path, at("properties.radius"), "expected a number > 0")
                     })?;
-                obstacles.push(Disc { center, radius });
+                let index = match &feature["properties"]["index"] {
+                    Value::Null => obstacles.len() as u64,
+                    v => v.as_u64().ok_or_else(|| {
+                        field_error(path, at("properties.index"), "expected an integer >= 0")
+                    })?,
+                };
+                if obstacles.iter().any(|(j, _)| *j == index) {
+                    return Err(field_error(
+                        path,
+                        at("properties.index"),
+                        &format!("obstacle index {index} appears twice"),
+                    ));
+                }
+                obstacles.push((index, Disc { center, radius }));
             }
-            "start" => start = Some(position(path, &at("geometry.coordinates"), coordinates)?),
-            "goal" => goal = Some(position(path, &at("geometry.coordinates"), coordinates)?),
+            "start" => {
+                let p = position(path, &at("geometry.coordinates"), coordinates)?;
+                once(path, i, &mut start, kind, p)?;
+            }
+            "goal" => {
+                let p = position(path, &at("geometry.coordinates"), coordinates)?;
+                once(path, i, &mut goal, kind, p)?;
+            }
             _ => {
                 return Err(field_error(
                     path,
@@ -138,32 +294,65 @@ pub fn parse(path: &Path, text: &str, default_seed: u64) -> Result<World, WorldF
             }
         }
     }
+    obstacles.sort_by_key(|(index, _)| *index);
     let missing = |what: &str| field_error(path, "features", &format!("no {what} feature"));
-    Ok(World {
-        seed,
+    let world = World {
+        seed: seeded.seed,
         boundary: boundary.ok_or_else(|| missing("boundary"))?,
-        obstacles,
+        obstacles: obstacles.into_iter().map(|(_, o)| o).collect(),
         start: start.ok_or_else(|| missing("start"))?,
         goal: goal.ok_or_else(|| missing("goal"))?,
-    })
+    };
+    Ok((world, seeded.warning))
 }
 
-/// Reads, parses and validates a world file (stage 2: the world's own checks under `spec`,
-/// connectivity included).
-pub fn load(path: &Path, spec: &NavSpec, default_seed: u64) -> Result<World, WorldFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| WorldFileError::Read {
+/// Parses `text` and checks the world's geometry under `spec` ([`World::validate`]) and the
+/// embedded spec; everything [`load`] does except reading the file and the connectivity check
+/// (the planner's), so the fuzzer can call it.
+pub fn from_str(path: &Path, text: &str, spec: &NavSpec) -> Result<Loaded, WorldFileError> {
+    from_str_seeded(path, text, spec, None)
+}
+
+fn from_str_seeded(
+    path: &Path,
+    text: &str,
+    spec: &NavSpec,
+    cli_seed: Option<u64>,
+) -> Result<Loaded, WorldFileError> {
+    let (world, seed_warning) = parse_with(path, text, cli_seed)?;
+    let doc: Value = serde_json::from_str(text).map_err(|source| WorldFileError::Json {
         path: path.to_owned(),
         source,
     })?;
-    let world = parse(path, &text, default_seed)?;
+    let spec_warning = embedded_spec(path, &doc, spec)?;
     world
         .validate(spec)
-        .and_then(|()| world.validate_connected(spec))
         .map_err(|source| WorldFileError::Invalid {
             path: path.to_owned(),
             source,
         })?;
-    Ok(world)
+    Ok(Loaded {
+        world,
+        warnings: seed_warning.into_iter().chain(spec_warning).collect(),
+    })
+}
+
+/// Reads, parses and validates a world file (stage 2: the world's own checks under `spec`,
+/// connectivity included); `cli_seed` is `--seed`.
+pub fn load(path: &Path, spec: &NavSpec, cli_seed: Option<u64>) -> Result<Loaded, WorldFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| WorldFileError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    let loaded = from_str_seeded(path, &text, spec, cli_seed)?;
+    loaded
+        .world
+        .validate_connected(spec)
+        .map_err(|source| WorldFileError::Invalid {
+            path: path.to_owned(),
+            source,
+        })?;
+    Ok(loaded)
 }
 
 #[cfg(test)]
@@ -181,7 +370,7 @@ mod tests {
     #[test]
     fn round_trip_gives_the_same_world() {
         let w = world();
-        let back = parse(Path::new("w.geojson"), &text(&w), 0).unwrap();
+        let back = parse(Path::new("w.geojson"), &text(&w), None).unwrap();
         assert_eq!(back.seed, w.seed);
         assert_eq!(back.boundary, w.boundary);
         assert_eq!(back.obstacles, w.obstacles);
@@ -196,7 +385,7 @@ mod tests {
             .as_object_mut()
             .unwrap()
             .remove("radius");
-        let err = parse(Path::new("w.geojson"), &doc.to_string(), 0).unwrap_err();
+        let err = parse(Path::new("w.geojson"), &doc.to_string(), None).unwrap_err();
         let msg = err.to_string();
         assert!(matches!(err, WorldFileError::Field { .. }));
         assert!(msg.contains("features[1].properties.radius"), "{msg}");
@@ -204,7 +393,7 @@ mod tests {
 
     #[test]
     fn not_json_is_an_error_naming_the_file() {
-        let err = parse(Path::new("w.geojson"), "{ nope", 0).unwrap_err();
+        let err = parse(Path::new("w.geojson"), "{ nope", None).unwrap_err();
         assert!(matches!(err, WorldFileError::Json { .. }));
         assert!(err.to_string().contains("w.geojson"));
     }
@@ -216,7 +405,7 @@ mod tests {
         w.start = Vec2::new(1e4, 1e4);
         let path = dir.path().join("w.geojson");
         std::fs::write(&path, text(&w)).unwrap();
-        let err = load(&path, &NavSpec::default(), 0).unwrap_err();
+        let err = load(&path, &NavSpec::default(), None).unwrap_err();
         assert!(
             matches!(
                 err,

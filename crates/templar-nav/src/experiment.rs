@@ -238,6 +238,23 @@ impl Default for EvalSpec {
     }
 }
 
+/// Upper limits of the spec's sizes: far above the paper's values (100 worlds x 300 steps, 600
+/// GNG units, 1549 test worlds), low enough that a typo (`steps = 1e12`) is refused up front
+/// instead of aborting on a failed allocation.
+const MAX_WORLDS: usize = 100_000;
+const MAX_STEPS: usize = 1_000_000;
+const MAX_STARTS: usize = 100_000;
+const MAX_ROLLOUTS: usize = 1_000_000;
+const MAX_EVAL_WORLDS: usize = 1_000_000;
+const MAX_BOOTSTRAP: usize = 100_000;
+const MAX_GNG_NODES: usize = 100_000;
+const MAX_GNG_EPOCHS: usize = 10_000;
+/// The exploration's observation matrix: at most 2^28 readings (1 GiB of f32).
+const MAX_OBSERVATION_FLOATS: u128 = 1 << 28;
+/// What `eval.agents` accepts, for its error message.
+const AGENT_NAMES: &str =
+    "optimal, replan, dwa, potential-field, orca, capability, capability-no-delta, complex";
+
 /// A field of the experiment spec is out of range.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ExperimentError {
@@ -306,12 +323,101 @@ impl ExperimentSpec {
                 accepted,
             })
         };
-        let e = &self.explore;
-        if e.worlds == 0 {
-            return field("explore.worlds", &e.worlds, ">= 1");
+        // Sizes first, before anything is allocated from them: each count has a range and the
+        // observation matrix (worlds x steps x rays floats) a memory cap.
+        let sizes: [(&'static str, usize, usize, &'static str); 11] = [
+            (
+                "explore.worlds",
+                self.explore.worlds,
+                MAX_WORLDS,
+                "1..=100000",
+            ),
+            (
+                "explore.steps",
+                self.explore.steps,
+                MAX_STEPS,
+                "1..=1000000",
+            ),
+            (
+                "training.step_budget",
+                self.training.step_budget,
+                MAX_STEPS,
+                "1..=1000000",
+            ),
+            (
+                "training.starts_per_world",
+                self.training.starts_per_world,
+                MAX_STARTS,
+                "1..=100000",
+            ),
+            (
+                "training.robustness_worlds",
+                self.training.robustness_worlds,
+                MAX_WORLDS,
+                "1..=100000",
+            ),
+            (
+                "training.robustness_rollouts",
+                self.training.robustness_rollouts,
+                MAX_ROLLOUTS,
+                "1..=1000000",
+            ),
+            (
+                "complex.joint_rollouts",
+                self.complex.joint_rollouts,
+                MAX_ROLLOUTS,
+                "1..=1000000",
+            ),
+            (
+                "eval.worlds",
+                self.eval.worlds,
+                MAX_EVAL_WORLDS,
+                "1..=1000000",
+            ),
+            (
+                "eval.bootstrap",
+                self.eval.bootstrap,
+                MAX_BOOTSTRAP,
+                "10..=100000",
+            ),
+            (
+                "gng.max_nodes",
+                self.gng.clone().check()?.max_nodes(),
+                MAX_GNG_NODES,
+                "2..=100000",
+            ),
+            (
+                "gng.max_epochs",
+                self.gng.clone().check()?.max_epochs(),
+                MAX_GNG_EPOCHS,
+                "1..=10000",
+            ),
+        ];
+        for (name, value, max, accepted) in sizes {
+            if value == 0 || value > max {
+                return field(name, &value, accepted);
+            }
         }
-        if e.steps == 0 {
-            return field("explore.steps", &e.steps, ">= 1");
+        let e = &self.explore;
+        let floats = (e.worlds as u128) * (e.steps as u128) * (self.sensors.rays as u128);
+        if floats > MAX_OBSERVATION_FLOATS {
+            return field(
+                "explore.steps",
+                &format!(
+                    "{} (x {} worlds x {} rays = {floats} readings)",
+                    e.steps, e.worlds, self.sensors.rays
+                ),
+                "explore.worlds x explore.steps x sensors.rays <= 268435456 (1 GiB of readings)",
+            );
+        }
+        if self.eval.agents.is_empty() {
+            return field("eval.agents", &"[]", "at least one agent");
+        }
+        for name in &self.eval.agents {
+            let name = name.trim();
+            if name != crate::eval::OPTIMAL && !crate::agents::registry::KNOWN.contains(&name) {
+                return field("eval.agents", &format!("{name:?}"), AGENT_NAMES);
+            }
         }
         if !(0.0..=1.0).contains(&e.turn_probability) {
             return field("explore.turn_probability", &e.turn_probability, "0..=1");
@@ -333,12 +439,6 @@ impl ExperimentSpec {
         }
         if !(t.cone_degrees > 0.0 && t.cone_degrees < 90.0) {
             return field("training.cone_degrees", &t.cone_degrees, "(0, 90)");
-        }
-        if t.step_budget == 0 {
-            return field("training.step_budget", &t.step_budget, ">= 1");
-        }
-        if t.starts_per_world == 0 {
-            return field("training.starts_per_world", &t.starts_per_world, ">= 1");
         }
         if let Err(e) = t.model_based.check(t.step_budget as u64) {
             let m = &t.model_based;
@@ -372,23 +472,10 @@ impl ExperimentSpec {
                 "0..=1",
             );
         }
-        if t.robustness_worlds == 0 {
-            return field("training.robustness_worlds", &t.robustness_worlds, ">= 1");
-        }
-        if t.robustness_rollouts == 0 {
-            return field(
-                "training.robustness_rollouts",
-                &t.robustness_rollouts,
-                ">= 1",
-            );
-        }
         if !(0.0..=1.0).contains(&t.flag_delta) {
             return field("training.flag_delta", &t.flag_delta, "0..=1");
         }
         let x = &self.complex;
-        if x.joint_rollouts == 0 {
-            return field("complex.joint_rollouts", &x.joint_rollouts, ">= 1");
-        }
         if !(0.0..1.0).contains(&x.admission_lower_bound) {
             return field(
                 "complex.admission_lower_bound",
@@ -399,12 +486,8 @@ impl ExperimentSpec {
         if !(x.failure_weight >= 0.0 && x.failure_weight.is_finite()) {
             return field("complex.failure_weight", &x.failure_weight, ">= 0, finite");
         }
-        let v = &self.eval;
-        if v.worlds == 0 {
-            return field("eval.worlds", &v.worlds, ">= 1");
-        }
-        if v.bootstrap < 10 {
-            return field("eval.bootstrap", &v.bootstrap, ">= 10");
+        if self.eval.bootstrap < 10 {
+            return field("eval.bootstrap", &self.eval.bootstrap, "10..=100000");
         }
         Ok(())
     }

@@ -176,6 +176,9 @@ fn check(
     }
 }
 
+/// The largest world scale (metres) a spec may ask for.
+pub const MAX_SCALE: f32 = 1000.0;
+
 fn positive(field: &'static str, value: f32) -> Result<(), SpecError> {
     check(
         value.is_finite() && value > 0.0,
@@ -225,6 +228,14 @@ impl NavSpec {
         )?;
         positive("world.scale_min", w.scale_min)?;
         positive("world.scale_max", w.scale_max)?;
+        // 1 km: far above the paper's 2-10 m, low enough that float geometry stays exact
+        // to well under a millimetre and the step caps stay affordable.
+        check(
+            w.scale_max <= MAX_SCALE,
+            "world.scale_max",
+            w.scale_max,
+            "<= 1000 (metres)",
+        )?;
         check(
             w.scale_min <= w.scale_max,
             "world.scale_min",
@@ -292,13 +303,19 @@ impl NavSpec {
             "a positive multiple of 8, <= 4096",
         )?;
         positive("sensors.max_range", s.max_range)?;
+        check(
+            s.max_range <= 2.0 * MAX_SCALE,
+            "sensors.max_range",
+            s.max_range,
+            "<= 2000 (metres)",
+        )?;
         let e = &self.episode;
         positive("episode.goal_radius", e.goal_radius)?;
         check(
-            e.cap_factor.is_finite() && e.cap_factor >= 1.0,
+            e.cap_factor.is_finite() && (1.0..=1000.0).contains(&e.cap_factor),
             "episode.cap_factor",
             e.cap_factor,
-            "finite and >= 1",
+            "1..=1000",
         )?;
         check(
             e.cap_extra <= 10_000_000,

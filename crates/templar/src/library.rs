@@ -2,17 +2,23 @@
 //! (contexts with their symmetry group, capabilities, the complex, transition likelihoods) and
 //! the provenance that produced it.
 //!
-//! The file is pretty-printed JSON with `schema_version` first. Loading reads the version before
-//! anything else, so a file from another schema is reported as such even if the rest of it no
-//! longer parses, then checks every index across the parts ([`CapabilityLibrary::validate`]):
-//! a file that loads is safe to use without further checks. Files are written atomically
-//! ([`write_atomic`]) and never overwritten without `force`.
+//! The file is pretty-printed JSON with `schema_version` first and, last, `kind` ("library") and
+//! `checksum`: the SHA-256 of the canonical payload (the library serialised as compact JSON,
+//! without those two fields), so a bit flip that still parses is detected. Loading reads the
+//! header before anything else, so a file of another kind or schema is reported as such even if
+//! the rest of it no longer parses, then checks the checksum and every index and count across
+//! the parts ([`CapabilityLibrary::validate`]): a file that loads is safe to use without further
+//! checks. Files are written atomically ([`write_atomic`]) and never overwritten without `force`.
+//!
+//! Schema history: version 1 had no `kind` and no `checksum`; version 2 requires both (a
+//! version 1 file is refused as such: retrain it).
 
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 use thiserror::Error;
 
 use crate::capability::CapabilitySet;
@@ -20,7 +26,22 @@ use crate::complex::{JointEvidence, JointRule, SimplicialComplex, TransitionMode
 use crate::context::ContextSet;
 
 /// The schema this code reads and writes.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// The `kind` field of a library file (a contexts file says "contexts").
+pub const KIND: &str = "library";
+
+/// `sha256:` and the hex SHA-256 of `payload`: the checksum format of templar's files.
+pub fn checksum(payload: &[u8]) -> String {
+    let digest = Sha256::digest(payload);
+    let mut out = String::with_capacity(7 + 64);
+    out.push_str("sha256:");
+    for byte in digest {
+        out.push(char::from(b"0123456789abcdef"[usize::from(byte >> 4)]));
+        out.push(char::from(b"0123456789abcdef"[usize::from(byte & 15)]));
+    }
+    out
+}
 
 /// Errors of reading and writing library files; each names the file.
 #[derive(Debug, Error)]
@@ -67,6 +88,27 @@ pub enum LibraryError {
         /// The file.
         path: PathBuf,
     },
+    /// The file is another kind of templar file (a contexts file, ...).
+    #[error("{path}: a {found} file, not a capability library")]
+    WrongKind {
+        /// The file.
+        path: PathBuf,
+        /// Its `kind` field.
+        found: String,
+    },
+    /// The stored checksum is missing or does not match the content: the file was damaged or
+    /// edited after it was written.
+    #[error(
+        "{path}: checksum mismatch: the file says {stored}, its content hashes to {actual} (damaged or edited; retrain it)"
+    )]
+    Checksum {
+        /// The file.
+        path: PathBuf,
+        /// The `checksum` field ("none" without one).
+        stored: String,
+        /// The checksum of the content.
+        actual: String,
+    },
     /// The file has another schema version.
     #[error("{path}: schema version {found}, this program reads version {expected}")]
     WrongVersion {
@@ -77,7 +119,8 @@ pub enum LibraryError {
         /// [`SCHEMA_VERSION`].
         expected: u32,
     },
-    /// The parts of the file do not fit together.
+    /// The parts of the file do not fit together, or a count or value is impossible; `what`
+    /// names the field path.
     #[error("{path}: inconsistent library: {what}")]
     Inconsistent {
         /// The file.
@@ -257,6 +300,32 @@ impl CapabilityLibrary {
                     f.context, f.predicate
                 ));
             }
+            counts(&format!("capabilities.infeasible[{i}].success"), &f.success)?;
+        }
+        for (id, c) in capabilities.iter().enumerate() {
+            let at = |field: &str| format!("capabilities.entries[{id}].{field}");
+            counts(&at("robustness"), &c.robustness)?;
+            if c.robustness.trials == 0 {
+                return Err(format!(
+                    "{}: 0 trials, yet the capability is stored as feasible",
+                    at("robustness.trials")
+                ));
+            }
+            counts(&at("evaluation.learned"), &c.evaluation.learned)?;
+            counts(&at("evaluation.random"), &c.evaluation.random)?;
+            counts(&at("evaluation.straight"), &c.evaluation.straight)?;
+            counts(&at("training.late"), &c.training.late)?;
+            if c.training.successes > c.training.episodes {
+                return Err(format!(
+                    "{}: {} successes in {} episodes",
+                    at("training.successes"),
+                    c.training.successes,
+                    c.training.episodes
+                ));
+            }
+        }
+        for (simplex, evidence) in self.joint.iter() {
+            counts(&format!("joint (simplex {simplex:?})"), evidence)?;
         }
         let n = capabilities.len();
         if let Some(v) = self.complex.max_vertex().filter(|&v| v >= n) {
@@ -281,12 +350,23 @@ impl CapabilityLibrary {
         Ok(())
     }
 
+    /// The checksum of the library's canonical payload (compact JSON of its fields), as the
+    /// file stores it and `templar show` prints it.
+    pub fn checksum(&self) -> String {
+        // Every part serialises (string keys, finite floats checked by `validate`).
+        checksum(&serde_json::to_vec(self).unwrap_or_default())
+    }
+
     /// The file's bytes: pretty JSON (so parse errors point to a meaningful line), newline at
     /// the end.
     pub fn to_bytes(&self) -> Vec<u8> {
-        // Every part serialises (string keys, finite floats checked by `validate`), so this
-        // cannot fail; an empty buffer would be caught by `load` as truncated.
-        let mut bytes = serde_json::to_vec_pretty(self).unwrap_or_default();
+        let stored = Stored {
+            library: self,
+            kind: KIND,
+            checksum: self.checksum(),
+        };
+        // Cannot fail (see `checksum`); an empty buffer would be caught by `load` as truncated.
+        let mut bytes = serde_json::to_vec_pretty(&stored).unwrap_or_default();
         bytes.push(b'\n');
         bytes
     }
@@ -325,15 +405,26 @@ impl CapabilityLibrary {
                 }
             }
         };
-        let found = match serde_json::from_slice::<VersionProbe>(bytes) {
-            Ok(probe) => probe.schema_version,
+        let probe = match serde_json::from_slice::<VersionProbe>(bytes) {
+            Ok(probe) => probe,
             // The file does not parse as a whole: a version written near the top still tells a
             // file of another schema from a damaged one.
             Err(e) => match scan_version(bytes) {
-                Some(v) if v != u64::from(SCHEMA_VERSION) => Some(v),
+                Some(v) if v != u64::from(SCHEMA_VERSION) => VersionProbe {
+                    schema_version: Some(v),
+                    kind: None,
+                    checksum: None,
+                },
                 _ => return Err(json_error(e)),
             },
         };
+        if let Some(kind) = probe.kind.as_deref().filter(|&k| k != KIND) {
+            return Err(LibraryError::WrongKind {
+                path: path_buf(),
+                found: kind.to_owned(),
+            });
+        }
+        let found = probe.schema_version;
         let Some(found) = found else {
             return Err(LibraryError::MissingVersion { path: path_buf() });
         };
@@ -345,20 +436,52 @@ impl CapabilityLibrary {
             });
         }
         let library: CapabilityLibrary = serde_json::from_slice(bytes).map_err(json_error)?;
+        // Validation first: a damaged count or index is named by its field path; the checksum
+        // then catches the damage that is still consistent.
         library
             .validate()
             .map_err(|what| LibraryError::Inconsistent {
                 path: path_buf(),
                 what,
             })?;
+        let actual = library.checksum();
+        if probe.checksum.as_deref() != Some(actual.as_str()) {
+            return Err(LibraryError::Checksum {
+                path: path_buf(),
+                stored: probe.checksum.unwrap_or_else(|| "none".to_owned()),
+                actual,
+            });
+        }
         Ok(library)
     }
 }
 
-/// Reads only the version; every other field is skipped.
+/// `successes <= trials`, or an error naming `field`.
+fn counts(field: &str, r: &crate::robustness::Robustness) -> Result<(), String> {
+    if r.successes > r.trials {
+        return Err(format!(
+            "{field}: {} successes > {} trials",
+            r.successes, r.trials
+        ));
+    }
+    Ok(())
+}
+
+/// Reads only the header; every other field is skipped.
 #[derive(Deserialize)]
 struct VersionProbe {
     schema_version: Option<u64>,
+    kind: Option<String>,
+    checksum: Option<String>,
+}
+
+/// The file as written: the library's fields, then `kind` and `checksum`.
+#[derive(Serialize)]
+struct Stored<'a> {
+    #[serde(flatten)]
+    library: &'a CapabilityLibrary,
+    kind: &'static str,
+    checksum: String,
 }
 
 /// The number after the first `"schema_version":` in the first 4 KiB, if any.

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use gng::GngModel;
 use serde::{Deserialize, Serialize};
@@ -20,8 +20,9 @@ use crate::output::{Overwrite, progress, write_atomic};
 
 /// The `kind` of a contexts file.
 pub const KIND: &str = "contexts";
-/// The schema version this build writes and reads.
-pub const SCHEMA_VERSION: u32 = 1;
+/// The schema version this build writes and reads: 2 added the `checksum` field (version 1
+/// files are refused as such).
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Options of `templar contexts`.
 #[derive(Debug, Clone, Args)]
@@ -101,6 +102,9 @@ pub fn summary(file: &ContextsFile) -> String {
         100.0 * file.spec.contexts.tau_percentile,
         100.0 * s.familiar_fraction
     );
+    if let Ok(checksum) = file.checksum() {
+        let _ = writeln!(out, "checksum {checksum}");
+    }
     let group = file.contexts.group();
     let name = |g: usize| group.name(g).unwrap_or("?").to_owned();
     for (i, l) in file.contexts.landmarks().iter().enumerate() {
@@ -128,11 +132,57 @@ pub fn print(env: &Env, file: &ContextsFile) -> Result<()> {
     Ok(())
 }
 
-/// Checks a parsed contexts file's header.
-pub fn from_json(value: serde_json::Value, path: &Path) -> Result<ContextsFile> {
+impl ContextsFile {
+    /// The checksum of the canonical payload (the file as compact JSON, without `checksum`).
+    pub fn checksum(&self) -> Result<String> {
+        Ok(templar::library::checksum(&serde_json::to_vec(self)?))
+    }
+
+    /// The file's bytes: compact JSON with `checksum` added.
+    pub fn to_bytes(&self) -> Result<Vec<u8>> {
+        let mut value = serde_json::to_value(self)?;
+        if let serde_json::Value::Object(map) = &mut value {
+            map.insert("checksum".to_owned(), self.checksum()?.into());
+        }
+        Ok(serde_json::to_vec(&value)?)
+    }
+}
+
+/// Checks a parsed contexts file: header (kind and schema version, as `show` does), fields,
+/// the context set's own consistency, then the checksum.
+pub fn from_json(mut value: serde_json::Value, path: &Path) -> Result<ContextsFile> {
+    let (kind, _) = super::show::header(&value, path)?;
+    if kind != KIND {
+        bail!("{}: a {kind} file, not a contexts file", path.display());
+    }
+    let stored = value
+        .as_object_mut()
+        .and_then(|map| map.remove("checksum"))
+        .and_then(|c| c.as_str().map(str::to_owned));
     let file: ContextsFile = serde_json::from_value(value)
         .with_context(|| format!("{}: not a valid contexts file", path.display()))?;
+    let actual = file.checksum()?;
+    if stored.as_deref() != Some(actual.as_str()) {
+        bail!(
+            "{}: checksum mismatch: the file says {}, its content hashes to {actual} (damaged or edited; rerun templar contexts)",
+            path.display(),
+            stored.as_deref().unwrap_or("none")
+        );
+    }
     Ok(file)
+}
+
+/// Parses and checks contexts file bytes ([`from_json`]); `path` names the file in errors.
+pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<ContextsFile> {
+    let value: serde_json::Value =
+        serde_json::from_slice(bytes).with_context(|| format!("{}: not JSON", path.display()))?;
+    from_json(value, path)
+}
+
+/// Reads and checks a contexts file.
+pub fn load(path: &Path) -> Result<ContextsFile> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    from_bytes(&bytes, path)
 }
 
 /// Runs `templar contexts`.
@@ -168,8 +218,7 @@ pub fn run(env: &Env, args: &ContextsArgs) -> Result<()> {
         model: perception.model,
         contexts: perception.contexts,
     };
-    let bytes = serde_json::to_vec(&file)?;
-    write_atomic(&args.out, &bytes, overwrite)?;
+    write_atomic(&args.out, &file.to_bytes()?, overwrite)?;
     let figure = draw_landmarks(
         &file.contexts,
         &format!("Landmark contexts, seed {}", file.spec.seed),

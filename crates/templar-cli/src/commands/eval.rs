@@ -39,8 +39,8 @@ pub struct EvalArgs {
         default_value = "optimal,dwa,potential-field,orca,replan"
     )]
     pub agents: Vec<String>,
-    /// Test worlds (default: the spec's `eval.worlds`).
-    #[arg(long)]
+    /// Test worlds, 1..=1000000 (default: the spec's `eval.worlds`).
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000))]
     pub worlds: Option<usize>,
     /// The output folder (created if missing).
     #[arg(long, value_name = "DIR")]
@@ -198,9 +198,6 @@ pub fn with_lifelong(agents: Vec<AgentEntry>, spec: &ExperimentSpec) -> Result<V
 pub fn run(env: &Env, args: &EvalArgs) -> Result<()> {
     let mut spec = experiment_spec(env, args.quick);
     if let Some(worlds) = args.worlds {
-        if worlds == 0 {
-            return Err(UsageError("--worlds must be at least 1".into()).into());
-        }
         spec.eval.worlds = worlds;
     }
     let library = match &args.library {

@@ -29,12 +29,18 @@ pub struct Env {
     pub spec: ValidSpec,
 }
 
-/// The world of this run: loaded from `file` (validated) if given, else generated from
-/// `--seed`.
+/// The world of this run: loaded from `file` (validated; its warnings go to stderr) if given,
+/// else generated from `--seed`.
 pub fn obtain_world(env: &Env, file: Option<&Path>) -> Result<World> {
     let spec = env.spec.spec();
     match file {
-        Some(path) => Ok(world_file::load(path, spec, env.global.seed.unwrap_or(0))?),
+        Some(path) => {
+            let loaded = world_file::load(path, spec, env.global.seed)?;
+            for warning in &loaded.warnings {
+                eprintln!("templar: warning: {warning}");
+            }
+            Ok(loaded.world)
+        }
         None => world::generate(spec, env.global.seed.unwrap_or(0)),
     }
 }

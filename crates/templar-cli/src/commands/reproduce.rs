@@ -38,8 +38,9 @@ pub struct ReproduceArgs {
     /// Replace an existing library in the folder.
     #[arg(long)]
     pub force: bool,
-    /// Worker threads (default: one per core); results do not depend on it.
-    #[arg(long)]
+    /// Worker threads, 1..=1024; 0 or unset: one per core (rayon's default). Results do not
+    /// depend on it.
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=1024))]
     pub threads: Option<usize>,
     /// The capability agents learn new contexts during the evaluation (off by default).
     #[arg(long)]
@@ -256,7 +257,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
     };
     write_atomic(
         &dir.join("contexts.json"),
-        &serde_json::to_vec(&contexts_file)?,
+        &contexts_file.to_bytes()?,
         Overwrite::Allow,
     )?;
     let gallery = draw_landmarks(

@@ -15,7 +15,10 @@ pub struct ShowArgs {
 }
 
 /// The kinds `show` understands, with the schema version of each.
-pub const KINDS: &[(&str, u32)] = &[(contexts::KIND, contexts::SCHEMA_VERSION)];
+pub const KINDS: &[(&str, u32)] = &[
+    (contexts::KIND, contexts::SCHEMA_VERSION),
+    (templar::library::KIND, templar::library::SCHEMA_VERSION),
+];
 
 /// The `kind` and `schema_version` of a templar result file, checked against [`KINDS`].
 pub fn header(value: &serde_json::Value, path: &Path) -> Result<(String, u32)> {
@@ -51,13 +54,10 @@ pub fn run(env: &Env, args: &ShowArgs) -> Result<()> {
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let value: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
-    // A capability library (templar::library) carries a schema_version but no kind.
-    if value.get("kind").is_none() && value.get("capabilities").is_some() {
-        return super::train::show(env, path);
-    }
     let (kind, _) = header(&value, path)?;
     match kind.as_str() {
         contexts::KIND => contexts::print(env, &contexts::from_json(value, path)?),
+        templar::library::KIND => super::train::show(env, path),
         other => bail!("{}: no viewer for kind {other:?}", path.display()),
     }
 }
@@ -88,11 +88,11 @@ mod tests {
         assert!(format!("{err:#}").contains("kind"), "{err:#}");
         assert_eq!(
             header(
-                &serde_json::json!({"kind": "contexts", "schema_version": 1}),
+                &serde_json::json!({"kind": "contexts", "schema_version": 2}),
                 path
             )
             .unwrap(),
-            ("contexts".to_owned(), 1)
+            ("contexts".to_owned(), 2)
         );
     }
 }

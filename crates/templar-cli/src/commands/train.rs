@@ -26,8 +26,8 @@ pub struct TrainArgs {
     /// The small pipeline (`ExperimentSpec::quick`), for smoke runs.
     #[arg(long)]
     pub quick: bool,
-    /// Contexts to train for (a `ContextSet` or a perception result with a `contexts` field);
-    /// without it the perception stage runs first.
+    /// A contexts file (`templar contexts --out`) to train for; without it the perception
+    /// stage runs first.
     #[arg(long, value_name = "FILE")]
     pub contexts: Option<PathBuf>,
     /// Where to write the library.
@@ -45,18 +45,10 @@ pub fn experiment(env: &Env, quick: bool) -> ExperimentSpec {
     if quick { spec.quick() } else { spec }
 }
 
-/// Reads contexts from a file holding a `ContextSet` or an object with a `contexts` field.
+/// The contexts of a contexts file (`templar contexts --out`), checked as `show` checks it:
+/// kind, schema version, fields, checksum.
 pub fn read_contexts(path: &Path) -> Result<ContextSet> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let value: serde_json::Value =
-        serde_json::from_slice(&bytes).with_context(|| format!("{}: not JSON", path.display()))?;
-    let inner = value.get("contexts").cloned().unwrap_or(value);
-    let contexts: ContextSet = serde_json::from_value(inner)
-        .with_context(|| format!("{}: not a context set", path.display()))?;
-    contexts
-        .validate()
-        .with_context(|| format!("{}: inconsistent context set", path.display()))?;
-    Ok(contexts)
+    Ok(super::contexts::load(path)?.contexts)
 }
 
 /// Runs `templar train`.
@@ -136,11 +128,12 @@ pub fn run(env: &Env, args: &TrainArgs) -> Result<()> {
 
 /// `templar show` for a capability library file.
 pub fn show(env: &Env, path: &Path) -> Result<()> {
-    let library = CapabilityLibrary::load(path)?;
+    let library = crate::library_file::load(path)?;
     if env.global.json {
         println!("{}", serde_json::to_string(&library.capabilities)?);
     } else {
         print!("{}", library_table(&library));
+        println!("checksum {}", library.checksum());
     }
     Ok(())
 }

@@ -30,8 +30,13 @@ pub struct WorldArgs {
     /// Draw the world as PNG.
     #[arg(long, value_name = "FILE")]
     pub png: Option<PathBuf>,
-    /// Steps of obstacle motion drawn as traces.
-    #[arg(long, default_value_t = 200, value_name = "STEPS")]
+    /// Steps of obstacle motion drawn as traces (0..=100000).
+    #[arg(
+        long,
+        default_value_t = 200,
+        value_name = "STEPS",
+        value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=100_000)
+    )]
     pub trace_steps: usize,
 }
 
