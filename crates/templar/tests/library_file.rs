@@ -189,23 +189,23 @@ fn a_corrupted_file_is_a_parse_error_with_its_position() {
 #[test]
 fn another_schema_version_is_reported_as_such_even_if_the_rest_does_not_parse() {
     let (_d, path, text) = saved_bytes();
-    let v2 = text.replacen("\"schema_version\": 1", "\"schema_version\": 2", 1);
-    assert_ne!(v2, text);
-    // Valid JSON, version 2, a field renamed as a new schema might.
-    fs::write(&path, v2.replacen("\"capabilities\"", "\"skills\"", 1)).unwrap();
+    let v3 = text.replacen("\"schema_version\": 2", "\"schema_version\": 3", 1);
+    assert_ne!(v3, text);
+    // Valid JSON, version 3, a field renamed as a new schema might.
+    fs::write(&path, v3.replacen("\"capabilities\"", "\"skills\"", 1)).unwrap();
     assert!(matches!(
         CapabilityLibrary::load(&path),
         Err(LibraryError::WrongVersion {
-            found: 2,
-            expected: 1,
+            found: 3,
+            expected: 2,
             ..
         })
     ));
-    // Version 2 and not even valid JSON any more.
-    fs::write(&path, &v2[..v2.len() / 3]).unwrap();
+    // Version 3 and not even valid JSON any more.
+    fs::write(&path, &v3[..v3.len() / 3]).unwrap();
     assert!(matches!(
         CapabilityLibrary::load(&path),
-        Err(LibraryError::WrongVersion { found: 2, .. })
+        Err(LibraryError::WrongVersion { found: 3, .. })
     ));
     fs::write(&path, b"{\"contexts\": {}}").unwrap();
     assert!(matches!(
@@ -277,4 +277,80 @@ fn indices_that_do_not_fit_together_are_inconsistent() {
         Err(LibraryError::Inconsistent { .. })
     ));
     assert!(!fresh.exists());
+}
+
+#[test]
+fn a_bit_flip_that_still_parses_is_a_checksum_mismatch() {
+    let (_d, path, text) = saved_bytes();
+    // '0' (0x30) -> '1' (0x31) in a landmark's sample count: valid JSON, consistent indices.
+    let flipped = text.replacen("\"samples\": 30", "\"samples\": 31", 1);
+    assert_ne!(flipped, text);
+    fs::write(&path, &flipped).unwrap();
+    let err = CapabilityLibrary::load(&path).unwrap_err();
+    assert!(matches!(err, LibraryError::Checksum { .. }), "{err}");
+    assert!(err.to_string().contains("checksum mismatch"), "{err}");
+    // Without a checksum the file is refused too.
+    let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut map = value.as_object().unwrap().clone();
+    map.remove("checksum");
+    fs::write(&path, serde_json::to_vec(&map).unwrap()).unwrap();
+    let err = CapabilityLibrary::load(&path).unwrap_err();
+    assert!(
+        matches!(err, LibraryError::Checksum { ref stored, .. } if stored == "none"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_file_says_its_kind_and_another_kind_is_refused_by_name() {
+    let (_d, path, text) = saved_bytes();
+    let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(value["kind"], "library");
+    assert_eq!(
+        value["checksum"].as_str().unwrap(),
+        library().checksum(),
+        "the stored checksum is the library's"
+    );
+    fs::write(
+        &path,
+        br#"{"schema_version": 2, "kind": "contexts", "spec": {}}"#,
+    )
+    .unwrap();
+    let err = CapabilityLibrary::load(&path).unwrap_err();
+    assert!(matches!(err, LibraryError::WrongKind { ref found, .. } if found == "contexts"));
+    assert!(
+        err.to_string()
+            .contains("a contexts file, not a capability library"),
+        "{err}"
+    );
+}
+
+#[test]
+fn impossible_counts_are_refused_naming_the_field_path() {
+    let (_d, path, text) = saved_bytes();
+    let cases: Vec<(&str, Edit)> = vec![
+        (
+            "capabilities.entries[0].robustness: 60 successes > 50 trials",
+            Box::new(|v| v["capabilities"]["entries"][0]["robustness"]["successes"] = 60.into()),
+        ),
+        (
+            "capabilities.entries[1].robustness.trials: 0 trials",
+            Box::new(|v| {
+                v["capabilities"]["entries"][1]["robustness"] =
+                    serde_json::json!({"successes": 0, "trials": 0});
+            }),
+        ),
+        (
+            "capabilities.entries[0].evaluation.random: 51 successes > 50 trials",
+            Box::new(|v| {
+                v["capabilities"]["entries"][0]["evaluation"]["random"]["successes"] = 51.into();
+            }),
+        ),
+    ];
+    for (expected, edit) in cases {
+        fs::write(&path, edited(&text, edit)).unwrap();
+        let err = CapabilityLibrary::load(&path).unwrap_err();
+        assert!(matches!(err, LibraryError::Inconsistent { .. }), "{err}");
+        assert!(err.to_string().contains(expected), "{expected}: {err}");
+    }
 }
