@@ -27,6 +27,27 @@ pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: Overwrite) -> Result<(
     }
 }
 
+/// Makes `dir` ready for a command's outputs before any work starts: creates it, proves it is
+/// writable (a probe file created and removed), and removes temporary files a killed run left
+/// there. A directory that cannot be written fails here, not after the work.
+pub fn prepare_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    tempfile::Builder::new()
+        .prefix(".templar-probe-")
+        .tempfile_in(dir)
+        .with_context(|| format!("cannot write into {}", dir.display()))?;
+    templar::library::remove_stale_temporaries(dir);
+    Ok(())
+}
+
+/// [`prepare_dir`] for the directory an output file goes into (its parent, or `.`).
+pub fn prepare_parent(file: &Path) -> Result<()> {
+    match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => prepare_dir(p),
+        _ => prepare_dir(Path::new(".")),
+    }
+}
+
 /// A progress bar on stderr, hidden with `--quiet` or when stderr is not a terminal (so logs
 /// and pipes get no control characters).
 pub fn progress(len: u64, message: &str, quiet: bool) -> ProgressBar {

@@ -154,7 +154,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<(), Librar
         _ => Path::new("."),
     };
     let mut builder = tempfile::Builder::new();
-    builder.prefix(".templar-").suffix(".tmp");
+    // The writer's pid in the name lets a later run tell a temporary file left by a killed
+    // process from one being written right now ([`remove_stale_temporaries`]).
+    let prefix = format!("{TEMP_PREFIX}{}-", std::process::id());
+    builder.prefix(&prefix).suffix(TEMP_SUFFIX);
     // tempfile creates 0600 files; results are meant to be shared, so give them the usual 0644.
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o644));
@@ -179,6 +182,47 @@ pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<(), Librar
         let _ = d.sync_all();
     }
     Ok(())
+}
+
+const TEMP_PREFIX: &str = ".templar-";
+const TEMP_SUFFIX: &str = ".tmp";
+
+/// Removes the temporary files [`write_atomic`] left in `dir` when its process was killed
+/// between creating and renaming them: those whose writer (the pid in the name) is no longer
+/// running. Without `/proc` to ask, only files older than a day go. Returns how many were
+/// removed; a directory that cannot be listed has none.
+pub fn remove_stale_temporaries(dir: &Path) -> usize {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return 0;
+    };
+    let proc_fs = Path::new("/proc/self").exists();
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(rest) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(TEMP_PREFIX))
+            .filter(|n| n.ends_with(TEMP_SUFFIX))
+        else {
+            continue;
+        };
+        let pid = rest.split('-').next().and_then(|p| p.parse::<u32>().ok());
+        let stale = match pid {
+            Some(pid) if proc_fs => {
+                pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists()
+            }
+            _ => entry
+                .metadata()
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.elapsed().ok())
+                .is_some_and(|age| age.as_secs() > 24 * 3600),
+        };
+        if stale && fs::remove_file(entry.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
 }
 
 /// Everything learned, in one file.

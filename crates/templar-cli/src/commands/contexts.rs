@@ -16,7 +16,7 @@ use templar_nav::perception::{PerceptionStats, learn_contexts_with};
 
 use super::{Env, write_figure};
 use crate::figures::landmarks::draw_landmarks;
-use crate::output::{Overwrite, progress, write_atomic};
+use crate::output::{Overwrite, prepare_parent, progress, write_atomic};
 
 /// The `kind` of a contexts file.
 pub const KIND: &str = "contexts";
@@ -197,6 +197,7 @@ pub fn run(env: &Env, args: &ContextsArgs) -> Result<()> {
         // Fail before the work rather than after it.
         write_atomic(&args.out, b"", overwrite)?;
     }
+    prepare_parent(&args.out)?;
     let quiet = env.global.quiet;
     let clock = Instant::now();
     let bar = progress(spec.explore.worlds as u64, "explore", quiet);
@@ -218,7 +219,8 @@ pub fn run(env: &Env, args: &ContextsArgs) -> Result<()> {
         model: perception.model,
         contexts: perception.contexts,
     };
-    write_atomic(&args.out, &file.to_bytes()?, overwrite)?;
+    // The gallery first: a kill between the two writes leaves the old contexts file with new
+    // figures, never a new file next to figures of the old one.
     let figure = draw_landmarks(
         &file.contexts,
         &format!("Landmark contexts, seed {}", file.spec.seed),
@@ -226,6 +228,7 @@ pub fn run(env: &Env, args: &ContextsArgs) -> Result<()> {
     let svg = args.out.with_file_name("landmarks.svg");
     let png = args.out.with_file_name("landmarks.png");
     write_figure(&figure, Some(&svg), Some(&png))?;
+    write_atomic(&args.out, &file.to_bytes()?, overwrite)?;
     print(env, &file)?;
     if !quiet && !env.global.json {
         let t = perception.times;

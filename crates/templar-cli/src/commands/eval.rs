@@ -91,6 +91,34 @@ pub fn run_evaluation(
     Ok(evaluation)
 }
 
+/// The library an evaluation acted from, as summary.json records it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LibraryRef {
+    /// The file (absolute when it can be resolved).
+    pub path: PathBuf,
+    /// Its checksum ([`CapabilityLibrary::checksum`]).
+    pub checksum: String,
+}
+
+/// summary.json: the summary, with the library it acted from when there was one.
+#[derive(serde::Serialize)]
+struct SummaryFile<'a> {
+    #[serde(flatten)]
+    summary: &'a Summary,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    library: Option<&'a LibraryRef>,
+}
+
+/// Writes summary.json into `dir`.
+pub fn write_summary(dir: &Path, summary: &Summary, library: Option<&LibraryRef>) -> Result<()> {
+    let file = SummaryFile { summary, library };
+    write_atomic(
+        &dir.join("summary.json"),
+        serde_json::to_string_pretty(&file)?.as_bytes(),
+        Overwrite::Allow,
+    )
+}
+
 /// Writes episodes.jsonl, timings.json, summary.json, Fig. 4, Fig. 5 and report.html into
 /// `dir`, and returns the summary.
 pub fn write_outputs(
@@ -100,6 +128,7 @@ pub fn write_outputs(
     evaluation: &Evaluation,
     pipeline: PipelineSummary,
     mut stage_seconds: BTreeMap<String, f64>,
+    library: Option<&LibraryRef>,
 ) -> Result<Summary> {
     write_atomic(
         &dir.join("episodes.jsonl"),
@@ -140,11 +169,7 @@ pub fn write_outputs(
         stage_seconds,
         ..summary
     };
-    write_atomic(
-        &dir.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-        Overwrite::Allow,
-    )?;
+    write_summary(dir, &summary, library)?;
     let html = report::render(&summary, dir)?;
     write_atomic(&dir.join("report.html"), html.as_bytes(), Overwrite::Allow)?;
     Ok(summary)
@@ -194,25 +219,55 @@ pub fn with_lifelong(agents: Vec<AgentEntry>, spec: &ExperimentSpec) -> Result<V
         .collect()
 }
 
+/// Warns when the library was trained under another spec than this run's (a quick library in
+/// a full evaluation, another agent radius), naming the fields; or when it records none.
+fn warn_mismatch(env: &Env, path: &Path, trained: Option<&ExperimentSpec>, run: &ExperimentSpec) {
+    let message = match trained {
+        None => "records no training spec; cannot check it against this run's".to_owned(),
+        Some(trained) => {
+            let fields = crate::library_file::spec_mismatch(trained, run);
+            if fields.is_empty() {
+                return;
+            }
+            format!(
+                "was trained under another spec than this run's: {} differ",
+                fields.join(", ")
+            )
+        }
+    };
+    if !env.global.quiet {
+        eprintln!("templar: warning: library {} {message}", path.display());
+    }
+}
+
 /// Runs `templar eval`.
 pub fn run(env: &Env, args: &EvalArgs) -> Result<()> {
     let mut spec = experiment_spec(env, args.quick);
     if let Some(worlds) = args.worlds {
         spec.eval.worlds = worlds;
     }
-    let library = match &args.library {
-        Some(path) => Some(Arc::new(
-            CapabilityLibrary::load(path)
-                .with_context(|| format!("cannot load {}", path.display()))?,
-        )),
+    let loaded = match &args.library {
+        Some(path) => {
+            let loaded = crate::library_file::load_checked(path)?;
+            warn_mismatch(env, path, loaded.spec.as_ref(), &spec);
+            Some(loaded.library)
+        }
         None => None,
     };
+    let library_ref = args
+        .library
+        .as_ref()
+        .zip(loaded.as_ref())
+        .map(|(path, l)| LibraryRef {
+            path: std::fs::canonicalize(path).unwrap_or_else(|_| path.clone()),
+            checksum: l.checksum(),
+        });
+    let library = loaded.map(Arc::new);
     let mut agents = entries(&args.agents, &spec, library.as_ref())?;
     if args.lifelong {
         agents = with_lifelong(agents, &spec)?;
     }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    crate::output::prepare_dir(&args.out)?;
     let quiet = env.global.quiet || env.global.json;
     let evaluation = run_evaluation(&spec, &agents, quiet)?;
     let pipeline = PipelineSummary {
@@ -221,7 +276,15 @@ pub fn run(env: &Env, args: &EvalArgs) -> Result<()> {
         ..PipelineSummary::default()
     };
     let stages = BTreeMap::from([("evaluate".to_owned(), evaluation.seconds)]);
-    let summary = write_outputs(&args.out, &spec, &agents, &evaluation, pipeline, stages)?;
+    let summary = write_outputs(
+        &args.out,
+        &spec,
+        &agents,
+        &evaluation,
+        pipeline,
+        stages,
+        library_ref.as_ref(),
+    )?;
     if env.global.json {
         println!("{}", serde_json::to_string(&summary)?);
     } else if !env.global.quiet {

@@ -51,6 +51,13 @@ pub fn run(env: &Env, args: &ExploreArgs) -> Result<()> {
         },
         &args.out,
     )?;
+    if args.out.exists() && !args.force {
+        anyhow::bail!(
+            "{} exists already; not overwriting it (pass --force to replace it)",
+            args.out.display()
+        );
+    }
+    crate::output::prepare_parent(&args.out)?;
     let quiet = env.global.quiet;
     let bar = progress(spec.explore.worlds as u64, "explore", quiet);
     let observations = collect_observations(&spec, &|| bar.inc(1)).context("exploration failed")?;

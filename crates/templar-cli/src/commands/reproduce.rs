@@ -215,17 +215,18 @@ fn push_entry(spec: &ExperimentSpec, out: &mut Vec<AgentEntry>, entry: AgentEntr
     }
 }
 
-fn save_library(library: &CapabilityLibrary, path: &Path, force: bool) -> Result<()> {
+/// A library's path and bytes, validated now and written at the end of the run.
+fn checked(library: &CapabilityLibrary, path: &Path) -> Result<(PathBuf, Vec<u8>)> {
     library
-        .save(path, force)
-        .with_context(|| format!("cannot save {}", path.display()))
+        .validate()
+        .map_err(|what| anyhow::anyhow!("cannot save {}: {what}", path.display()))?;
+    Ok((path.to_path_buf(), library.to_bytes()))
 }
 
 /// Runs `templar reproduce`.
 pub fn run(env: &Env, args: &ReproduceArgs) -> Result<()> {
     let spec = experiment_spec(env, args.quick);
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    crate::output::prepare_dir(&args.out)?;
     let library_path = args.out.join("library.json");
     if library_path.exists() && !args.force {
         anyhow::bail!(
@@ -255,17 +256,17 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
         model: main.perception.model.clone(),
         contexts: main.perception.contexts.clone(),
     };
-    write_atomic(
-        &dir.join("contexts.json"),
-        &contexts_file.to_bytes()?,
-        Overwrite::Allow,
-    )?;
+    // The result files (contexts and libraries) are written last, after every figure and the
+    // summary: a kill on the way leaves the old ones next to new figures, never a new library
+    // next to old figures. `pending` holds them, checked, until then.
+    let mut pending: Vec<(PathBuf, Vec<u8>)> =
+        vec![(dir.join("contexts.json"), contexts_file.to_bytes()?)];
     let gallery = draw_landmarks(
         &main.perception.contexts,
         &format!("Fig. 1: landmark contexts, seed {}", spec.seed),
     );
     write_svg(dir, "fig1-landmarks", &gallery)?;
-    save_library(&main.library, &dir.join("library.json"), true)?;
+    pending.push(checked(&main.library, &dir.join("library.json"))?);
     let library = Arc::new(main.library.clone());
     write_library_figures(spec, &library, dir)?;
 
@@ -281,11 +282,10 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
             reuses_network(name).then_some(&main),
         ) {
             Ok(learned) => {
-                save_library(
+                pending.push(checked(
                     &learned.library,
                     &dir.join(format!("library-{name}.json")),
-                    true,
-                )?;
+                )?);
                 ablations.push((*name, Arc::new(learned.library)));
             }
             Err(e) if !quiet => eprintln!("templar: warning: ablation {name} failed: {e:#}"),
@@ -328,15 +328,26 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
         landmarks: Some(library.contexts.len()),
         capabilities: Some(library.capabilities.len()),
     };
-    let mut summary = write_outputs(dir, spec, &agents, &evaluation, pipeline, stages)?;
+    let library_ref = super::eval::LibraryRef {
+        path: dir.join("library.json"),
+        checksum: library.checksum(),
+    };
+    let mut summary = write_outputs(
+        dir,
+        spec,
+        &agents,
+        &evaluation,
+        pipeline,
+        stages,
+        Some(&library_ref),
+    )?;
     summary
         .stage_seconds
         .insert("total".into(), total.elapsed().as_secs_f64());
-    write_atomic(
-        &dir.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-        Overwrite::Allow,
-    )?;
+    super::eval::write_summary(dir, &summary, Some(&library_ref))?;
+    for (path, bytes) in &pending {
+        write_atomic(path, bytes, Overwrite::Allow)?;
+    }
     if env.global.json {
         println!("{}", serde_json::to_string(&summary)?);
     } else if !env.global.quiet {

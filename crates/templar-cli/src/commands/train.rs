@@ -57,6 +57,7 @@ pub fn run(env: &Env, args: &TrainArgs) -> Result<()> {
     if args.out.exists() && !args.force {
         anyhow::bail!("{} exists (use --force to replace it)", args.out.display());
     }
+    crate::output::prepare_parent(&args.out)?;
     let quiet = env.global.quiet || env.global.json;
     let mut stage_times: Vec<(&str, f64)> = Vec::new();
     let contexts = match &args.contexts {
@@ -83,11 +84,12 @@ pub fn run(env: &Env, args: &TrainArgs) -> Result<()> {
         ("robustness", t.robustness),
         ("joint", t.joint),
     ]);
-    trained
-        .library
-        .save(&args.out, args.force)
-        .with_context(|| format!("cannot save {}", args.out.display()))?;
     let library = &trained.library;
+    // Checked before the figures, written after them: a kill in between leaves the old library
+    // with new figures, never a new library next to old figures.
+    library
+        .validate()
+        .map_err(|what| anyhow::anyhow!("{}: inconsistent library: {what}", args.out.display()))?;
     let figure = draw_policies(
         library,
         &format!(
@@ -100,6 +102,9 @@ pub fn run(env: &Env, args: &TrainArgs) -> Result<()> {
         Some(&args.out.with_file_name("policies.svg")),
         Some(&args.out.with_file_name("policies.png")),
     )?;
+    library
+        .save(&args.out, args.force)
+        .with_context(|| format!("cannot save {}", args.out.display()))?;
     if env.global.json {
         let times: serde_json::Map<String, serde_json::Value> = stage_times
             .iter()
