@@ -524,6 +524,50 @@ mod tests {
     }
 
     #[test]
+    fn every_size_is_bounded_and_the_message_gives_the_range() {
+        for (toml, field, range) in [
+            (
+                "[explore]\nsteps = 1000000000000\n",
+                "explore.steps",
+                "1..=1000000",
+            ),
+            ("[explore]\nworlds = 0\n", "explore.worlds", "1..=100000"),
+            (
+                "[gng]\nmax_nodes = 1000000\n",
+                "gng.max_nodes",
+                "2..=100000",
+            ),
+            ("[eval]\nworlds = 2000000\n", "eval.worlds", "1..=1000000"),
+            (
+                "[complex]\njoint_rollouts = 0\n",
+                "complex.joint_rollouts",
+                "1..=1000000",
+            ),
+            ("[eval]\nbootstrap = 5\n", "eval.bootstrap", "10..=100000"),
+        ] {
+            let err = ExperimentSpec::from_toml_str(toml).unwrap_err().to_string();
+            assert!(err.contains(field) && err.contains(range), "{toml}: {err}");
+        }
+        // Each count within range, their product (the observation matrix) not.
+        let err = ExperimentSpec::from_toml_str("[explore]\nworlds = 100000\nsteps = 1000\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("1 GiB"), "{err}");
+    }
+
+    #[test]
+    fn an_unknown_agent_is_named() {
+        let err = ExperimentSpec::from_toml_str("[eval]\nagents = [\"optimal\", \"bogus\"]\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("eval.agents") && err.contains("\"bogus\""),
+            "{err}"
+        );
+        ExperimentSpec::from_toml_str("[eval]\nagents = [\"optimal\", \"dwa\"]\n").unwrap();
+    }
+
+    #[test]
     fn a_bad_field_is_named() {
         let err = ExperimentSpec::from_toml_str("[training]\ncone_degrees = 120.0\n").unwrap_err();
         assert!(err.to_string().contains("training.cone_degrees"), "{err}");
