@@ -107,6 +107,19 @@ fn rechecksummed(edit: impl FnOnce(&mut Value)) -> Vec<u8> {
     library.to_bytes()
 }
 
+/// Writes `bytes` as `name`, then expects `command` (which reads it) to fail with exit code 1
+/// and a message naming the file and every needle; `show` too, for a damaged file (it reads a
+/// valid file of either kind).
+fn refused(dir: &Path, name: &str, bytes: &[u8], needles: &[&str], command: &[&str]) {
+    write(dir, name, bytes);
+    let mut with_file = needles.to_vec();
+    with_file.push(name);
+    expect(dir, command, 1, &with_file);
+    if !matches!(name, "contexts.json" | "library.json") {
+        expect(dir, &["show", name], 1, &with_file);
+    }
+}
+
 fn first_robustness(v: &mut Value) -> &mut Value {
     &mut v["capabilities"]["entries"][0]["robustness"]
 }
@@ -269,10 +282,7 @@ fn damaged_libraries_are_refused_naming_the_field() {
         ),
     ];
     for (name, bytes, needles) in cases {
-        write(dir, name, &bytes);
-        let mut with_file = needles.to_vec();
-        with_file.push(name);
-        let args = [
+        let eval = [
             "eval",
             "--library",
             name,
@@ -281,16 +291,8 @@ fn damaged_libraries_are_refused_naming_the_field() {
             "--worlds",
             "1",
         ];
-        expect(
-            dir,
-            &[&args[..], &["--quick", "--out", out.arg()]].concat(),
-            1,
-            &with_file,
-        );
-        // `show` reads a valid file of either kind; the damaged ones it refuses the same way.
-        if !matches!(name, "contexts.json" | "library.json") {
-            expect(dir, &["show", name], 1, &with_file);
-        }
+        let command = [&eval[..], &["--quick", "--out", out.arg()]].concat();
+        refused(dir, name, &bytes, needles, &command);
     }
     out.assert_intact();
 }
@@ -328,9 +330,6 @@ fn damaged_contexts_are_refused_by_train_as_by_show() {
         ),
     ];
     for (name, bytes, needles) in cases {
-        write(dir, name, &bytes);
-        let mut with_file = needles.to_vec();
-        with_file.push(name);
         let train = [
             "train",
             "--quick",
@@ -340,11 +339,7 @@ fn damaged_contexts_are_refused_by_train_as_by_show() {
             library_out,
             "--force",
         ];
-        expect(dir, &train, 1, &with_file);
-        // `show` reads a valid file of either kind; the damaged ones it refuses the same way.
-        if !matches!(name, "contexts.json" | "library.json") {
-            expect(dir, &["show", name], 1, &with_file);
-        }
+        refused(dir, name, &bytes, needles, &train);
     }
     out.assert_intact();
 }
