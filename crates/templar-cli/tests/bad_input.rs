@@ -253,9 +253,11 @@ fn damaged_libraries_are_refused_naming_the_field() {
         (
             "trials.json",
             edited(&library_bytes(), |v| {
-                *first_robustness(v) = json!({"successes": 0, "trials": 0});
+                let none = json!({"successes": 0, "trials": 0});
+                *first_robustness(v) = none.clone();
+                v["capabilities"]["entries"][0]["evaluation"]["learned"] = none;
             }),
-            &["capabilities.entries[0].robustness.trials", "feasible"],
+            &["capabilities.entries[0].evaluation.learned.trials", "feasible"],
         ),
         (
             "prototype.json",

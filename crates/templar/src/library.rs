@@ -349,10 +349,12 @@ impl CapabilityLibrary {
         for (id, c) in capabilities.iter().enumerate() {
             let at = |field: &str| format!("capabilities.entries[{id}].{field}");
             counts(&at("robustness"), &c.robustness)?;
-            if c.robustness.trials == 0 {
+            // Feasibility is decided on the learned policy's measured success (which needs
+            // trials); robustness rollouts may find no fresh start in a rare landmark.
+            if c.evaluation.learned.trials == 0 && c.robustness.trials == 0 {
                 return Err(format!(
-                    "{}: 0 trials, yet the capability is stored as feasible",
-                    at("robustness.trials")
+                    "{}: 0 trials (and 0 in robustness), yet the capability is stored as feasible",
+                    at("evaluation.learned.trials")
                 ));
             }
             counts(&at("evaluation.learned"), &c.evaluation.learned)?;

@@ -334,7 +334,7 @@ fn impossible_counts_are_refused_naming_the_field_path() {
             Box::new(|v| v["capabilities"]["entries"][0]["robustness"]["successes"] = 60.into()),
         ),
         (
-            "capabilities.entries[1].robustness.trials: 0 trials",
+            "capabilities.entries[1].evaluation.learned.trials: 0 trials",
             Box::new(|v| {
                 v["capabilities"]["entries"][1]["robustness"] =
                     serde_json::json!({"successes": 0, "trials": 0});
