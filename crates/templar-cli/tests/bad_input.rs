@@ -257,7 +257,10 @@ fn damaged_libraries_are_refused_naming_the_field() {
                 *first_robustness(v) = none.clone();
                 v["capabilities"]["entries"][0]["evaluation"]["learned"] = none;
             }),
-            &["capabilities.entries[0].evaluation.learned.trials", "feasible"],
+            &[
+                "capabilities.entries[0].evaluation.learned.trials",
+                "feasible",
+            ],
         ),
         (
             "prototype.json",
