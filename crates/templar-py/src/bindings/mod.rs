@@ -1,0 +1,103 @@
+//! The Python face of the crate: classes and functions of `templar._core`. Errors are raised as
+//! the `ValueError` subclasses of `templar.errors`, with the field path.
+
+pub mod agent;
+pub mod env;
+pub mod pipeline;
+pub mod spec;
+pub mod vector;
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::episode::Reward;
+use crate::worlds::{WorldSource, WorldSourceError};
+
+/// The exception `class` of `templar.errors`, built with `(message, field)`.
+pub fn error(py: Python<'_>, class: &str, message: &str, field: &str) -> PyErr {
+    let built = py
+        .import("templar.errors")
+        .and_then(|m| m.getattr(class))
+        .and_then(|c| c.call1((message, field)));
+    match built {
+        Ok(instance) => PyErr::from_value(instance),
+        Err(e) => e,
+    }
+}
+
+/// A world error as `templar.errors.WorldError`.
+pub fn world_error(py: Python<'_>, e: &WorldSourceError) -> PyErr {
+    error(py, "WorldError", &e.message, &e.field)
+}
+
+/// JSON text of a Python object (dicts, lists, numbers, strings).
+pub fn to_json(value: &Bound<'_, PyAny>) -> PyResult<String> {
+    let json = value.py().import("json")?;
+    json.call_method1("dumps", (value,))?.extract()
+}
+
+/// A Python object from JSON text.
+pub fn from_json<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// The reward from a dict of the [`Reward`] fields (absent ones keep their defaults).
+pub fn reward_from(py: Python<'_>, value: Option<&Bound<'_, PyAny>>) -> PyResult<Reward> {
+    let Some(value) = value.filter(|v| !v.is_none()) else {
+        return Ok(Reward::default());
+    };
+    let text = to_json(value)?;
+    let mut de = serde_json::Deserializer::from_str(&text);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." {
+            "reward".to_owned()
+        } else {
+            format!("reward.{path}")
+        };
+        error(
+            py,
+            "SpecError",
+            &format!("invalid reward: {}", e.inner()),
+            &field,
+        )
+    })
+}
+
+/// The world of a reset: an int seed, or a GeoJSON dict (or its text).
+pub fn world_source(value: &Bound<'_, PyAny>, default_seed: u64) -> PyResult<WorldSource> {
+    let py = value.py();
+    if let Ok(seed) = value.extract::<u64>() {
+        return Ok(WorldSource::Seed(seed));
+    }
+    let text = if let Ok(text) = value.extract::<String>() {
+        text
+    } else if value.is_instance_of::<PyDict>() {
+        to_json(value)?
+    } else {
+        return Err(error(
+            py,
+            "WorldError",
+            "options[\"world\"] must be a seed (int >= 0) or a GeoJSON FeatureCollection (dict)",
+            "world",
+        ));
+    };
+    Ok(WorldSource::GeoJson { text, default_seed })
+}
+
+/// The module's contents.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<spec::Spec>()?;
+    m.add_class::<env::NavCore>()?;
+    m.add_class::<vector::VectorCore>()?;
+    m.add_class::<pipeline::Contexts>()?;
+    m.add_class::<pipeline::Library>()?;
+    m.add_class::<agent::Agent>()?;
+    m.add_function(wrap_pyfunction!(env::episode_world_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(pipeline::explore, m)?)?;
+    m.add_function(wrap_pyfunction!(pipeline::fit_contexts, m)?)?;
+    m.add_function(wrap_pyfunction!(pipeline::train, m)?)?;
+    m.add_function(wrap_pyfunction!(pipeline::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(agent::agent_names, m)?)?;
+    Ok(())
+}

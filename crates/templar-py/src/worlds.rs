@@ -1,0 +1,121 @@
+//! Where an environment's world comes from: generated from a seed (as `templar world --seed`),
+//! or read from the GeoJSON that `templar world --geojson` writes (as `templar episode
+//! --world`), then planned once (`L*`, guidance).
+
+use std::path::Path;
+use std::sync::Arc;
+
+use templar_cli::world_file::{self, WorldFileError};
+use templar_nav::episode::WorldPlan;
+use templar_nav::spec::NavSpec;
+use templar_nav::world::World;
+
+use crate::episode::PlannedWorld;
+
+/// Where the next world comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WorldSource {
+    /// `World::generate(spec, seed)`.
+    Seed(u64),
+    /// A GeoJSON FeatureCollection as text; its `properties.seed` (or the given seed) seeds the
+    /// obstacle walk and the dynamics noise.
+    GeoJson {
+        /// The document.
+        text: String,
+        /// The seed when the document has none.
+        default_seed: u64,
+    },
+}
+
+/// A world that could not be made or planned; `field` points into the GeoJSON when it is at
+/// fault (`features[3].properties.radius`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct WorldSourceError {
+    /// Where in the GeoJSON document, if there.
+    pub field: String,
+    /// The whole message.
+    pub message: String,
+}
+
+impl WorldSourceError {
+    fn new(field: impl Into<String>, error: &dyn std::error::Error) -> Self {
+        let mut message = error.to_string();
+        let mut source = error.source();
+        while let Some(s) = source {
+            message.push_str(": ");
+            message.push_str(&s.to_string());
+            source = s.source();
+        }
+        Self {
+            field: field.into(),
+            message,
+        }
+    }
+}
+
+/// The GeoJSON's name in messages.
+const DOCUMENT: &str = "options[\"world\"]";
+
+/// Makes and plans the world of `source` under `spec`.
+pub fn planned_world(
+    spec: &NavSpec,
+    source: &WorldSource,
+) -> Result<PlannedWorld, WorldSourceError> {
+    let world = match source {
+        WorldSource::Seed(seed) => {
+            World::generate(spec, *seed).map_err(|e| WorldSourceError::new("", &e))?
+        }
+        WorldSource::GeoJson { text, default_seed } => {
+            let world = world_file::parse(Path::new(DOCUMENT), text, *default_seed).map_err(
+                |e| match &e {
+                    WorldFileError::Field { field, .. } => WorldSourceError::new(field.clone(), &e),
+                    _ => WorldSourceError::new("", &e),
+                },
+            )?;
+            world
+                .validate(spec)
+                .map_err(|e| WorldSourceError::new("", &e))?;
+            world
+        }
+    };
+    let plan = WorldPlan::new(spec, &world).map_err(|e| WorldSourceError::new("", &e))?;
+    Ok(PlannedWorld {
+        world: Arc::new(world),
+        plan: Arc::new(plan),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use templar_nav::geojson::world_to_geojson;
+
+    #[test]
+    fn a_world_round_trips_through_geojson() {
+        let spec = NavSpec::default();
+        let generated = planned_world(&spec, &WorldSource::Seed(9)).unwrap();
+        let text = world_to_geojson(&generated.world, &spec).to_string();
+        let read = planned_world(
+            &spec,
+            &WorldSource::GeoJson {
+                text,
+                default_seed: 0,
+            },
+        )
+        .unwrap();
+        assert_eq!(read.world, generated.world);
+    }
+
+    #[test]
+    fn a_bad_feature_is_named() {
+        let text =
+            r#"{"type": "FeatureCollection", "features": [{"properties": {"kind": "rock"}}]}"#;
+        let source = WorldSource::GeoJson {
+            text: text.into(),
+            default_seed: 0,
+        };
+        let err = planned_world(&NavSpec::default(), &source).unwrap_err();
+        assert_eq!(err.field, "features[0].properties.kind");
+    }
+}
