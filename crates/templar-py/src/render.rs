@@ -84,7 +84,7 @@ pub fn frame(scene: &Scene<'_>, size: u32) -> Vec<u8> {
         }
         if let Some(line) = line.finish() {
             let stroke = Stroke {
-                width: 1.5 / scale,
+                width: 3.0 / scale,
                 ..Stroke::default()
             };
             pixmap.stroke_path(&line, &paint(40, 90, 200), &stroke, t, None);

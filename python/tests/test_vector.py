@@ -1,0 +1,56 @@
+"""The native vector env equals N single envs step for step, autoreset included."""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium.vector import AutoresetMode
+
+from templar.env import NavigationEnv
+from templar.vector import NavigationVectorEnv
+
+
+def test_equals_single_envs_step_for_step() -> None:
+    n, steps, seed = 4, 60, 10
+    vector = NavigationVectorEnv(n, max_steps=15)
+    singles = [NavigationEnv(max_steps=15) for _ in range(n)]
+    obs, infos = vector.reset(seed=seed)
+    for i, env in enumerate(singles):
+        o, info = env.reset(seed=seed + i)
+        assert np.array_equal(obs[i], o)
+        assert infos["world_seed"][i] == info["world_seed"]
+    rng = np.random.default_rng(0)
+    done = [False] * n
+    resets = 0
+    for _ in range(steps):
+        actions = rng.integers(17, size=n)
+        obs, rewards, terminated, truncated, infos = vector.step(actions)
+        for i, env in enumerate(singles):
+            if done[i]:  # NEXT_STEP: this step resets world i and ignores its action
+                o, info = env.reset()
+                r, te, tr = 0.0, False, False
+                resets += 1
+            else:
+                o, r, te, tr, info = env.step(int(actions[i]))
+            assert np.array_equal(obs[i], o)
+            assert rewards[i] == np.float32(r) and terminated[i] == te and truncated[i] == tr
+            assert infos["path_length"][i] == np.float32(info["path_length"])
+            assert infos["world_seed"][i] == info["world_seed"]
+            done[i] = te or tr
+    assert resets >= n, "every world was autoreset at least once"
+
+
+def test_declares_next_step_autoreset_and_batched_spaces() -> None:
+    vector = NavigationVectorEnv(3, action="continuous", max_steps=5)
+    assert vector.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert vector.observation_space.shape == (3, 32)
+    obs, _ = vector.reset(seed=0)
+    assert obs.shape == (3, 32) and obs.dtype == np.float32
+    obs, rewards, terminated, truncated, _ = vector.step(vector.action_space.sample())
+    assert obs.shape == (3, 32) and rewards.shape == (3,) and terminated.dtype == np.bool_
+
+
+def test_a_fixed_world_is_played_everywhere() -> None:
+    vector = NavigationVectorEnv(2)
+    obs, infos = vector.reset(seed=0, options={"world": 8})
+    assert list(infos["world_seed"]) == [8, 8]
+    assert np.array_equal(obs[0], obs[1])
