@@ -198,7 +198,7 @@ class NavigationEnv(gymnasium.Env[Any, Any]):
             return self._observation(ranges, info), reward, terminated, truncated, info
         return ranges, reward, terminated, truncated, info
 
-    def render(self) -> np.ndarray[Any, Any] | None:  # type: ignore[override]
+    def render(self) -> np.ndarray[Any, Any] | None:
         """The frame (``render_mode="rgb_array"``): walls, obstacles now, the trajectory."""
         if self.render_mode != "rgb_array":
             return None

@@ -50,4 +50,4 @@ def evaluate(
     """Runs ``agents`` (default: the spec's ``eval.agents``) side by side on ``worlds`` fresh
     test worlds; returns what ``summary.json`` holds plus ``episodes`` (one record per world and
     agent, as in ``episodes.jsonl``) and ``timings``. The spec defaults to the library's."""
-    return _core.evaluate(library, agents, worlds, seed, spec)  # type: ignore[no-any-return]
+    return _core.evaluate(library, agents, worlds, seed, spec)

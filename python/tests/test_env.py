@@ -77,7 +77,7 @@ def test_truncated_at_the_cap_and_terminated_at_the_goal() -> None:
     assert terminated and not truncated and info["success"]
     distance = np.hypot(*(info["position"] - info["goal"]))
     assert distance <= templar.Spec().to_dict()["episode"]["goal_radius"]
-    assert reward >= 10.0 - 1.0, "the goal bonus (10) is in the last step's reward"
+    assert float(reward) >= 10.0 - 1.0, "the goal bonus (10) is in the last step's reward"
 
 
 def test_the_progress_reward_sums_to_the_static_distance_covered() -> None:

@@ -30,7 +30,8 @@ def test_equals_single_envs_step_for_step() -> None:
                 r, te, tr = 0.0, False, False
                 resets += 1
             else:
-                o, r, te, tr, info = env.step(int(actions[i]))
+                o, reward, te, tr, info = env.step(int(actions[i]))
+                r = float(reward)
             assert np.array_equal(obs[i], o)
             assert rewards[i] == np.float32(r) and terminated[i] == te and truncated[i] == tr
             assert infos["path_length"][i] == np.float32(info["path_length"])

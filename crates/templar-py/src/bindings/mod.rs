@@ -2,6 +2,7 @@
 //! the `ValueError` subclasses of `templar.errors`, with the field path.
 
 pub mod agent;
+pub mod bench;
 pub mod env;
 pub mod pipeline;
 pub mod spec;
@@ -99,5 +100,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(pipeline::train, m)?)?;
     m.add_function(wrap_pyfunction!(pipeline::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(agent::agent_names, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::rust_step_seconds, m)?)?;
     Ok(())
 }
