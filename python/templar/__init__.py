@@ -14,7 +14,7 @@ from __future__ import annotations
 import gymnasium
 
 from . import agents, errors, vector
-from ._core import Contexts, Library, Spec, __version__, episode_world_seed
+from ._core import Contexts, Library, Spec, World, __version__, episode_world_seed
 from .env import NavigationEnv
 from .pipeline import evaluate, explore, fit_contexts, train
 
@@ -23,6 +23,7 @@ __all__ = [
     "Library",
     "NavigationEnv",
     "Spec",
+    "World",
     "__version__",
     "agents",
     "episode_world_seed",

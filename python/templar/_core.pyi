@@ -16,6 +16,7 @@ __all__ = [
     "NavCore",
     "Spec",
     "VectorCore",
+    "World",
     "agent_names",
     "episode_world_seed",
     "evaluate",
@@ -75,8 +76,10 @@ class NavCore:
     @property
     def rays(self) -> int:
         """Number of range sensors."""
-    def reset(self, world: int | dict[str, Any] | str, default_seed: int = 0) -> tuple[_Float32Array, dict[str, Any]]:
-        """Starts an episode in ``world`` (a seed or GeoJSON)."""
+    def reset(
+        self, world: int | World | dict[str, Any] | str, default_seed: int = 0
+    ) -> tuple[_Float32Array, dict[str, Any]]:
+        """Starts an episode in ``world`` (a seed, a World or GeoJSON)."""
     def step_discrete(self, a: int) -> tuple[_Float32Array, float, bool, bool, dict[str, Any]]:
         """One step of discrete action ``a``."""
     def step_continuous(self, heading: float, speed: float) -> tuple[_Float32Array, float, bool, bool, dict[str, Any]]:
@@ -90,6 +93,31 @@ class NavCore:
     @staticmethod
     def from_state(state: str) -> NavCore:
         """The environment a ``state`` describes, its episode replayed."""
+
+@final
+class World:
+    """One world: walls, obstacles at t = 0, start, goal, seed."""
+
+    @staticmethod
+    def from_geojson(geojson: dict[str, Any] | str) -> World:
+        """A world from GeoJSON."""
+    @property
+    def seed(self) -> int:
+        """The world's seed."""
+    @property
+    def boundary(self) -> _Float32Array:
+        """The boundary polygon."""
+    @property
+    def obstacles(self) -> _Float32Array:
+        """The obstacles at t = 0 (x, y, radius)."""
+    @property
+    def start(self) -> _Float32Array:
+        """Where the agent starts."""
+    @property
+    def goal(self) -> _Float32Array:
+        """Where it must go."""
+    def geojson(self) -> dict[str, Any]:
+        """The world as GeoJSON."""
 
 @final
 class VectorCore:
@@ -109,7 +137,7 @@ class VectorCore:
     def spec(self) -> Spec:
         """The spec."""
     def reset(
-        self, seeds: list[int] | None = None, world: int | dict[str, Any] | None = None
+        self, seeds: list[int] | None = None, world: int | World | dict[str, Any] | None = None
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
         """Resets every world."""
     def step_discrete(
@@ -186,8 +214,8 @@ class Agent:
     @property
     def privileged(self) -> bool:
         """Whether it needs the true obstacle states."""
-    def reset(self, world: dict[str, Any]) -> None:
-        """Prepares the agent for an episode in ``world`` (GeoJSON)."""
+    def reset(self, world: World | dict[str, Any]) -> None:
+        """Prepares the agent for an episode in ``world``."""
     def act(self, obs: Any, info: dict[str, Any]) -> Any:
         """The next action."""
 

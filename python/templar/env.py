@@ -32,13 +32,14 @@ Info
     (``L``), ``collisions``, ``blocked_steps``, ``struck_steps``, ``world_seed``, ``step``,
     ``step_cap``, ``success``, ``position``, ``goal``, ``guidance``, ``static_distance``; with
     ``privileged=True`` also ``obstacles`` (k x 3: x, y, radius) and ``velocities`` (k x 2).
-    ``reset`` adds ``world``: the world as GeoJSON (what the agents of ``templar.agents`` read).
+    ``reset`` adds ``world``: the ``templar.World`` (what the agents of ``templar.agents`` read;
+    ``world.geojson()`` gives it as GeoJSON).
 
 Worlds
     ``reset(seed=s)`` plays world ``episode_world_seed(s, 0)``, and each later ``reset()`` the
     next world drawn from ``s``. ``options={"world": n}`` plays world ``n`` of
     ``templar world --seed n``; ``options={"world": geojson_dict}`` a world read from GeoJSON
-    (as ``templar world --geojson`` writes); ``options={"spec": {...}}`` replaces the spec.
+    (as ``templar world --geojson`` writes) or a ``templar.World``; ``options={"spec": {...}}`` replaces the spec.
 """
 
 from __future__ import annotations
@@ -183,8 +184,11 @@ class NavigationEnv(gymnasium.Env[Any, Any]):
             world = _core.episode_world_seed(self._base, self._k)
         self._k += 1
         ranges, info = self._core.reset(world, _core.episode_world_seed(self._base, self._k - 1))
-        info["world"] = self._core.world_geojson()
         return self._observation(ranges, info), info
+
+    def world_geojson(self) -> dict[str, Any]:
+        """The current world as GeoJSON, as ``templar world --geojson`` writes it."""
+        return self._core.world_geojson()
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         """One step of ``action``: ``(observation, reward, terminated, truncated, info)``."""

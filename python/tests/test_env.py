@@ -99,7 +99,8 @@ def test_info_holds_the_episode_numbers() -> None:
     env = NavigationEnv(privileged=True)
     _, info = env.reset(options={"world": 11})
     assert info["world_seed"] == 11 and info["step"] == 0 and info["path_length"] == 0.0
-    assert info["optimal_length"] > 0 and info["world"]["type"] == "FeatureCollection"
+    assert info["optimal_length"] > 0 and info["world"].seed == 11
+    assert env.world_geojson()["type"] == "FeatureCollection"
     assert info["obstacles"].shape[1] == 3 and info["velocities"].shape[1] == 2
     _, _, _, _, info = env.step(0)
     assert info["step"] == 1 and 0.0 <= info["path_length"] <= 0.3
@@ -109,9 +110,11 @@ def test_info_holds_the_episode_numbers() -> None:
 def test_a_geojson_world_plays_like_its_seed() -> None:
     env = NavigationEnv()
     obs, info = env.reset(options={"world": 21})
-    again, info2 = NavigationEnv().reset(options={"world": info["world"]})
-    assert np.array_equal(obs, again)
-    assert info2["world_seed"] == 21 and info2["optimal_length"] == info["optimal_length"]
+    for world in (info["world"].geojson(), info["world"]):
+        again, info2 = NavigationEnv().reset(options={"world": world})
+        assert np.array_equal(obs, again)
+        assert info2["world_seed"] == 21 and info2["optimal_length"] == info["optimal_length"]
+        assert info2["world"] == info["world"]
 
 
 def test_the_spec_option_replaces_the_domain() -> None:

@@ -59,7 +59,7 @@ def test_bad_worlds_name_the_feature() -> None:
         env.reset(options={"world": bad})
     assert caught.value.field == "features[0].properties.kind"
     _, info = env.reset(options={"world": 3})
-    crossed = info["world"]
+    crossed = info["world"].geojson()
     ring = crossed["features"][0]["geometry"]["coordinates"][0]
     ring[1], ring[2] = ring[2], ring[1]
     with pytest.raises(WorldError):

@@ -44,6 +44,13 @@ def test_libraries_and_contexts_round_trip(library: templar.Library, contexts: t
     assert len(again) == len(contexts) and np.array_equal(again.prototypes, contexts.prototypes)
 
 
+def test_worlds_round_trip() -> None:
+    _, info = NavigationEnv().reset(options={"world": 6})
+    world = pickle.loads(pickle.dumps(info["world"]))
+    assert world == info["world"] and world.seed == 6
+    assert np.array_equal(world.boundary, info["world"].boundary)
+
+
 def test_errors_round_trip() -> None:
     error = pickle.loads(pickle.dumps(templar.errors.SpecError("bad", "world.sides_min")))
     assert error.field == "world.sides_min" and str(error) == "bad"

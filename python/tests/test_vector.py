@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gymnasium
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
@@ -55,3 +56,14 @@ def test_a_fixed_world_is_played_everywhere() -> None:
     obs, infos = vector.reset(seed=0, options={"world": 8})
     assert list(infos["world_seed"]) == [8, 8]
     assert np.array_equal(obs[0], obs[1])
+
+
+def test_sync_vector_env_gathers_the_single_envs_infos() -> None:
+    # World seeds use all 64 bits; gymnasium gathers them into arrays of the value's type.
+    sync = gymnasium.vector.SyncVectorEnv([lambda: NavigationEnv(max_steps=3) for _ in range(8)])
+    _, infos = sync.reset(seed=0)
+    native = NavigationVectorEnv(8, max_steps=3)
+    _, native_infos = native.reset(seed=0)
+    assert infos["world_seed"].dtype == np.uint64
+    assert infos["world_seed"].max() > 2**63, "the case that overflowed is exercised"
+    assert np.array_equal(infos["world_seed"], native_infos["world_seed"])

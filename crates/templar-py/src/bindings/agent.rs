@@ -1,22 +1,21 @@
 //! `templar.agents`: any controller of the registry (the capability agents too), acting inside
 //! a Python loop from the observation and the info of `templar.NavigationEnv`.
 
-use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use glam::Vec2;
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use templar_cli::world_file;
 use templar_nav::agents::capability::world_index;
 use templar_nav::agents::registry;
 use templar_nav::episode::{Controller, Percept, Privileged, controller_seed};
 use templar_nav::world::Disc;
 
+use super::error;
 use super::pipeline::{Library, agent_error};
 use super::spec::spec_from;
-use super::{error, to_json};
+use super::world::World;
 
 /// The agent names `make` knows.
 #[pyfunction]
@@ -104,12 +103,11 @@ impl Agent {
         self.controller().privileged()
     }
 
-    /// Prepares the agent for an episode in `world` (a GeoJSON dict, `info["world"]`).
-    fn reset(&mut self, py: Python<'_>, world: &Bound<'_, PyAny>) -> PyResult<()> {
-        let text = to_json(world)?;
-        let world = world_file::parse(Path::new("info[\"world\"]"), &text, 0)
-            .map_err(|e| error(py, "WorldError", &e.to_string(), "world"))?;
-        self.controller().reset(&world, controller_seed(&world));
+    /// Prepares the agent for an episode in `world` (`info["world"]`, or a GeoJSON dict).
+    fn reset(&mut self, world: &Bound<'_, PyAny>) -> PyResult<()> {
+        let world = World::from_value(world)?;
+        let world = world.inner.as_ref();
+        self.controller().reset(world, controller_seed(world));
         self.ready = true;
         Ok(())
     }
@@ -124,7 +122,7 @@ impl Agent {
         info: &Bound<'py, PyDict>,
     ) -> PyResult<Bound<'py, PyAny>> {
         if let Some(world) = info.get_item("world")? {
-            self.reset(py, &world)?;
+            self.reset(&world)?;
         }
         if !self.ready {
             return Err(error(

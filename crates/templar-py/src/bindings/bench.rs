@@ -24,7 +24,9 @@ pub fn rust_step_seconds(
     let nav = spec_from(spec)?.nav();
     let mut driver = Driver::new(nav.clone(), Reward::default(), None);
     let source = WorldSource::Seed(world);
-    driver.reset(source.clone()).map_err(|e| world_error(py, &e))?;
+    driver
+        .reset(source.clone())
+        .map_err(|e| world_error(py, &e))?;
     let mut ranges = vec![0.0; nav.sensors.rays];
     let clock = Instant::now();
     for k in 0..steps {
@@ -40,7 +42,9 @@ pub fn rust_step_seconds(
             e.observe(&mut ranges);
         }
         if over {
-            driver.reset(source.clone()).map_err(|e| world_error(py, &e))?;
+            driver
+                .reset(source.clone())
+                .map_err(|e| world_error(py, &e))?;
         }
     }
     std::hint::black_box(&ranges);

@@ -41,7 +41,10 @@ pub fn info<'py>(py: Python<'py>, e: &Episode, privileged: bool) -> PyResult<Bou
     let w = &e.world().world;
     let (collisions, blocked, struck) = e.collisions();
     d.set_item("step", e.steps())?;
-    d.set_item("world_seed", w.seed)?;
+    // A numpy uint64: seeds use all 64 bits, and gymnasium's vector envs gather info values
+    // into arrays of the value's type (a Python int above 2^63 overflows their int64).
+    let seed = numpy::PyArray1::from_slice(py, &[w.seed]).get_item(0)?;
+    d.set_item("world_seed", seed)?;
     d.set_item("path_length", e.path_length())?;
     d.set_item("optimal_length", e.optimal_length().unwrap_or(f32::NAN))?;
     d.set_item("collisions", collisions)?;
@@ -181,8 +184,8 @@ impl NavCore {
         self.driver.nav().sensors.rays
     }
 
-    /// Starts an episode in `world` (a seed, or a GeoJSON dict whose missing seed is
-    /// `default_seed`); returns `(observation, info)` with `info["world"]` the world as GeoJSON.
+    /// Starts an episode in `world` (a seed, a `World`, or a GeoJSON dict whose missing seed is
+    /// `default_seed`); returns `(observation, info)` with `info["world"]` the `World`.
     #[pyo3(signature = (world, default_seed = 0))]
     fn reset<'py>(
         &mut self,
@@ -193,7 +196,12 @@ impl NavCore {
         let source = world_source(world, default_seed)?;
         self.driver.reset(source).map_err(|e| world_error(py, &e))?;
         let obs = self.observe(py)?;
-        let info = info(py, self.episode(py)?, self.privileged)?;
+        let episode = self.episode(py)?;
+        let info = info(py, episode, self.privileged)?;
+        let world = super::world::World {
+            inner: std::sync::Arc::clone(&episode.world().world),
+        };
+        info.set_item("world", world)?;
         Ok((obs, info))
     }
 

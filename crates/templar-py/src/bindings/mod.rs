@@ -7,6 +7,7 @@ pub mod env;
 pub mod pipeline;
 pub mod spec;
 pub mod vector;
+pub mod world;
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -71,6 +72,12 @@ pub fn world_source(value: &Bound<'_, PyAny>, default_seed: u64) -> PyResult<Wor
     if let Ok(seed) = value.extract::<u64>() {
         return Ok(WorldSource::Seed(seed));
     }
+    if let Ok(world) = value.cast::<world::World>() {
+        let world = world.get().inner.as_ref();
+        let spec = templar_nav::spec::NavSpec::default();
+        let text = templar_nav::geojson::world_to_geojson(world, &spec).to_string();
+        return Ok(WorldSource::GeoJson { text, default_seed });
+    }
     let text = if let Ok(text) = value.extract::<String>() {
         text
     } else if value.is_instance_of::<PyDict>() {
@@ -79,7 +86,7 @@ pub fn world_source(value: &Bound<'_, PyAny>, default_seed: u64) -> PyResult<Wor
         return Err(error(
             py,
             "WorldError",
-            "options[\"world\"] must be a seed (int >= 0) or a GeoJSON FeatureCollection (dict)",
+            "options[\"world\"] must be a seed (int >= 0), a templar.World or a GeoJSON FeatureCollection (dict)",
             "world",
         ));
     };
@@ -94,6 +101,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pipeline::Contexts>()?;
     m.add_class::<pipeline::Library>()?;
     m.add_class::<agent::Agent>()?;
+    m.add_class::<world::World>()?;
     m.add_function(wrap_pyfunction!(env::episode_world_seed, m)?)?;
     m.add_function(wrap_pyfunction!(pipeline::explore, m)?)?;
     m.add_function(wrap_pyfunction!(pipeline::fit_contexts, m)?)?;
