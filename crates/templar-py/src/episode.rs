@@ -17,10 +17,10 @@ use templar_nav::sensors::RangeSensor;
 use templar_nav::spec::NavSpec;
 use templar_nav::world::{Disc, World};
 
-/// The reward of one step: `progress * (d_before - d_after) - collision * [collided]
-/// + goal * [reached] - step`, where `d` is the static shortest-path distance to the goal
-/// (walls only, the guidance of the navigation stack; the straight-line distance where no static
-/// path exists).
+/// The reward of one step,
+/// `progress * (d_before - d_after) - collision * [collided] + goal * [reached] - step`,
+/// where `d` is the static shortest-path distance to the goal (walls only, the guidance of the
+/// navigation stack; the straight-line distance where no static path exists).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Reward {

@@ -85,6 +85,15 @@ fn to_rows<const N: usize>(rows: &[[f32; N]]) -> Vec<Vec<f32>> {
     rows.iter().map(|r| r.to_vec()).collect()
 }
 
+/// What a step returns: observation, reward, terminated, truncated, info.
+type StepOut<'py> = (
+    Bound<'py, PyArray1<f32>>,
+    f32,
+    bool,
+    bool,
+    Bound<'py, PyDict>,
+);
+
 /// What a pickled environment holds: its settings and the history of its episode.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct State {
@@ -123,17 +132,7 @@ impl NavCore {
         Ok(array)
     }
 
-    fn step_with<'py>(
-        &mut self,
-        py: Python<'py>,
-        action: Action,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f32,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
+    fn step_with<'py>(&mut self, py: Python<'py>, action: Action) -> PyResult<StepOut<'py>> {
         let t = self.driver.step(action).map_err(|e| step_error(py, &e))?;
         let obs = self.observe(py)?;
         let info = info(py, self.episode(py)?, self.privileged)?;
@@ -207,17 +206,7 @@ impl NavCore {
 
     /// One step of discrete action `a` (`0..16`: heading `2 pi a / 16` at full speed; `16`:
     /// wait): `(observation, reward, terminated, truncated, info)`.
-    fn step_discrete<'py>(
-        &mut self,
-        py: Python<'py>,
-        a: i64,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f32,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
+    fn step_discrete<'py>(&mut self, py: Python<'py>, a: i64) -> PyResult<StepOut<'py>> {
         let action = discrete_action(a).map_err(|e| step_error(py, &e))?;
         self.step_with(py, action)
     }
@@ -229,13 +218,7 @@ impl NavCore {
         py: Python<'py>,
         heading: f32,
         speed: f32,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f32,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
+    ) -> PyResult<StepOut<'py>> {
         self.step_with(py, Action { heading, speed })
     }
 
