@@ -67,3 +67,19 @@ def test_sync_vector_env_gathers_the_single_envs_infos() -> None:
     assert infos["world_seed"].dtype == np.uint64
     assert infos["world_seed"].max() > 2**63, "the case that overflowed is exercised"
     assert np.array_equal(infos["world_seed"], native_infos["world_seed"])
+
+
+def test_async_vector_env_runs_the_single_envs_in_processes() -> None:
+    async_env = gymnasium.vector.AsyncVectorEnv([lambda: NavigationEnv(max_steps=4) for _ in range(2)])
+    try:
+        obs, infos = async_env.reset(seed=3)
+        native = NavigationVectorEnv(2, max_steps=4)
+        native_obs, native_infos = native.reset(seed=3)
+        assert np.array_equal(obs, native_obs)
+        for _ in range(6):
+            actions = np.array([1, 9])
+            a = async_env.step(actions)
+            b = native.step(actions)
+            assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    finally:
+        async_env.close()

@@ -18,6 +18,18 @@ pub mod worlds;
 
 use pyo3::prelude::*;
 
+/// An error and its sources on one line, `outer: inner: innermost`, as the CLI prints them.
+pub fn error_chain(error: &dyn std::error::Error) -> String {
+    let mut message = error.to_string();
+    let mut source = error.source();
+    while let Some(s) = source {
+        message.push_str(": ");
+        message.push_str(&s.to_string());
+        source = s.source();
+    }
+    message
+}
+
 /// The compiled core of the `templar` package.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -40,16 +40,9 @@ pub struct WorldSourceError {
 
 impl WorldSourceError {
     fn new(field: impl Into<String>, error: &dyn std::error::Error) -> Self {
-        let mut message = error.to_string();
-        let mut source = error.source();
-        while let Some(s) = source {
-            message.push_str(": ");
-            message.push_str(&s.to_string());
-            source = s.source();
-        }
         Self {
             field: field.into(),
-            message,
+            message: crate::error_chain(error),
         }
     }
 }

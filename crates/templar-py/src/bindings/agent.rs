@@ -13,8 +13,7 @@ use templar_nav::episode::{Controller, Percept, Privileged, controller_seed};
 use templar_nav::world::Disc;
 
 use super::error;
-use super::pipeline::{Library, agent_error};
-use super::spec::spec_from;
+use super::pipeline::{Library, agent_error, spec_or_library};
 use super::world::World;
 
 /// The agent names `make` knows.
@@ -73,13 +72,7 @@ impl Agent {
         spec: Option<&Bound<'_, PyAny>>,
         discrete: bool,
     ) -> PyResult<Self> {
-        let spec = match (
-            spec.filter(|s| !s.is_none()),
-            library.and_then(Library::spec),
-        ) {
-            (None, Some(trained)) => trained,
-            (given, _) => spec_from(given)?,
-        };
+        let spec = spec_or_library(spec, library)?;
         let shared = library.map(|l| Arc::clone(&l.inner));
         let controller =
             registry::build(name, &spec, shared.as_ref()).map_err(|e| agent_error(py, &e))?;

@@ -6,8 +6,8 @@ use pyo3::types::PyDict;
 use serde::{Deserialize, Serialize};
 use templar_nav::episode::Action;
 
-use super::spec::{Spec, spec_from};
-use super::{error, from_json, reward_from, world_error, world_source};
+use super::spec::Spec;
+use super::{driver_from, error, from_json, world_error, world_source};
 use crate::driver::{self, Driver, StepError, discrete_action};
 use crate::episode::{Episode, Reward};
 use crate::render::{Scene, frame};
@@ -153,18 +153,9 @@ impl NavCore {
         max_steps: Option<usize>,
         privileged: bool,
     ) -> PyResult<Self> {
-        let inner = spec_from(spec)?;
-        let reward = reward_from(py, reward)?;
-        if max_steps == Some(0) {
-            return Err(error(
-                py,
-                "SpecError",
-                "max_steps must be >= 1",
-                "max_steps",
-            ));
-        }
+        let (inner, driver) = driver_from(py, spec, reward, max_steps)?;
         Ok(Self {
-            driver: Driver::new(inner.nav(), reward, max_steps),
+            driver,
             spec: Spec { inner },
             privileged,
             ranges: Vec::new(),

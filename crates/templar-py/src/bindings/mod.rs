@@ -66,6 +66,31 @@ pub fn reward_from(py: Python<'_>, value: Option<&Bound<'_, PyAny>>) -> PyResult
     })
 }
 
+/// The settings every environment takes: the spec, the reward and the step-cap override (which
+/// must be at least 1), checked; the driver of one world under them.
+pub fn driver_from(
+    py: Python<'_>,
+    spec: Option<&Bound<'_, PyAny>>,
+    reward: Option<&Bound<'_, PyAny>>,
+    max_steps: Option<usize>,
+) -> PyResult<(
+    templar_nav::experiment::ExperimentSpec,
+    crate::driver::Driver,
+)> {
+    let spec = spec::spec_from(spec)?;
+    let reward = reward_from(py, reward)?;
+    if max_steps == Some(0) {
+        return Err(error(
+            py,
+            "SpecError",
+            "max_steps must be >= 1",
+            "max_steps",
+        ));
+    }
+    let driver = crate::driver::Driver::new(spec.nav(), reward, max_steps);
+    Ok((spec, driver))
+}
+
 /// The world of a reset: an int seed, or a GeoJSON dict (or its text).
 pub fn world_source(value: &Bound<'_, PyAny>, default_seed: u64) -> PyResult<WorldSource> {
     let py = value.py();

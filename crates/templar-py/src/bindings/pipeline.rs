@@ -22,12 +22,7 @@ use super::{error, from_json};
 
 /// A pipeline failure as `templar.errors.PipelineError` with its whole error chain.
 fn pipeline_error(py: Python<'_>, stage: &str, e: &dyn std::error::Error) -> PyErr {
-    let mut message = format!("{stage}: {e}");
-    let mut source = e.source();
-    while let Some(s) = source {
-        message.push_str(&format!(": {s}"));
-        source = s.source();
-    }
+    let message = format!("{stage}: {}", crate::error_chain(e));
     error(py, "PipelineError", &message, "")
 }
 
@@ -180,6 +175,20 @@ pub struct Library {
     pub inner: Arc<CapabilityLibrary>,
 }
 
+/// `spec` when given, else the spec `library` was trained under, else the paper's.
+pub fn spec_or_library(
+    spec: Option<&Bound<'_, PyAny>>,
+    library: Option<&Library>,
+) -> PyResult<ExperimentSpec> {
+    match (
+        spec.filter(|s| !s.is_none()),
+        library.and_then(Library::spec),
+    ) {
+        (None, Some(trained)) => Ok(trained),
+        (given, _) => spec_from(given),
+    }
+}
+
 impl Library {
     /// The spec the library was trained under (its provenance), if it holds one.
     pub fn spec(&self) -> Option<ExperimentSpec> {
@@ -188,13 +197,7 @@ impl Library {
 }
 
 fn library_error(py: Python<'_>, e: &dyn std::error::Error) -> PyErr {
-    let mut message = e.to_string();
-    let mut source = e.source();
-    while let Some(s) = source {
-        message.push_str(&format!(": {s}"));
-        source = s.source();
-    }
-    error(py, "LibraryError", &message, "")
+    error(py, "LibraryError", &crate::error_chain(e), "")
 }
 
 #[pymethods]
@@ -331,13 +334,7 @@ pub fn evaluate<'py>(
     seed: Option<u64>,
     spec: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let mut spec = match (
-        spec.filter(|s| !s.is_none()),
-        library.and_then(Library::spec),
-    ) {
-        (None, Some(trained)) => trained,
-        (given, _) => spec_from(given)?,
-    };
+    let mut spec = spec_or_library(spec, library)?;
     if let Some(seed) = seed {
         spec.seed = seed;
     }

@@ -11,8 +11,8 @@ use rayon::prelude::*;
 use templar_nav::episode::Action;
 
 use super::env::step_error;
-use super::spec::{Spec, spec_from};
-use super::{error, reward_from, world_error, world_source};
+use super::spec::Spec;
+use super::{driver_from, error, world_error, world_source};
 use crate::driver::{Driver, StepError, discrete_action, episode_world_seed};
 use crate::episode::Transition;
 use crate::worlds::{WorldSource, WorldSourceError};
@@ -189,17 +189,7 @@ impl VectorCore {
         if num_envs == 0 {
             return Err(error(py, "SpecError", "num_envs must be >= 1", "num_envs"));
         }
-        if max_steps == Some(0) {
-            return Err(error(
-                py,
-                "SpecError",
-                "max_steps must be >= 1",
-                "max_steps",
-            ));
-        }
-        let inner = spec_from(spec)?;
-        let reward = reward_from(py, reward)?;
-        let driver = Driver::new(inner.nav(), reward, max_steps);
+        let (inner, driver) = driver_from(py, spec, reward, max_steps)?;
         let slot = Slot {
             driver,
             base: 0,
