@@ -14,8 +14,7 @@ TINY: dict[str, Any] = {
     "gng": {"max_nodes": 40, "max_epochs": 2},
     "training": {
         "starts_per_world": 30,
-        # The learner's table has no defaults per field: start from the paper's.
-        "learner": {**templar.Spec().to_dict()["training"]["learner"], "episodes": 80},
+        "model_based": {"episodes": 80},
         "robustness_worlds": 2,
         "robustness_rollouts": 10,
     },

@@ -2,7 +2,7 @@
 //! world comes next, and the actions taken so far (an episode is replayed from them to restore
 //! a pickled environment exactly: everything else follows from the world's seed).
 
-use templar_nav::episode::Action;
+use templar_nav::actions::Action;
 use templar_nav::spec::NavSpec;
 
 use crate::episode::{Episode, PlannedWorld, Reward, Transition};
@@ -124,9 +124,9 @@ impl Driver {
 pub fn discrete_action(a: i64) -> Result<Action, StepError> {
     let index = usize::try_from(a)
         .ok()
-        .filter(|&i| i < templar_nav::ring::ACTIONS)
+        .filter(|&i| i < templar_nav::actions::ACTIONS)
         .ok_or(StepError::Action(a))?;
-    Ok(templar_nav::training::action_command(index))
+    Ok(templar_nav::actions::command(index))
 }
 
 #[cfg(test)]

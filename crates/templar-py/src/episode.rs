@@ -10,8 +10,9 @@ use std::sync::Arc;
 
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
+use templar_nav::actions::Action;
 use templar_nav::dynamics::Dynamics;
-use templar_nav::episode::{Action, Percept, WorldPlan};
+use templar_nav::episode::{Percept, WorldPlan};
 use templar_nav::obstacles::ObstacleSim;
 use templar_nav::sensors::RangeSensor;
 use templar_nav::spec::NavSpec;

@@ -30,7 +30,7 @@ pub fn rust_step_seconds(
     let mut ranges = vec![0.0; nav.sensors.rays];
     let clock = Instant::now();
     for k in 0..steps {
-        let action = discrete_action((k % 17) as i64).unwrap_or(templar_nav::episode::Action {
+        let action = discrete_action((k % 17) as i64).unwrap_or(templar_nav::actions::Action {
             heading: 0.0,
             speed: 0.0,
         });

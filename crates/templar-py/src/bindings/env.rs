@@ -4,7 +4,7 @@ use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde::{Deserialize, Serialize};
-use templar_nav::episode::Action;
+use templar_nav::actions::Action;
 
 use super::spec::Spec;
 use super::{driver_from, error, from_json, world_error, world_source};

@@ -8,7 +8,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArra
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
-use templar_nav::episode::Action;
+use templar_nav::actions::Action;
 
 use super::env::step_error;
 use super::spec::Spec;
