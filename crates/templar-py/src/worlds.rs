@@ -60,7 +60,12 @@ pub fn planned_world(
             World::generate(spec, *seed).map_err(|e| WorldSourceError::new("", &e))?
         }
         WorldSource::GeoJson { text, default_seed } => {
-            let world = world_file::parse(Path::new(DOCUMENT), text, *default_seed).map_err(
+            // The file's own seed wins; `default_seed` seeds only a file without one (the CLI's
+            // `--seed` must instead agree with a file's seed).
+            let file_seeded = serde_json::from_str::<serde_json::Value>(text)
+                .is_ok_and(|doc| !doc["properties"]["seed"].is_null());
+            let seed = (!file_seeded).then_some(*default_seed);
+            let world = world_file::parse(Path::new(DOCUMENT), text, seed).map_err(
                 |e| match &e {
                     WorldFileError::Field { field, .. } => WorldSourceError::new(field.clone(), &e),
                     _ => WorldSourceError::new("", &e),

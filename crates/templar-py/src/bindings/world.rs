@@ -30,7 +30,7 @@ impl World {
             Ok(text) => text,
             Err(_) => to_json(value)?,
         };
-        let world = world_file::parse(Path::new("world"), &text, 0)
+        let world = world_file::parse(Path::new("world"), &text, None)
             .map_err(|e| error(py, "WorldError", &e.to_string(), "world"))?;
         Ok(Self {
             inner: Arc::new(world),
