@@ -65,12 +65,11 @@ pub fn planned_world(
             let file_seeded = serde_json::from_str::<serde_json::Value>(text)
                 .is_ok_and(|doc| !doc["properties"]["seed"].is_null());
             let seed = (!file_seeded).then_some(*default_seed);
-            let world = world_file::parse(Path::new(DOCUMENT), text, seed).map_err(
-                |e| match &e {
+            let world =
+                world_file::parse(Path::new(DOCUMENT), text, seed).map_err(|e| match &e {
                     WorldFileError::Field { field, .. } => WorldSourceError::new(field.clone(), &e),
                     _ => WorldSourceError::new("", &e),
-                },
-            )?;
+                })?;
             world
                 .validate(spec)
                 .map_err(|e| WorldSourceError::new("", &e))?;
