@@ -22,7 +22,7 @@ use templar::library::CapabilityLibrary;
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::collect_observations;
 use templar_nav::perception::learn_contexts;
-use templar_nav::training::train_library;
+use templar_nav::training::{Navigation, train_domain};
 
 /// Times only the controller's decisions.
 struct Timed {
@@ -116,7 +116,12 @@ fn main() {
         let clock = Instant::now();
         let observations = collect_observations(&spec, &|| {}).expect("explore");
         let perception = learn_contexts(&spec, &observations).expect("contexts");
-        let trained = train_library(&spec, &perception.contexts, &()).expect("train");
+        // NOMOTION=1: fine states without the motion class (the baseline library).
+        let mut domain = Navigation::new(&spec).expect("spec");
+        if std::env::var("NOMOTION").is_ok() {
+            domain = domain.without_motion();
+        }
+        let trained = train_domain(&domain, &perception.contexts, &()).expect("train");
         trained.library.save(&path, false).expect("save");
         eprintln!("trained in {:.1} s", clock.elapsed().as_secs_f64());
         trained.library

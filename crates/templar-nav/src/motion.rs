@@ -13,9 +13,27 @@
 //! obstacle; [`canonical_class`] maps that ray through a symmetry element (the `g` of context
 //! identification) to one of 8 canonical directions (octants, 0 = East, counter-clockwise), so
 //! that a capability's fine state can include "approaching from canonical direction k".
+//!
+//! # Motion in the fine state
+//!
+//! A [`MotionTracker`] keeps the previous scan and position of one agent (a training rollout or
+//! an online agent: the same code, so training and execution see the same state) and reports the
+//! **motion class**: 0 when nothing approaches within [`DANGER_RANGE`], else `1 + k` for the
+//! canonical quadrant `k` ([`SECTORS`]: East, North, West, South) of the nearest approaching
+//! obstacle. A capability's fine state is `class * units + unit` ([`fine_state`]): class 0 is the
+//! static fine unit, so a library without motion is the one-class case.
 
 use glam::Vec2;
+use templar::context::{ContextError, ContextSet, Identification};
 use templar::symmetry::SymmetryGroup;
+
+/// Canonical sectors an approaching obstacle is placed in (quadrants centred on E, N, W, S).
+pub const SECTORS: usize = 4;
+/// Motion classes of a fine state: none, or one per sector.
+pub const MOTION_CLASSES: usize = 1 + SECTORS;
+/// Largest reading (metres, from the agent's centre) at which an approaching obstacle sets the
+/// motion class: about four steps of the fastest closing (agent and obstacle head-on).
+pub const DANGER_RANGE: f32 = 1.0;
 
 /// The tunables of [`estimate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,10 +122,108 @@ pub fn estimate(
 /// The canonical octant (0 = East, counter-clockwise, of 8) of ray `ray` of `rays` after the
 /// group element `g` (`None` if `g` or `ray` is out of range).
 pub fn canonical_class(group: &SymmetryGroup, g: usize, ray: usize) -> Option<usize> {
+    canonical_sector(group, g, ray, 8)
+}
+
+/// The canonical sector (0 centred on East, counter-clockwise, of `sectors`) of ray `ray` after
+/// the group element `g` (`None` if `g` or `ray` is out of range, or `sectors` is 0).
+pub fn canonical_sector(
+    group: &SymmetryGroup,
+    g: usize,
+    ray: usize,
+    sectors: usize,
+) -> Option<usize> {
     let element = group.element(g)?;
     let rays = element.observation.len();
     let image = element.observation.map(ray)?;
-    Some(((image * 8 + rays / 2) / rays) % 8)
+    (sectors > 0).then(|| ((image * sectors + rays / 2) / rays) % sectors)
+}
+
+/// The fine state of observation `o` identified as `id`, with motion class `class`, in a policy
+/// of `states` states: `class * units + unit` for the nearest fine unit of `id`'s landmark
+/// (of `units`), class 0 when the policy has no room for `class` (a library learned without
+/// motion).
+pub fn fine_state(
+    contexts: &ContextSet,
+    id: &Identification,
+    o: &[f32],
+    class: usize,
+    states: usize,
+) -> Result<usize, ContextError> {
+    let unit = contexts.fine_state(id, o)?;
+    let units = contexts
+        .landmarks()
+        .get(id.landmark)
+        .map_or(1, |l| l.fine.len().max(1));
+    let state = class * units + unit;
+    Ok(if state < states { state } else { unit })
+}
+
+/// One agent's scan history, for its motion class (see the module docs).
+#[derive(Debug, Clone, Default)]
+pub struct MotionTracker {
+    params: MotionParams,
+    previous: Vec<f32>,
+    previous_position: Option<Vec2>,
+    danger: Option<usize>,
+}
+
+impl MotionTracker {
+    /// A tracker with no history.
+    pub fn new(params: MotionParams) -> Self {
+        Self {
+            params,
+            ..Self::default()
+        }
+    }
+
+    /// Forgets the history (a new episode or rollout).
+    pub fn reset(&mut self) {
+        self.previous.clear();
+        self.previous_position = None;
+        self.danger = None;
+    }
+
+    /// Takes the scan `ranges` (normalised by `max_range`) made at `position`, with `walls_only`
+    /// the walls-only scan there, and returns the ray of the nearest obstacle approaching
+    /// within [`DANGER_RANGE`] (none on the first scan).
+    pub fn observe(
+        &mut self,
+        ranges: &[f32],
+        walls_only: &[f32],
+        position: Vec2,
+        max_range: f32,
+    ) -> Option<usize> {
+        self.danger = self.previous_position.and_then(|before| {
+            let seen = estimate(
+                &self.previous,
+                ranges,
+                walls_only,
+                position - before,
+                max_range,
+                &self.params,
+            );
+            seen.approaching
+                .filter(|&ray| ranges[ray] * max_range <= DANGER_RANGE)
+        });
+        self.previous.clear();
+        self.previous.extend_from_slice(ranges);
+        self.previous_position = Some(position);
+        self.danger
+    }
+
+    /// The ray [`MotionTracker::observe`] last reported.
+    pub fn danger(&self) -> Option<usize> {
+        self.danger
+    }
+
+    /// The motion class of the last scan read through group element `g`: 0, or 1 + the
+    /// canonical sector of the danger ray.
+    pub fn class(&self, group: &SymmetryGroup, g: usize) -> usize {
+        self.danger
+            .and_then(|ray| canonical_sector(group, g, ray, SECTORS))
+            .map_or(0, |k| 1 + k)
+    }
 }
 
 #[cfg(test)]
@@ -154,6 +270,40 @@ mod tests {
             &params,
         );
         assert_eq!(driving.approaching, None, "{:?}", driving.closing[0]);
+    }
+
+    #[test]
+    fn the_motion_class_is_the_canonical_quadrant_of_a_near_approaching_disc() {
+        let spec = NavSpec::default();
+        let max_range = spec.sensors.max_range;
+        let agent = Vec2::new(5.0, 5.0);
+        let world = World::test_room(3, vec![], agent, agent);
+        let sensor = RangeSensor::new(&world, &spec);
+        let walls = sensor.scan_vec(agent, &[]);
+        let scan = |x: f32| {
+            sensor.scan_vec(
+                agent,
+                &[Disc {
+                    center: Vec2::new(x, 5.0),
+                    radius: 0.3,
+                }],
+            )
+        };
+        let group = square_ring(32).unwrap();
+        let rot90 = group.find("rot90").unwrap();
+        let mut tracker = MotionTracker::default();
+        // No history: no class. Then a disc 0.6 m East closing: quadrant East (class 1), North
+        // (class 2) after a quarter turn.
+        assert_eq!(tracker.observe(&scan(6.0), &walls, agent, max_range), None);
+        assert_eq!(tracker.class(&group, 0), 0);
+        assert_eq!(tracker.observe(&scan(5.91), &walls, agent, max_range), Some(0));
+        assert_eq!(tracker.class(&group, 0), 1);
+        assert_eq!(tracker.class(&group, rot90), 2);
+        // The same approach beyond the danger range sets no class.
+        tracker.reset();
+        tracker.observe(&scan(6.5), &walls, agent, max_range);
+        assert_eq!(tracker.observe(&scan(6.41), &walls, agent, max_range), None);
+        assert_eq!(tracker.class(&group, 0), 0);
     }
 
     #[test]

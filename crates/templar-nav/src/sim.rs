@@ -88,6 +88,12 @@ impl Simulation {
         self.sensor.scan(self.position, self.obstacles.discs(), out);
     }
 
+    /// Scans the ring from the current position against the walls alone (the static map's
+    /// scan, for motion perception: [`crate::motion`]).
+    pub fn observe_walls(&self, out: &mut [f32]) {
+        self.sensor.scan(self.position, &[], out);
+    }
+
     /// Moves the obstacles one step, then the agent by `action` with the hidden noise.
     pub fn step(&mut self, action: Action) -> StepOutcome {
         self.obstacles.step();
@@ -119,6 +125,11 @@ impl Simulation {
     /// The obstacles now.
     pub fn obstacles(&self) -> &[Disc] {
         self.obstacles.discs()
+    }
+
+    /// The obstacles' displacements over the last step (their headings at t = 0).
+    pub fn obstacle_velocities(&self) -> &[Vec2] {
+        self.obstacles.velocities()
     }
 
     /// Lets the obstacles walk `n` steps without the agent (to start a rollout at a later time).

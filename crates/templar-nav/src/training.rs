@@ -15,6 +15,8 @@
 //! [`SUCCESS_BONUS`] and ends the episode; a collision pays [`COLLISION_PENALTY`] and ends it;
 //! the step budget ends it without bonus.
 
+use std::f32::consts::FRAC_PI_4;
+
 use glam::Vec2;
 use rand::Rng;
 use rayon::prelude::*;
@@ -32,6 +34,7 @@ use crate::actions::{HEADINGS, command, heading_vector};
 use crate::experiment::{ExperimentError, ExperimentSpec};
 use crate::geometry;
 use crate::goals::Goals;
+use crate::motion::{self, MOTION_CLASSES, MotionTracker};
 use crate::ring::{ACTIONS, PREDICATE_NAMES, PREDICATES};
 use crate::sim::Simulation;
 use crate::spec::NavSpec;
@@ -48,6 +51,8 @@ pub const COLLISION_PENALTY: f32 = -1.0;
 pub const MAX_TIME_OFFSET: usize = 100;
 /// Position draws per start before a start is given up (cramped worlds).
 const MAX_POSITION_TRIES: usize = 50;
+/// Share of starts placed in the path of an obstacle (see [`Navigation::sample_starts`]).
+pub const APPROACH_SHARE: f64 = 0.5;
 
 /// Anything that stops training.
 #[derive(Debug, Error)]
@@ -78,6 +83,7 @@ pub struct Navigation {
     spec: ExperimentSpec,
     nav: NavSpec,
     goals: Goals,
+    motion_classes: usize,
 }
 
 impl Navigation {
@@ -88,7 +94,15 @@ impl Navigation {
             spec: spec.clone(),
             nav: spec.nav(),
             goals: Goals::from_spec(&spec.training),
+            motion_classes: MOTION_CLASSES,
         })
+    }
+
+    /// The domain whose fine state is the fine unit alone (the paper's perception, before
+    /// motion entered it: the measurement baseline).
+    pub fn without_motion(mut self) -> Self {
+        self.motion_classes = 1;
+        self
     }
 
     /// The budgets and rules of the pipeline, from the spec.
@@ -119,11 +133,15 @@ impl Navigation {
     }
 }
 
-/// A local rollout in a world: the simulation and where it started.
+/// A local rollout in a world: the simulation, where it started, and its scan history.
 pub struct NavRollout {
     sim: Simulation,
     origin: Vec2,
     ranges: Vec<f32>,
+    walls: Vec<f32>,
+    max_range: f32,
+    motion: MotionTracker,
+    motion_classes: usize,
 }
 
 impl train::Rollout for NavRollout {
@@ -145,7 +163,8 @@ impl train::Rollout for NavRollout {
         self.sim.position() - self.origin
     }
 
-    /// The fine unit of the landmark nearest to the current scan (no motion yet: issue 11).
+    /// The fine unit of the landmark nearest to the current scan, with the motion class of the
+    /// scan history read through `element` ([`crate::motion`]).
     fn fine_state(
         &mut self,
         contexts: &ContextSet,
@@ -153,13 +172,26 @@ impl train::Rollout for NavRollout {
         element: usize,
     ) -> Result<usize, ContextError> {
         self.sim.observe(&mut self.ranges);
+        self.sim.observe_walls(&mut self.walls);
+        self.motion.observe(
+            &self.ranges,
+            &self.walls,
+            self.sim.position(),
+            self.max_range,
+        );
         let id = Identification {
             landmark,
             element,
             distance: 0.0,
             familiar: true,
         };
-        contexts.fine_state(&id, &self.ranges)
+        motion::fine_state(
+            contexts,
+            &id,
+            &self.ranges,
+            self.motion.class(contexts.group(), element),
+            unit_count(contexts, landmark) * self.motion_classes,
+        )
     }
 }
 
@@ -195,7 +227,10 @@ impl Domain for Navigation {
 
     /// `count` random obstacle times (stream `ROLLOUTS` of the world), each with a random
     /// position free of walls and obstacles then (given up after a few draws in cramped
-    /// worlds).
+    /// worlds). A share [`APPROACH_SHARE`] of the positions is drawn in the path of a random
+    /// obstacle (ahead of it along its last step, within [`motion::DANGER_RANGE`] and up to 45
+    /// degrees off its heading), where uniform starts would rarely see one approach: dodging
+    /// is learned, and delta rated, where it is needed (falling back to a uniform draw).
     fn sample_starts(
         &self,
         world: &World,
@@ -215,8 +250,19 @@ impl Domain for Navigation {
         for time in times {
             sim.advance_obstacles(time - now);
             now = time;
-            for _ in 0..MAX_POSITION_TRIES {
-                let p = Vec2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y));
+            let approach = !sim.obstacles().is_empty() && rng.random_bool(APPROACH_SHARE);
+            for attempt in 0..MAX_POSITION_TRIES {
+                let p = if approach && attempt < MAX_POSITION_TRIES / 2 {
+                    let k = rng.random_range(0..sim.obstacles().len());
+                    let disc = sim.obstacles()[k];
+                    let heading = sim.obstacle_velocities()[k].normalize_or(Vec2::X);
+                    let near = disc.radius + radius + FREE_MARGIN;
+                    let distance = rng.random_range(near..near.max(motion::DANGER_RANGE) + 1e-3);
+                    let off = rng.random_range(-FRAC_PI_4..=FRAC_PI_4);
+                    disc.center + Vec2::from_angle(off).rotate(heading) * distance
+                } else {
+                    Vec2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y))
+                };
                 let free_of_walls =
                     geometry::disc_inside_polygon(p, radius, &world.boundary, FREE_MARGIN);
                 let free_of_obstacles = sim
@@ -244,9 +290,18 @@ impl Domain for Navigation {
         sim.advance_obstacles(start.time);
         NavRollout {
             ranges: vec![0.0; sim.rays()],
+            walls: vec![0.0; sim.rays()],
             sim,
             origin: start.position,
+            max_range: self.nav.sensors.max_range,
+            motion: MotionTracker::default(),
+            motion_classes: self.motion_classes,
         }
+    }
+
+    /// The landmark's fine units, once per motion class ([`crate::motion`]).
+    fn fine_states(&self, contexts: &ContextSet, landmark: usize) -> usize {
+        unit_count(contexts, landmark) * self.motion_classes
     }
 
     fn judge(
@@ -296,6 +351,7 @@ impl Domain for Navigation {
             "producer": "templar-nav::training",
             "spec": self.spec,
             "seed": self.spec.seed,
+            "motion_classes": self.motion_classes,
             "reward": {
                 "step_cost": STEP_COST,
                 "success_bonus": SUCCESS_BONUS,
@@ -303,6 +359,14 @@ impl Domain for Navigation {
             },
         })
     }
+}
+
+/// The fine units of `landmark` (at least 1).
+fn unit_count(contexts: &ContextSet, landmark: usize) -> usize {
+    contexts
+        .landmarks()
+        .get(landmark)
+        .map_or(1, |l| l.fine.len().max(1))
 }
 
 fn bounds(polygon: &[Vec2]) -> (Vec2, Vec2) {
@@ -369,9 +433,17 @@ pub fn train_library(
     contexts: &ContextSet,
     progress: &dyn Progress,
 ) -> Result<Trained, TrainingError> {
-    let domain = Navigation::new(spec)?;
+    train_domain(&Navigation::new(spec)?, contexts, progress)
+}
+
+/// [`train_library`] for a given domain (e.g. [`Navigation::without_motion`]).
+pub fn train_domain(
+    domain: &Navigation,
+    contexts: &ContextSet,
+    progress: &dyn Progress,
+) -> Result<Trained, TrainingError> {
     Ok(train::train_library(
-        &domain,
+        domain,
         &domain.params(),
         contexts,
         progress,

@@ -315,9 +315,11 @@ impl CapabilityLibrary {
                     self.predicates.len()
                 ));
             }
-            if c.policy.states() != landmark.fine.len() {
+            // A domain may add classes to the fine units (motion): a whole number of copies.
+            let units = landmark.fine.len().max(1);
+            if c.policy.states() == 0 || c.policy.states() % units != 0 {
                 return Err(format!(
-                    "capability {id}: policy has {} states but landmark {} has {} fine states",
+                    "capability {id}: policy has {} states, not a multiple of landmark {}'s {} fine states",
                     c.policy.states(),
                     c.context,
                     landmark.fine.len()

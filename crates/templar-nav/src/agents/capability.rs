@@ -56,7 +56,9 @@ use crate::actions::command as action_command;
 use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
 use crate::experiment::ExperimentSpec;
 use crate::lifelong::{LifelongLearner, LifelongReport};
+use crate::motion::{self, MotionTracker};
 use crate::ring::{ACTIONS, HEADINGS, PREDICATES, WAIT, heading_vector, predicate_vector};
+use crate::sensors::RangeSensor;
 use crate::world::World;
 
 /// The agent's name in result files.
@@ -292,6 +294,9 @@ pub struct CapabilityAgent {
     stats: ControllerStats,
     counters: AgentCounters,
     lifelong: Option<LifelongLearner>,
+    walls_sensor: Option<RangeSensor>,
+    walls: Vec<f32>,
+    motion: MotionTracker,
 }
 
 impl CapabilityAgent {
@@ -317,6 +322,9 @@ impl CapabilityAgent {
             stats: ControllerStats::default(),
             counters: AgentCounters::default(),
             lifelong: None,
+            walls_sensor: None,
+            walls: Vec::new(),
+            motion: MotionTracker::default(),
         })
     }
 
@@ -495,11 +503,16 @@ impl CapabilityAgent {
         };
         // The identification is the library's and the policy its landmark's, so the state is in
         // range; were it not, the guidance is followed (counted) rather than a made-up state.
-        let Some(state) = (self.library.contexts)
-            .fine_state(&id, percept.ranges)
-            .ok()
-            .filter(|&s| s < policy.states())
-        else {
+        let class = self.motion.class(self.library.contexts.group(), id.element);
+        let Some(state) = motion::fine_state(
+            &self.library.contexts,
+            &id,
+            percept.ranges,
+            class,
+            policy.states(),
+        )
+        .ok()
+        .filter(|&s| s < policy.states()) else {
             debug_assert!(false, "fine state outside the capability's policy");
             self.counters.fallback_steps += 1;
             return self.guided(guidance);
@@ -543,7 +556,13 @@ impl Controller for CapabilityAgent {
         }
     }
 
-    fn reset(&mut self, _world: &World, _seed: u64) {
+    fn reset(&mut self, world: &World, _seed: u64) {
+        self.walls_sensor = Some(RangeSensor::with_rays(
+            &world.boundary,
+            self.library.contexts.group().observation_dim(),
+            self.max_range,
+        ));
+        self.motion.reset();
         self.commitment = None;
         self.stuck = StuckMemory::default();
         self.best_distance = f32::INFINITY;
@@ -556,6 +575,16 @@ impl Controller for CapabilityAgent {
     fn act(&mut self, percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
         if self.params.escape_stuck {
             self.stuck.observe(percept.position, self.step_length);
+        }
+        if let Some(sensor) = self.walls_sensor.as_ref() {
+            self.walls.resize(sensor.rays(), 1.0);
+            sensor.scan(percept.position, &[], &mut self.walls);
+            (self.motion).observe(
+                percept.ranges,
+                &self.walls,
+                percept.position,
+                self.max_range,
+            );
         }
         let action = self.decide(percept);
         self.stuck.last_action = Some(world_index(&action));

@@ -83,6 +83,7 @@ use crate::agents::capability::{
 };
 use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
 use crate::experiment::ExperimentSpec;
+use crate::motion::{self, MotionTracker};
 use crate::ring::{PREDICATES, predicate_vector};
 use crate::sensors::RangeSensor;
 use crate::world::World;
@@ -179,6 +180,7 @@ pub struct ComplexAgent {
     closing: Vec<f32>,
     map_sensor: Option<RangeSensor>,
     map_ranges: Vec<f32>,
+    motion: MotionTracker,
     still: usize,
     detour: usize,
     stats: ControllerStats,
@@ -203,6 +205,7 @@ impl ComplexAgent {
             closing: Vec::new(),
             map_sensor: None,
             map_ranges: Vec::new(),
+            motion: MotionTracker::default(),
             still: 0,
             detour: 0,
             stats: ControllerStats::default(),
@@ -297,6 +300,7 @@ impl Controller for ComplexAgent {
             self.spec.sensors.max_range,
         ));
         self.map_ranges.clear();
+        self.motion.reset();
         self.still = 0;
         self.detour = 0;
         self.stats = ControllerStats::default();
@@ -309,6 +313,13 @@ impl Controller for ComplexAgent {
         if let Some(sensor) = self.map_sensor.as_ref() {
             self.map_ranges.resize(sensor.rays(), 1.0);
             sensor.scan(percept.position, &[], &mut self.map_ranges);
+            let max_range = self.spec.sensors.max_range;
+            (self.motion).observe(
+                percept.ranges,
+                &self.map_ranges,
+                percept.position,
+                max_range,
+            );
         }
         let spec = &self.spec;
         if let Some(action) =
@@ -347,8 +358,15 @@ impl Controller for ComplexAgent {
         if chosen.len() >= 2 {
             self.counters.simplex_steps += 1;
         }
-        // The identification is the library's, so its fine state exists.
-        let Ok(state) = library.contexts.fine_state(&id, percept.ranges) else {
+        // The identification is the library's, so its fine state exists; the members share
+        // the landmark, so their policies have the same states.
+        let states = chosen
+            .first()
+            .and_then(|&(c, _)| library.capabilities.get(c))
+            .map_or(0, |c| c.policy.states());
+        let class = self.motion.class(group, id.element);
+        let Ok(state) = motion::fine_state(&library.contexts, &id, percept.ranges, class, states)
+        else {
             debug_assert!(false, "fine state of the library's own identification");
             self.counters.fallback_steps += 1;
             return heading_action(desired);
