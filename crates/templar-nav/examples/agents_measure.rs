@@ -168,6 +168,8 @@ fn main() {
                 .unwrap(),
             ),
             3 => registry::build("dwa", &spec, None).expect("dwa"),
+            5 => registry::build("capability+shield", &spec, Some(&library)).expect("shield"),
+            6 => registry::build("complex+shield", &spec, Some(&library)).expect("shield"),
             4 => registry::build("potential-field", &spec, None).expect("potential-field"),
             _ => Box::new({
                 let mut params = ComplexParams::from_spec(&spec);
@@ -271,6 +273,8 @@ fn main() {
         "complex",
         "dwa",
         "potential-field",
+        "capability+shield",
+        "complex+shield",
     ];
     // AGENTS=complex,dwa measures only those (the others print nothing).
     let only: Option<Vec<String>> = std::env::var("AGENTS")

@@ -296,7 +296,10 @@ mod tests {
         // (class 2) after a quarter turn.
         assert_eq!(tracker.observe(&scan(6.0), &walls, agent, max_range), None);
         assert_eq!(tracker.class(&group, 0), 0);
-        assert_eq!(tracker.observe(&scan(5.91), &walls, agent, max_range), Some(0));
+        assert_eq!(
+            tracker.observe(&scan(5.91), &walls, agent, max_range),
+            Some(0)
+        );
         assert_eq!(tracker.class(&group, 0), 1);
         assert_eq!(tracker.class(&group, rot90), 2);
         // The same approach beyond the danger range sets no class.

@@ -8,3 +8,4 @@ pub mod orca;
 pub mod potential_field;
 pub mod registry;
 pub mod replan;
+pub mod shield;

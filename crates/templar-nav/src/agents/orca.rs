@@ -28,7 +28,7 @@ use thiserror::Error;
 use super::dwa::{distance_to_goal, guidance_direction};
 use crate::episode::{Action, Controller, Percept, Privileged};
 use crate::spec::NavSpec;
-use crate::world::World;
+use crate::world::{Disc, World};
 
 /// The ORCA tunables, times in steps and margins in agent radii.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -204,25 +204,6 @@ impl Controller for Orca {
 
     fn act(&mut self, percept: &Percept<'_>, privileged: Option<&Privileged<'_>>) -> Action {
         let p = &self.params;
-        let margin = p.safety_margin * self.radius;
-        let reach = p.neighbour_distance * self.max_range;
-        self.neighbours.clear();
-        if let Some(state) = privileged {
-            for (i, disc) in state.obstacles.iter().enumerate() {
-                let gap = disc.center.distance(percept.position) - disc.radius - self.radius;
-                if !(gap.is_finite() && gap <= reach) {
-                    continue;
-                }
-                let velocity = state.velocities.get(i).copied().unwrap_or(Vec2::ZERO);
-                self.neighbours.push(Cow::Owned(Agent {
-                    position: to_dodgy(disc.center),
-                    velocity: to_dodgy(velocity),
-                    radius: disc.radius + margin + self.spread_radius,
-                    avoidance_responsibility: 0.0,
-                }));
-            }
-        }
-
         let slow = p.slow_distance * self.radius;
         let remaining = distance_to_goal(percept);
         let speed = if slow > 0.0 {
@@ -231,9 +212,44 @@ impl Controller for Orca {
             self.max_speed
         };
         let preferred = guidance_direction(percept) * speed;
+        let (obstacles, velocities) = privileged.map_or((&[][..], &[][..]), |state| {
+            (state.obstacles, state.velocities)
+        });
+        self.avoid(percept.position, preferred, obstacles, velocities)
+    }
+}
+
+impl Orca {
+    /// The velocity nearest `preferred` (metres per step) that avoids the discs `obstacles`
+    /// (moving by `velocities` per step, zero where missing) and the walls, as an action: the
+    /// privileged baseline passes the true obstacles, the shields their estimates from scans.
+    pub fn avoid(
+        &mut self,
+        position: Vec2,
+        preferred: Vec2,
+        obstacles: &[Disc],
+        velocities: &[Vec2],
+    ) -> Action {
+        let p = &self.params;
+        let margin = p.safety_margin * self.radius;
+        let reach = p.neighbour_distance * self.max_range;
+        self.neighbours.clear();
+        for (i, disc) in obstacles.iter().enumerate() {
+            let gap = disc.center.distance(position) - disc.radius - self.radius;
+            if !(gap.is_finite() && gap <= reach) {
+                continue;
+            }
+            let velocity = velocities.get(i).copied().unwrap_or(Vec2::ZERO);
+            self.neighbours.push(Cow::Owned(Agent {
+                position: to_dodgy(disc.center),
+                velocity: to_dodgy(velocity),
+                radius: disc.radius + margin + self.spread_radius,
+                avoidance_responsibility: 0.0,
+            }));
+        }
 
         let agent = Agent {
-            position: to_dodgy(percept.position),
+            position: to_dodgy(position),
             velocity: to_dodgy(self.velocity),
             radius: self.radius,
             avoidance_responsibility: 1.0,

@@ -18,6 +18,7 @@ use crate::agents::potential_field::{
     PotentialField, PotentialFieldParams, PotentialFieldParamsError,
 };
 use crate::agents::replan::Replan;
+use crate::agents::shield::Shield;
 use crate::episode::Controller;
 use crate::experiment::ExperimentSpec;
 use crate::lifelong::LifelongTrainer;
@@ -32,10 +33,18 @@ pub const KNOWN: &[&str] = &[
     "capability",
     "capability-no-delta",
     "complex",
+    "capability+shield",
+    "complex+shield",
 ];
 
 /// The agents that act from a capability library.
-pub const NEEDS_LIBRARY: &[&str] = &["capability", "capability-no-delta", "complex"];
+pub const NEEDS_LIBRARY: &[&str] = &[
+    "capability",
+    "capability-no-delta",
+    "complex",
+    "capability+shield",
+    "complex+shield",
+];
 
 /// Why an agent could not be built.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -104,6 +113,12 @@ pub fn build_with_lifelong(
     lifelong: Option<&Arc<LifelongTrainer>>,
 ) -> Result<Box<dyn Controller + Send>, RegistryError> {
     let nav = spec.nav();
+    if let Some(inner) = name.strip_suffix("+shield")
+        && matches!(inner, "capability" | "complex")
+    {
+        let agent = build_with_lifelong(inner, spec, library, lifelong)?;
+        return Ok(Box::new(Shield::new(agent, &nav)?));
+    }
     match name {
         "oracle" => Ok(Box::new(Oracle::new(&nav, OracleParams::default())?)),
         "replan" => Ok(Box::new(Replan::new(&nav.agent))),

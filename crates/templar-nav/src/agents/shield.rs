@@ -1,0 +1,165 @@
+//! A rule-based safety layer (`complex+shield`, `capability+shield`): velocity obstacles on
+//! obstacle tracks estimated from the scans, around a learned agent's choice.
+//!
+//! Not privileged. Each step the wrapped agent chooses its action; the shield then
+//!
+//! 1. finds the rays that read shorter than the walls-only scan (the static map, as in
+//!    [`crate::motion`]) and groups neighbouring rays whose hit points are close into one seen
+//!    obstacle, a disc of the largest obstacle radius behind the nearest hit;
+//! 2. tracks each disc to the nearest one of the previous step (within what an obstacle and the
+//!    scan's jitter can move), giving its velocity (zero when new);
+//! 3. executes the velocity nearest the agent's chosen one that ORCA ([`Orca::avoid`], the
+//!    tuned defaults) finds free of those tracks and the walls.
+//!
+//! With nothing seen the agent's action is executed unchanged. The learned agent keeps its own
+//! name with `+shield`, so its unshielded result stays visible beside it.
+
+use glam::Vec2;
+
+use crate::agents::orca::{Orca, OrcaParams, OrcaParamsError};
+use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
+use crate::sensors::RangeSensor;
+use crate::spec::NavSpec;
+use crate::world::{Disc, World};
+
+/// Least gap (metres) between the walls-only range and a reading for an obstacle hit.
+const OBSTACLE_GAP: f32 = 0.02;
+/// Largest distance (metres) between the hit points of neighbouring rays on one obstacle.
+const SAME_OBSTACLE: f32 = 0.35;
+/// Scan jitter (metres) allowed on top of an obstacle's step when matching tracks.
+const TRACK_SLACK: f32 = 0.1;
+
+/// A learned agent behind the shield (see the module docs).
+pub struct Shield {
+    inner: Box<dyn Controller + Send>,
+    name: String,
+    orca: Orca,
+    rays: usize,
+    max_range: f32,
+    step_length: f32,
+    radius: f32,
+    obstacle_speed: f32,
+    sensor: Option<RangeSensor>,
+    walls: Vec<f32>,
+    previous: Vec<Disc>,
+    seen: Vec<Disc>,
+    velocities: Vec<Vec2>,
+}
+
+impl Shield {
+    /// `inner` behind the shield, for the agent and sensors of `spec`; named `<inner>+shield`.
+    pub fn new(inner: Box<dyn Controller + Send>, spec: &NavSpec) -> Result<Self, OrcaParamsError> {
+        Ok(Self {
+            name: format!("{}+shield", inner.name()),
+            inner,
+            orca: Orca::new(spec, OrcaParams::default())?,
+            rays: spec.sensors.rays,
+            max_range: spec.sensors.max_range,
+            step_length: spec.agent.step_length,
+            radius: spec.world.obstacle_radius_max,
+            obstacle_speed: spec.world.obstacle_speed_ratio * spec.agent.step_length,
+            sensor: None,
+            walls: Vec::new(),
+            previous: Vec::new(),
+            seen: Vec::new(),
+            velocities: Vec::new(),
+        })
+    }
+
+    /// The discs seen in `ranges` from `position` (step 1 of the module docs).
+    fn see(&mut self, ranges: &[f32], position: Vec2) {
+        self.seen.clear();
+        let Some(sensor) = self.sensor.as_ref() else {
+            return;
+        };
+        self.walls.resize(sensor.rays(), 1.0);
+        sensor.scan(position, &[], &mut self.walls);
+        let n = ranges.len().min(self.walls.len());
+        let hit = |j: usize| {
+            ranges[j] < 1.0 && (self.walls[j] - ranges[j]) * self.max_range >= OBSTACLE_GAP
+        };
+        let point = |j: usize| position + sensor.directions()[j] * ranges[j] * self.max_range;
+        // Start the circular walk after a ray without a hit, so no group is split in two.
+        let Some(first) = (0..n).find(|&j| !hit(j)) else {
+            return;
+        };
+        // Per group: its last ray, nearest reading and that reading's direction.
+        let mut group: Option<(usize, f32, Vec2)> = None;
+        let mut found = Vec::new();
+        for k in 1..=n {
+            let j = (first + k) % n;
+            let continues = group.is_some_and(|(last, _, _)| {
+                hit(j) && point(last).distance(point(j)) <= SAME_OBSTACLE
+            });
+            if !continues && let Some((_, nearest, direction)) = group.take() {
+                found.push((nearest, direction));
+            }
+            if hit(j) {
+                let reading = ranges[j] * self.max_range;
+                let direction = sensor.directions()[j];
+                group = Some(match group {
+                    Some((_, nearest, d)) if nearest <= reading => (j, nearest, d),
+                    _ => (j, reading, direction),
+                });
+            }
+        }
+        found.extend(group.map(|(_, nearest, direction)| (nearest, direction)));
+        let radius = self.radius;
+        self.seen
+            .extend(found.into_iter().map(|(nearest, direction)| Disc {
+                center: position + direction * (nearest + radius),
+                radius,
+            }));
+    }
+
+    /// The velocity of each seen disc from the previous step's (step 2 of the module docs).
+    fn track(&mut self) {
+        let reach = self.obstacle_speed + TRACK_SLACK;
+        self.velocities.clear();
+        for disc in &self.seen {
+            let matched = self
+                .previous
+                .iter()
+                .map(|p| disc.center - p.center)
+                .filter(|d| d.length() <= reach)
+                .min_by(|a, b| a.length().total_cmp(&b.length()));
+            self.velocities
+                .push(matched.map_or(Vec2::ZERO, |v| v.clamp_length_max(self.obstacle_speed)));
+        }
+        self.previous.clone_from(&self.seen);
+    }
+}
+
+impl Controller for Shield {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn reset(&mut self, world: &World, seed: u64) {
+        self.inner.reset(world, seed);
+        self.orca.reset(world, seed);
+        self.sensor = Some(RangeSensor::with_rays(
+            &world.boundary,
+            self.rays,
+            self.max_range,
+        ));
+        self.previous.clear();
+        self.seen.clear();
+    }
+
+    fn act(&mut self, percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
+        let chosen = self.inner.act(percept, None);
+        self.see(percept.ranges, percept.position);
+        self.track();
+        if self.seen.is_empty() {
+            return chosen;
+        }
+        let preferred = Vec2::from_angle(chosen.heading) * chosen.speed * self.step_length;
+        self.orca
+            .avoid(percept.position, preferred, &self.seen, &self.velocities)
+    }
+
+    fn stats(&self) -> ControllerStats {
+        self.inner.stats()
+    }
+}
