@@ -230,6 +230,8 @@ impl Default for EvalSpec {
                 "potential-field",
                 "orca",
                 "replan",
+                "capability+shield",
+                "complex+shield",
             ]
             .map(String::from)
             .to_vec(),
