@@ -163,3 +163,74 @@ impl Controller for Shield {
         self.inner.stats()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Always heads East at full speed (a learned agent that does not see the obstacle).
+    struct East;
+    impl Controller for East {
+        fn name(&self) -> &str {
+            "east"
+        }
+        fn reset(&mut self, _: &World, _: u64) {}
+        fn act(&mut self, _: &Percept<'_>, _: Option<&Privileged<'_>>) -> Action {
+            Action {
+                heading: 0.0,
+                speed: 1.0,
+            }
+        }
+    }
+
+    #[test]
+    fn a_head_on_obstacle_in_a_corridor_is_let_pass() {
+        let spec = NavSpec::default();
+        let agent = Vec2::new(3.0, 1.0);
+        // A 10 m x 2 m corridor; a disc comes West at the obstacles' speed, straight at the agent.
+        let corridor = World {
+            seed: 1,
+            boundary: vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(10.0, 0.0),
+                Vec2::new(10.0, 2.0),
+                Vec2::new(0.0, 2.0),
+            ],
+            obstacles: vec![],
+            start: agent,
+            goal: Vec2::new(9.0, 1.0),
+        };
+        let speed = spec.world.obstacle_speed_ratio * spec.agent.step_length;
+        let disc = |t: f32| Disc {
+            center: Vec2::new(4.2 - speed * t, 1.0),
+            radius: 0.3,
+        };
+        let sensor = RangeSensor::new(&corridor, &spec);
+        let mut shield = Shield::new(Box::new(East), &spec).unwrap();
+        assert_eq!(shield.name(), "east+shield");
+        shield.reset(&corridor, 1);
+        let mut action = None;
+        for t in 0..2 {
+            let ranges = sensor.scan_vec(agent, &[disc(t as f32)]);
+            let percept = Percept {
+                step: t,
+                ranges: &ranges,
+                position: agent,
+                goal: corridor.goal,
+                guidance: Vec2::X,
+                static_distance: 6.0,
+            };
+            action = Some(shield.act(&percept, None));
+        }
+        let action = action.unwrap();
+        let velocity = Vec2::from_angle(action.heading) * action.speed * spec.agent.step_length;
+        let gap = |v: Vec2, k: f32| {
+            (agent + v * k).distance(disc(1.0 + k).center) - 0.3 - spec.agent.radius
+        };
+        // Straight on, the agent would touch the disc within three steps; shielded it does not.
+        assert!(gap(Vec2::X * spec.agent.step_length, 3.0) < 0.0);
+        for k in 1..=3 {
+            assert!(gap(velocity, k as f32) > 0.0, "step {k}: {action:?}");
+        }
+    }
+}
