@@ -22,6 +22,7 @@
 
 pub mod agent;
 pub mod agreement;
+pub mod domain;
 pub mod explore;
 pub mod map;
 pub mod obstacles;

@@ -1,6 +1,6 @@
 //! Local rollouts and the structure of the bag of goals, as the generic training pipeline
-//! (`templar::train::Domain`, on the `domain` branch) asks a domain for them; the grid's
-//! `impl Domain` wraps these once the trait is on main.
+//! ([`templar::train::Domain`]) asks a domain for them; the grid's `impl Domain`
+//! ([`crate::domain`]) wraps these.
 //!
 //! - A [`Start`] is a free cell and a time: the obstacles have walked `time` steps, so starts
 //!   see obstacles in all the places they go.
@@ -12,6 +12,8 @@
 //!   [`conjunction_actions`]: the moves along the conjunction's directions.
 
 use rand::Rng;
+use templar::context::{ContextError, ContextSet, Identification};
+use templar::train::{self, Moved, Outcome, Rollout as _, Sampled};
 
 use crate::agent::{ACTIONS, MOVES, PREDICATES, Sim, predicates_hold};
 use crate::map::{Cell, DIRECTIONS};
@@ -35,7 +37,7 @@ pub struct Start {
 /// About `count` starts in `world` (free cells not under an obstacle at their time), each with
 /// the patch observed there, from the world's ROLLOUTS stream; bounded attempts, so fewer on a
 /// cramped map.
-pub fn sample_starts(world: &World, agent: &AgentSpec, count: usize) -> Vec<(Start, Vec<f32>)> {
+pub fn sample_starts(world: &World, agent: &AgentSpec, count: usize) -> Vec<Sampled<Start>> {
     let free = world.map.free_cells();
     let mut rng = streams::world_stream(world.seed, streams::ROLLOUTS);
     let mut starts = Vec::with_capacity(count);
@@ -50,11 +52,11 @@ pub fn sample_starts(world: &World, agent: &AgentSpec, count: usize) -> Vec<(Sta
             cell: free[rng.random_range(0..free.len())],
             time: rng.random_range(0..=MAX_START_TIME),
         };
-        let rollout = Rollout::begin(world, agent, start, 0);
+        let mut rollout = Rollout::begin(world, agent, start, 0);
         if !rollout.sim.obstacles().occupies(start.cell) {
             let mut observation = vec![0.0; DIM];
             rollout.observe(&mut observation);
-            starts.push((start, observation));
+            starts.push(Sampled { start, observation });
         }
     }
     starts
@@ -77,36 +79,49 @@ impl<'w> Rollout<'w> {
             start: start.cell,
         }
     }
+}
+
+impl train::Rollout for Rollout<'_> {
+    type Displacement = Cell;
 
     /// The patch at the agent.
-    pub fn observe(&self, out: &mut [f32]) {
+    fn observe(&mut self, out: &mut [f32]) {
         self.sim.observe(out);
     }
 
     /// Executes world action `action`: the displacement after it and whether it collided.
-    pub fn step(&mut self, action: usize) -> (Cell, bool) {
+    fn step(&mut self, action: usize) -> Moved<Cell> {
         let collided = self.sim.step(action).collided();
-        (self.displacement(), collided)
+        Moved {
+            displacement: self.displacement(),
+            collided,
+        }
     }
 
     /// Cells moved from the start.
-    pub fn displacement(&self) -> Cell {
+    fn displacement(&self) -> Cell {
         let c = self.sim.agent();
         (c.0 - self.start.0, c.1 - self.start.1)
     }
-}
 
-/// How a rollout for a conjunction of predicates stands (the core's `Outcome`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Judgement {
-    /// No collision, budget left, predicates not yet true.
-    Running,
-    /// Every predicate holds.
-    Success,
-    /// The last step collided.
-    Collision,
-    /// `steps >= budget` without success.
-    Timeout,
+    /// The landmark's fine unit nearest to the current patch (the patch alone: obstacles that
+    /// move show as they are now).
+    fn fine_state(
+        &mut self,
+        contexts: &ContextSet,
+        landmark: usize,
+        element: usize,
+    ) -> Result<usize, ContextError> {
+        let mut patch = [0.0; DIM];
+        self.sim.observe(&mut patch);
+        let id = Identification {
+            landmark,
+            element,
+            distance: 0.0,
+            familiar: true,
+        };
+        contexts.fine_state(&id, &patch)
+    }
 }
 
 /// The outcome after `steps` steps with `displacement`, `collided` on the last step.
@@ -116,15 +131,15 @@ pub fn judge(
     collided: bool,
     steps: usize,
     budget: usize,
-) -> Judgement {
+) -> Outcome {
     if collided {
-        Judgement::Collision
+        Outcome::Collision
     } else if predicates_hold(predicates, displacement) {
-        Judgement::Success
+        Outcome::Success
     } else if steps >= budget {
-        Judgement::Timeout
+        Outcome::Timeout
     } else {
-        Judgement::Running
+        Outcome::Running
     }
 }
 
@@ -170,10 +185,10 @@ mod tests {
 
     #[test]
     fn collision_outranks_success_and_success_outranks_the_budget() {
-        assert_eq!(judge(&[0], (1, 0), true, 1, 5), Judgement::Collision);
-        assert_eq!(judge(&[0], (1, 0), false, 5, 5), Judgement::Success);
-        assert_eq!(judge(&[0], (0, 1), false, 5, 5), Judgement::Timeout);
-        assert_eq!(judge(&[0, 1], (1, 0), false, 2, 5), Judgement::Running);
+        assert_eq!(judge(&[0], (1, 0), true, 1, 5), Outcome::Collision);
+        assert_eq!(judge(&[0], (1, 0), false, 5, 5), Outcome::Success);
+        assert_eq!(judge(&[0], (0, 1), false, 5, 5), Outcome::Timeout);
+        assert_eq!(judge(&[0, 1], (1, 0), false, 2, 5), Outcome::Running);
     }
 
     #[test]
@@ -184,7 +199,7 @@ mod tests {
         let b = sample_starts(&world, &spec.agent, 50);
         assert_eq!(a.len(), 50);
         assert_eq!(a, b);
-        for (start, observation) in &a {
+        for Sampled { start, observation } in &a {
             assert!(!world.map.is_wall(start.cell));
             // The centre of the patch is the agent's own cell: free at the start.
             assert_eq!(observation[crate::patch::index((0, 0))], 0.0);
@@ -203,7 +218,7 @@ mod tests {
         let mut cells = std::collections::HashSet::new();
         for t in 0..40 {
             let before = rollout.displacement();
-            let (after, _) = rollout.step(t / 5 % 4);
+            let after = rollout.step(t / 5 % 4).displacement;
             let step = (after.0 - before.0).abs() + (after.1 - before.1).abs();
             assert!(step <= 1);
             let cell = (world.start.0 + after.0, world.start.1 + after.1);

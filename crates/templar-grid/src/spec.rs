@@ -4,6 +4,7 @@ use gng::GngParams;
 use gng::landmarks::LandmarkParams;
 use serde::{Deserialize, Serialize};
 use templar::perception::ContextParams;
+use templar::policy::ModelBasedParams;
 use thiserror::Error;
 
 /// A field of the spec is out of range.
@@ -19,6 +20,9 @@ pub enum SpecError {
         /// What would be accepted.
         accepted: &'static str,
     },
+    /// The learner's parameters are invalid.
+    #[error("training.model_based: {0}")]
+    Learner(String),
     /// The GNG parameters are invalid.
     #[error("gng: {0}")]
     Gng(#[from] gng::GngParamsError),
@@ -116,6 +120,45 @@ impl Default for ExploreSpec {
     }
 }
 
+/// Learning the capabilities, their robustness and the complex.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainingSpec {
+    /// Steps a capability gets to move its one cell (slip and obstacles make it take more
+    /// than one).
+    pub step_budget: usize,
+    /// Candidate starts sampled per training world.
+    pub starts_per_world: usize,
+    /// The model-based learner of each capability (its step cap is `step_budget`).
+    pub model_based: ModelBasedParams,
+    /// A predicate whose learned success stays below this is infeasible in the landmark.
+    pub feasibility_min_success: f32,
+    /// Fresh worlds the robustness rollouts start in.
+    pub robustness_worlds: usize,
+    /// Rollouts per capability for delta (eq. 4) and for feasibility.
+    pub robustness_rollouts: usize,
+    /// Joint rollouts per candidate simplex.
+    pub joint_rollouts: usize,
+    /// A simplex enters the complex when the Wilson lower bound of its joint success is above
+    /// this.
+    pub admission_lower_bound: f32,
+}
+
+impl Default for TrainingSpec {
+    fn default() -> Self {
+        Self {
+            step_budget: 6,
+            starts_per_world: 100,
+            model_based: ModelBasedParams::default().episodes(300),
+            feasibility_min_success: 0.3,
+            robustness_worlds: 10,
+            robustness_rollouts: 100,
+            joint_rollouts: 100,
+            admission_lower_bound: 0.5,
+        }
+    }
+}
+
 /// The grid domain's spec: one seed and every parameter.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -132,6 +175,8 @@ pub struct GridSpec {
     pub gng: GngParams,
     /// From GNG units to landmark contexts.
     pub contexts: ContextParams,
+    /// Capabilities, robustness and the complex.
+    pub training: TrainingSpec,
 }
 
 impl Default for GridSpec {
@@ -155,6 +200,7 @@ impl Default for GridSpec {
                 tau_percentile: 0.99,
                 raw_units: false,
             },
+            training: TrainingSpec::default(),
         }
     }
 }
@@ -231,6 +277,31 @@ impl GridSpec {
         }
         if !(c.tau_percentile > 0.0 && c.tau_percentile <= 1.0) {
             return field("contexts.tau_percentile", c.tau_percentile, "(0, 1]");
+        }
+        let t = &self.training;
+        if t.step_budget == 0 {
+            return field("training.step_budget", t.step_budget, ">= 1");
+        }
+        if t.starts_per_world == 0 {
+            return field("training.starts_per_world", t.starts_per_world, ">= 1");
+        }
+        if t.robustness_worlds == 0 {
+            return field("training.robustness_worlds", t.robustness_worlds, ">= 1");
+        }
+        if t.robustness_rollouts == 0 {
+            return field(
+                "training.robustness_rollouts",
+                t.robustness_rollouts,
+                ">= 1",
+            );
+        }
+        probability(
+            "training.feasibility_min_success",
+            t.feasibility_min_success,
+        )?;
+        probability("training.admission_lower_bound", t.admission_lower_bound)?;
+        if let Err(e) = t.model_based.check(t.step_budget as u64) {
+            return Err(SpecError::Learner(e.to_string()));
         }
         Ok(())
     }

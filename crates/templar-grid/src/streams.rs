@@ -5,7 +5,7 @@
 //! obstacles of a world move the same whichever agent runs in it.
 
 use rand_chacha::ChaCha8Rng;
-use templar::seed::{mix, stream};
+use templar::seed::stream;
 
 /// Rooms, corridors, obstacle placement, start and goal.
 pub const GEOMETRY: u64 = 1;
@@ -21,33 +21,7 @@ pub const ROLLOUTS: u64 = 5;
 /// (the others are used with world seeds).
 pub const GNG: u64 = 101;
 
-/// Which population a world belongs to; the index ranges are disjoint, so no test world is ever
-/// a training world. The same three populations as `templar::train::Population` (on the
-/// `domain` branch), which replaces this type once it lands.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Population {
-    /// Exploration and policy learning.
-    Training,
-    /// Fresh worlds for the robustness estimates (eq. 4).
-    Robustness,
-    /// The evaluation, and the held-out worlds of the perception ground truth.
-    Test,
-}
-
-impl Population {
-    fn base(self) -> u64 {
-        match self {
-            Population::Training => 0,
-            Population::Robustness => 1 << 40,
-            Population::Test => 2 << 40,
-        }
-    }
-}
-
-/// The seed of world `index` of `population` under the run's master `seed`.
-pub fn world_seed(seed: u64, population: Population, index: u64) -> u64 {
-    mix(seed, population.base() + index)
-}
+pub use templar::train::{Population, world_seed};
 
 /// The stream for `purpose` in the world with seed `world_seed`.
 pub fn world_stream(world_seed: u64, purpose: u64) -> ChaCha8Rng {

@@ -5,7 +5,7 @@
 //! obstacles of a world move the same whichever agent runs in it.
 
 use rand_chacha::ChaCha8Rng;
-use templar::seed::{mix, stream};
+use templar::seed::stream;
 #[cfg(doc)]
 use templar::train::Population;
 
@@ -37,18 +37,9 @@ pub use templar::train::Population as WorldKind;
 /// The purposes of the core training pipeline's streams (201..=205).
 pub use templar::train::purpose as training;
 
-fn base(kind: WorldKind) -> u64 {
-    match kind {
-        WorldKind::Training => 0,
-        WorldKind::Robustness => 1 << 40,
-        WorldKind::Test => 2 << 40,
-    }
-}
-
-/// The seed of world `index` of `kind` under the run's master `seed`.
-pub fn world_seed(seed: u64, kind: WorldKind, index: u64) -> u64 {
-    mix(seed, base(kind) + index)
-}
+/// The seed of world `index` of a population under the run's master `seed` (the core's scheme,
+/// shared with every domain).
+pub use templar::train::world_seed;
 
 /// The stream for `purpose` in the world with seed `world_seed`.
 pub fn world_stream(world_seed: u64, purpose: u64) -> ChaCha8Rng {

@@ -69,6 +69,24 @@ pub enum Outcome {
     Timeout,
 }
 
+impl Population {
+    /// Where the population's seed range begins: `2^40` indices apart, so the ranges are
+    /// disjoint.
+    fn base(self) -> u64 {
+        match self {
+            Population::Training => 0,
+            Population::Robustness => 1 << 40,
+            Population::Test => 2 << 40,
+        }
+    }
+}
+
+/// The seed of instance `index` of `population` under the run's master `seed`: one scheme for
+/// every domain, so their populations are disjoint the same way.
+pub fn world_seed(seed: u64, population: Population, index: u64) -> u64 {
+    crate::seed::mix(seed, population.base() + index)
+}
+
 impl Outcome {
     /// Whether the rollout is over.
     pub fn is_done(self) -> bool {

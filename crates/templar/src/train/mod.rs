@@ -37,7 +37,7 @@ mod task;
 use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
-pub use domain::{Domain, Moved, Outcome, Population, Rollout, Sampled};
+pub use domain::{Domain, Moved, Outcome, Population, Rollout, Sampled, world_seed};
 pub use pipeline::{LandmarkCapabilities, train_in_instances, train_library, train_pairs};
 pub use pools::{Start, StartPools};
 pub use settle::{VisitCounting, settle_untried};

@@ -1,0 +1,194 @@
+//! The grid as a domain of the generic training pipeline ([`templar::train`]): worlds of the
+//! spec's seed, starts at free cells and obstacle times, rollouts of the agent with slip, the
+//! bag of goals "move one cell East / North / West / South", and the reward.
+//!
+//! # Reward
+//!
+//! Every step costs [`STEP_COST`], so shorter rollouts are preferred; reaching the predicate
+//! pays [`SUCCESS_BONUS`] and ends the episode; a collision pays [`COLLISION_PENALTY`] and ends
+//! it; the step budget ends it without bonus.
+
+use templar::capability::Feasibility;
+use templar::complex::JointRule;
+use templar::context::ContextSet;
+use templar::robustness::Z_95;
+use templar::train::{
+    self, Domain, Outcome, Population, Progress, Sampled, TrainError, TrainParams, Trained,
+};
+use thiserror::Error;
+
+use crate::agent::{ACTIONS, PREDICATE_NAMES, PREDICATES};
+use crate::map::Cell;
+use crate::patch::DIM;
+use crate::rollout::{self, Rollout, Start};
+use crate::spec::{GridSpec, SpecError};
+use crate::streams;
+use crate::world::{World, WorldError};
+
+/// Cost of every step.
+pub const STEP_COST: f32 = 0.02;
+/// Paid when the predicate becomes true.
+pub const SUCCESS_BONUS: f32 = 1.0;
+/// Paid (negative) on a collision.
+pub const COLLISION_PENALTY: f32 = -1.0;
+
+/// Anything that stops the grid's training.
+#[derive(Debug, Error)]
+pub enum TrainingError {
+    /// The spec is out of range.
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    /// The pipeline failed.
+    #[error(transparent)]
+    Train(#[from] TrainError),
+}
+
+/// The grid domain of a spec.
+#[derive(Debug, Clone)]
+pub struct Grid {
+    spec: GridSpec,
+}
+
+impl Grid {
+    /// The domain of `spec` (checked).
+    pub fn new(spec: &GridSpec) -> Result<Self, SpecError> {
+        spec.validate()?;
+        Ok(Self { spec: spec.clone() })
+    }
+
+    /// The spec.
+    pub fn spec(&self) -> &GridSpec {
+        &self.spec
+    }
+
+    /// The budgets and rules of the pipeline, from the spec (feasibility and robustness share
+    /// `training.robustness_rollouts`).
+    pub fn params(&self) -> TrainParams {
+        let t = &self.spec.training;
+        TrainParams {
+            seed: self.spec.seed,
+            training_instances: self.spec.explore.worlds,
+            robustness_instances: t.robustness_worlds,
+            starts_per_instance: t.starts_per_world,
+            step_budget: t.step_budget as u64,
+            learner: t.model_based,
+            rollouts: t.robustness_rollouts as u64,
+            feasibility: Feasibility {
+                min_success: f64::from(t.feasibility_min_success),
+            },
+            joint_rollouts: t.joint_rollouts as u64,
+            joint_rule: JointRule {
+                z: Z_95,
+                min_lower_bound: f64::from(t.admission_lower_bound),
+            },
+        }
+    }
+}
+
+impl Domain for Grid {
+    type Instance = World;
+    type Start = Start;
+    type Displacement = Cell;
+    type Rollout<'a> = Rollout<'a>;
+    type Error = WorldError;
+
+    fn actions(&self) -> usize {
+        ACTIONS
+    }
+
+    fn predicates(&self) -> usize {
+        PREDICATES
+    }
+
+    fn predicate_names(&self) -> Vec<String> {
+        PREDICATE_NAMES.iter().map(|s| s.to_string()).collect()
+    }
+
+    fn observation_dim(&self) -> usize {
+        DIM
+    }
+
+    fn instance(&self, population: Population, index: usize) -> Result<World, WorldError> {
+        World::generate(
+            &self.spec.map,
+            streams::world_seed(self.spec.seed, population, index as u64),
+        )
+    }
+
+    fn sample_starts(
+        &self,
+        world: &World,
+        count: usize,
+    ) -> Result<Vec<Sampled<Start>>, WorldError> {
+        Ok(rollout::sample_starts(world, &self.spec.agent, count))
+    }
+
+    fn begin<'a>(&'a self, world: &'a World, start: &Start, noise_seed: u64) -> Rollout<'a> {
+        Rollout::begin(world, &self.spec.agent, *start, noise_seed)
+    }
+
+    fn judge(
+        &self,
+        predicates: &[usize],
+        displacement: Cell,
+        collided: bool,
+        steps: usize,
+    ) -> Outcome {
+        rollout::judge(
+            predicates,
+            displacement,
+            collided,
+            steps,
+            self.spec.training.step_budget,
+        )
+    }
+
+    fn reward(&self, _: &[usize], _: Cell, _: Cell, outcome: Outcome) -> f32 {
+        match outcome {
+            Outcome::Running | Outcome::Timeout => -STEP_COST,
+            Outcome::Success => SUCCESS_BONUS - STEP_COST,
+            Outcome::Collision => COLLISION_PENALTY,
+        }
+    }
+
+    fn action_prior(&self, predicate: usize, action: usize) -> f32 {
+        rollout::action_prior(predicate, action)
+    }
+
+    fn predicate_pairs(&self) -> Vec<[usize; 2]> {
+        rollout::predicate_pairs()
+    }
+
+    fn conjunction_actions(&self, set: &[usize]) -> Vec<bool> {
+        rollout::conjunction_actions(set)
+    }
+
+    fn provenance(&self) -> serde_json::Value {
+        serde_json::json!({
+            "producer": "templar-grid::domain",
+            "spec": self.spec,
+            "seed": self.spec.seed,
+            "reward": {
+                "step_cost": STEP_COST,
+                "success_bonus": SUCCESS_BONUS,
+                "collision_penalty": COLLISION_PENALTY,
+            },
+        })
+    }
+}
+
+/// Learns the library of `contexts` (the grid's perception) in the spec's `explore.worlds`
+/// training worlds and `training.robustness_worlds` robustness worlds.
+pub fn train_library(
+    spec: &GridSpec,
+    contexts: &ContextSet,
+    progress: &dyn Progress,
+) -> Result<Trained, TrainingError> {
+    let domain = Grid::new(spec)?;
+    Ok(train::train_library(
+        &domain,
+        &domain.params(),
+        contexts,
+        progress,
+    )?)
+}

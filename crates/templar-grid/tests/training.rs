@@ -1,0 +1,72 @@
+//! The grid through the core training pipeline: capabilities learned, delta from robustness
+//! rollouts, one seed giving the same library bytes whatever the thread count.
+
+use templar_grid::domain::train_library;
+use templar_grid::explore::collect_observations;
+use templar_grid::perception::learn_contexts;
+use templar_grid::spec::GridSpec;
+use templar_grid::streams::Population;
+
+/// A small spec: few worlds and episodes, so the test stays well under a few seconds.
+fn spec() -> GridSpec {
+    let mut spec = GridSpec {
+        seed: 5,
+        ..GridSpec::default()
+    };
+    spec.explore.worlds = 8;
+    spec.training.starts_per_world = 60;
+    spec.training.model_based = spec.training.model_based.episodes(120);
+    spec.training.robustness_worlds = 3;
+    spec.training.robustness_rollouts = 60;
+    spec.training.joint_rollouts = 40;
+    spec
+}
+
+fn library_bytes(threads: usize) -> Vec<u8> {
+    let spec = spec();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let observations =
+            collect_observations(&spec, Population::Training, spec.explore.worlds).unwrap();
+        let perception = learn_contexts(&spec, &observations).unwrap();
+        let trained = train_library(&spec, &perception.contexts, &()).unwrap();
+        let library = &trained.library;
+        library.validate().unwrap();
+        assert_eq!(library.actions, 5);
+        assert_eq!(library.predicates, ["East", "North", "West", "South"]);
+        let capabilities = library.capabilities.capabilities();
+        // One cell in six steps is easy in open space: most landmarks have capabilities.
+        assert!(
+            capabilities.len() >= perception.contexts.len(),
+            "{} capabilities for {} landmarks",
+            capabilities.len(),
+            perception.contexts.len()
+        );
+        // Delta comes from the robustness rollouts; a landmark no robustness world showed
+        // has none (delta 1).
+        let measured = capabilities
+            .iter()
+            .filter(|c| c.robustness.trials == 60)
+            .count();
+        assert!(2 * measured >= capabilities.len());
+        for c in capabilities {
+            assert!(c.robustness.trials == 60 || c.robustness.trials == 0);
+            assert!((0.0..=1.0).contains(&c.delta()));
+            // A learned capability beats the random policy from the same starts.
+            assert!(c.evaluation.learned.successes >= c.evaluation.random.successes);
+        }
+        // Moving a cell is mostly achieved: some capability has delta below 0.5.
+        assert!(capabilities.iter().any(|c| c.delta() < 0.5));
+        library.to_bytes()
+    })
+}
+
+#[test]
+fn capabilities_are_learned_with_delta_and_the_library_is_deterministic() {
+    let one = library_bytes(1);
+    let two = library_bytes(2);
+    assert!(one == two, "the library depends on the thread count");
+}
