@@ -23,6 +23,7 @@
 pub mod agent;
 pub mod agreement;
 pub mod domain;
+pub mod evaluate;
 pub mod explore;
 pub mod map;
 pub mod obstacles;

@@ -159,6 +159,25 @@ impl Default for TrainingSpec {
     }
 }
 
+/// The evaluation in fresh test worlds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvalSpec {
+    /// Test worlds, disjoint from training and robustness worlds.
+    pub worlds: usize,
+    /// An episode's step cap is this times the optimum `L*`.
+    pub step_factor: usize,
+}
+
+impl Default for EvalSpec {
+    fn default() -> Self {
+        Self {
+            worlds: 200,
+            step_factor: 4,
+        }
+    }
+}
+
 /// The grid domain's spec: one seed and every parameter.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -177,6 +196,8 @@ pub struct GridSpec {
     pub contexts: ContextParams,
     /// Capabilities, robustness and the complex.
     pub training: TrainingSpec,
+    /// The evaluation.
+    pub eval: EvalSpec,
 }
 
 impl Default for GridSpec {
@@ -201,6 +222,7 @@ impl Default for GridSpec {
                 raw_units: false,
             },
             training: TrainingSpec::default(),
+            eval: EvalSpec::default(),
         }
     }
 }
@@ -277,6 +299,9 @@ impl GridSpec {
         }
         if !(c.tau_percentile > 0.0 && c.tau_percentile <= 1.0) {
             return field("contexts.tau_percentile", c.tau_percentile, "(0, 1]");
+        }
+        if self.eval.step_factor == 0 {
+            return field("eval.step_factor", self.eval.step_factor, ">= 1");
         }
         let t = &self.training;
         if t.step_budget == 0 {

@@ -13,6 +13,7 @@
 //! finite action set and predicate set, and the permutations its symmetries induce on them.
 #![warn(missing_docs)]
 
+pub mod agent;
 pub mod capability;
 pub mod complex;
 pub mod context;

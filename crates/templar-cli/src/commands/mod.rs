@@ -16,6 +16,7 @@ pub mod episode;
 pub mod eval;
 pub mod explore;
 pub mod reproduce;
+pub mod reproduce_grid;
 pub mod show;
 pub mod train;
 pub mod world;

@@ -45,6 +45,18 @@ pub struct ReproduceArgs {
     /// The capability agents learn new contexts during the evaluation (off by default).
     #[arg(long)]
     pub lifelong: bool,
+    /// The domain: navigation (the paper's) or the grid.
+    #[arg(long, value_enum, default_value_t = Domain::Nav)]
+    pub domain: Domain,
+}
+
+/// The built-in domains of `templar reproduce`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Domain {
+    /// Navigation among moving obstacles (the paper's experiment).
+    Nav,
+    /// Room-and-corridor grids with known contexts.
+    Grid,
 }
 
 /// The ablation libraries: the same pipeline with one part of the spec changed.
@@ -238,7 +250,12 @@ pub fn run(env: &Env, args: &ReproduceArgs) -> Result<()> {
         .num_threads(args.threads.unwrap_or(0))
         .build()
         .context("cannot start the worker threads")?;
-    pool.install(|| pipeline(env, args, &spec))
+    match args.domain {
+        Domain::Nav => pool.install(|| pipeline(env, args, &spec)),
+        Domain::Grid => {
+            pool.install(|| super::reproduce_grid::pipeline(env, &args.out, args.force))
+        }
+    }
 }
 
 fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()> {

@@ -16,7 +16,7 @@ pub const BINS: usize = 25;
 
 /// The shared x range: from 0 to the largest 0.95 quantile of any row (at least 0.1), so one
 /// outlier does not squash every panel; larger errors fall in the last bin.
-fn x_max(rows: &[(&str, Vec<f64>)]) -> f64 {
+fn x_max(rows: &[(String, Vec<f64>)]) -> f64 {
     rows.iter()
         .filter_map(|(_, e)| templar_nav::eval::metrics::quantile(e, 0.95))
         .fold(0.1, f64::max)
@@ -65,7 +65,30 @@ pub fn bin_counts(values: &[f64], max: f64, bins: usize) -> Vec<usize> {
 
 /// Draws Fig. 5 for the rows of `summary`.
 pub fn draw_histogram(summary: &Summary, episodes: &[EpisodeResult]) -> Svg {
-    let rows = path_errors(summary, episodes);
+    let rows: Vec<(String, Vec<f64>)> = path_errors(summary, episodes)
+        .into_iter()
+        .map(|(name, errors)| {
+            let privileged = summary.agents.get(name).is_some_and(|a| a.privileged);
+            let label = if privileged {
+                format!("{name} *")
+            } else {
+                name.to_owned()
+            };
+            (label, errors)
+        })
+        .collect();
+    let footnote =
+        (!summary.agent_order.is_empty()).then_some("* privileged: sees the true obstacle states");
+    draw_error_rows(summary.test_worlds, &rows, footnote)
+}
+
+/// Draws Fig. 5 from labelled rows of path errors in `test_worlds` worlds, with an optional
+/// footnote: the figure of any domain's evaluation.
+pub fn draw_error_rows(
+    test_worlds: usize,
+    rows: &[(String, Vec<f64>)],
+    footnote: Option<&str>,
+) -> Svg {
     let height = TOP + PANEL * rows.len().max(1) as f32 + BOTTOM;
     let mut svg = Svg::new(WIDTH, height);
     svg.text(
@@ -75,8 +98,7 @@ pub fn draw_histogram(summary: &Summary, episodes: &[EpisodeResult]) -> Svg {
         Anchor::Middle,
         "black",
         &format!(
-            "Fig. 5: path length error (L - L*) / L* over successful episodes, {} test worlds",
-            summary.test_worlds
+            "Fig. 5: path length error (L - L*) / L* over successful episodes, {test_worlds} test worlds"
         ),
     );
     svg.text(
@@ -87,11 +109,11 @@ pub fn draw_histogram(summary: &Summary, episodes: &[EpisodeResult]) -> Svg {
         "#555",
         "red line: median; the last bin holds everything beyond the axis",
     );
-    let max = x_max(&rows);
+    let max = x_max(rows);
     let plot_w = WIDTH - LEFT - RIGHT;
     let x_of = |v: f64| LEFT + (v / max).clamp(0.0, 1.0) as f32 * plot_w;
     let bar = Style::fill("#4c72b0").with_stroke("white", 0.5);
-    for (i, (name, errors)) in rows.iter().enumerate() {
+    for (i, (label, errors)) in rows.iter().enumerate() {
         let top = TOP + PANEL * i as f32;
         let base = top + PANEL - 18.0;
         let counts = bin_counts(errors, max, BINS);
@@ -106,19 +128,13 @@ pub fn draw_histogram(summary: &Summary, episodes: &[EpisodeResult]) -> Svg {
             (LEFT + plot_w, base),
             &Style::stroke("black", 1.0),
         );
-        let privileged = summary.agents.get(*name).is_some_and(|a| a.privileged);
-        let label = if privileged {
-            format!("{name} *")
-        } else {
-            (*name).to_owned()
-        };
         svg.text(
             LEFT - 10.0,
             top + PANEL / 2.0 - 6.0,
             13.0,
             Anchor::End,
             "black",
-            &label,
+            label,
         );
         let info = match templar_nav::eval::metrics::median(errors) {
             Some(m) => {
@@ -167,15 +183,8 @@ pub fn draw_histogram(summary: &Summary, episodes: &[EpisodeResult]) -> Svg {
         "black",
         "path length error (L - L*) / L*",
     );
-    if !summary.agent_order.is_empty() {
-        svg.text(
-            8.0,
-            height - 8.0,
-            9.0,
-            Anchor::Start,
-            "#555",
-            "* privileged: sees the true obstacle states",
-        );
+    if let Some(footnote) = footnote {
+        svg.text(8.0, height - 8.0, 9.0, Anchor::Start, "#555", footnote);
     }
     svg
 }
