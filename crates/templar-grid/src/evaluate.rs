@@ -78,6 +78,8 @@ pub struct Episode {
     pub optimal: usize,
     /// Steps a capability chose the action (the rest followed the guidance).
     pub capability_steps: usize,
+    /// Steps that waited.
+    pub waits: usize,
 }
 
 impl Episode {
@@ -134,7 +136,7 @@ pub fn run_episode(
     let guidance = Guidance::new(world);
     let mut sim = Sim::new(world, &spec.agent, world.start, world.seed);
     let mut patch = [0.0; DIM];
-    let (mut collisions, mut capability_steps) = (0, 0);
+    let (mut collisions, mut capability_steps, mut waits) = (0, 0, 0);
     while sim.agent() != world.goal && sim.steps() < max_steps {
         let cell = sim.agent();
         let chosen = match agent {
@@ -151,6 +153,7 @@ pub fn run_episode(
             }
             None => guidance.action(cell),
         };
+        waits += usize::from(action == WAIT);
         collisions += usize::from(sim.step(action).collided());
     }
     Ok(Episode {
@@ -161,6 +164,7 @@ pub fn run_episode(
         collisions,
         optimal: world.optimal_length().unwrap_or(0),
         capability_steps,
+        waits,
     })
 }
 
@@ -198,6 +202,8 @@ pub struct Summary {
     pub mean_collisions: f64,
     /// Share of steps a capability chose.
     pub capability_share: f64,
+    /// Share of steps that waited.
+    pub wait_share: f64,
 }
 
 /// The table's rows, one per agent.
@@ -217,6 +223,8 @@ pub fn summarise(episodes: &[Episode]) -> Vec<Summary> {
                 mean_collisions: mine.iter().map(|e| e.collisions as f64).sum::<f64>() / n,
                 capability_share: mine.iter().map(|e| e.capability_steps).sum::<usize>() as f64
                     / steps.max(1) as f64,
+                wait_share: mine.iter().map(|e| e.waits).sum::<usize>() as f64
+                    / steps.max(1) as f64,
             }
         })
         .collect()
@@ -225,17 +233,18 @@ pub fn summarise(episodes: &[Episode]) -> Vec<Summary> {
 /// The table as Markdown.
 pub fn table(rows: &[Summary]) -> String {
     let mut s = String::from(
-        "| agent | episodes | success | path error (mean, successes) | collisions / episode | capability steps |\n|---|---:|---:|---:|---:|---:|\n",
+        "| agent | episodes | success | path error (mean, successes) | collisions / episode | capability steps | waits |\n|---|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {:.3} | {:.3} | {:.2} | {:.3} |\n",
+            "| {} | {} | {:.3} | {:.3} | {:.2} | {:.3} | {:.3} |\n",
             r.agent.name(),
             r.episodes,
             r.success_rate,
             r.mean_path_error,
             r.mean_collisions,
-            r.capability_share
+            r.capability_share,
+            r.wait_share
         );
     }
     s

@@ -124,6 +124,7 @@ fn report(s: &GridSummary<'_>, fig5: &str) -> String {
             "path error",
             "collisions / episode",
             "capability steps",
+            "waits",
         ],
         s.agents.iter().map(|r| {
             vec![
@@ -133,6 +134,7 @@ fn report(s: &GridSummary<'_>, fig5: &str) -> String {
                 format!("{:.3}", r.mean_path_error),
                 format!("{:.2}", r.mean_collisions),
                 format!("{:.3}", r.capability_share),
+                format!("{:.3}", r.wait_share),
             ]
         }),
     );
