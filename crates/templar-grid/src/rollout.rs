@@ -12,7 +12,7 @@
 //!   [`conjunction_actions`]: the moves along the conjunction's directions.
 
 use rand::Rng;
-use templar::context::{ContextError, ContextSet, Identification};
+use templar::context::{ContextError, ContextSet};
 use templar::train::{self, Moved, Outcome, Rollout as _, Sampled};
 
 use crate::agent::{ACTIONS, MOVES, PREDICATES, Sim, predicates_hold};
@@ -114,13 +114,7 @@ impl train::Rollout for Rollout<'_> {
     ) -> Result<usize, ContextError> {
         let mut patch = [0.0; DIM];
         self.sim.observe(&mut patch);
-        let id = Identification {
-            landmark,
-            element,
-            distance: 0.0,
-            familiar: true,
-        };
-        contexts.fine_state(&id, &patch)
+        contexts.fine_state_in(landmark, element, &patch)
     }
 }
 

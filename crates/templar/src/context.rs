@@ -562,6 +562,23 @@ impl ContextSet {
         })
     }
 
+    /// [`ContextSet::fine_state`] in `landmark` read through group element `element`: a
+    /// rollout's fixed identification, whatever the observation's own distance.
+    pub fn fine_state_in(
+        &self,
+        landmark: usize,
+        element: usize,
+        o: &[f32],
+    ) -> Result<usize, ContextError> {
+        let id = Identification {
+            landmark,
+            element,
+            distance: 0.0,
+            familiar: true,
+        };
+        self.fine_state(&id, o)
+    }
+
     /// The nearest fine unit of `id`'s landmark to the canonical observation `g.o`.
     pub fn fine_state(&self, id: &Identification, o: &[f32]) -> Result<usize, ContextError> {
         let dim = self.group.observation_dim();
