@@ -130,3 +130,76 @@ pub fn decide(
     let action = act(library, &id, choice.capability, observation, None)?;
     Ok(Some((choice, action)))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::capability::Capability;
+    use crate::context::{ContextSet, RawLandmark};
+    use crate::policy::TabularPolicy;
+    use crate::robustness::Robustness;
+    use crate::symmetry::SymmetryGroup;
+
+    /// One landmark (two fine states), East with delta 0.1 and West with delta 0.5; q rises
+    /// with the action index, so the greedy action is wait (4).
+    fn library() -> CapabilityLibrary {
+        let raw = vec![RawLandmark {
+            prototype: vec![1.0, 0.0],
+            fine: vec![vec![1.0, 0.0], vec![0.0, 1.0]],
+            units: vec![0, 1],
+            samples: 10,
+        }];
+        let contexts = ContextSet::build(raw, SymmetryGroup::trivial(2, 5, 4), 0.05).unwrap();
+        let names = ["E", "N", "W", "S"].map(String::from).to_vec();
+        let mut library = CapabilityLibrary::new(serde_json::json!({}), contexts, names);
+        let policy = || {
+            let q = (0..10).map(|i| (i % 5) as f32).collect();
+            TabularPolicy::from_table(2, 5, q).unwrap()
+        };
+        for (predicate, successes) in [(0, 90), (2, 50)] {
+            let c = Capability::new(0, predicate, policy(), Robustness::new(successes, 100));
+            library.capabilities.insert(c).unwrap();
+        }
+        library
+    }
+
+    #[test]
+    fn the_choice_weighs_agreement_by_robustness() {
+        let library = library();
+        let id = library.contexts.identify(&[1.0, 0.0]).unwrap();
+        let all = |_: usize| 1.0;
+        assert_eq!(choose(&library, &id, &all, true).unwrap().predicate, 0);
+        // West agrees more; weighted, 0.5 x 1 beats 0.9 x 0.3; unweighted too.
+        let west = |p: usize| if p == 2 { 1.0 } else { 0.3 };
+        let chosen = choose(&library, &id, &west, true).unwrap();
+        assert_eq!((chosen.predicate, chosen.capability), (2, 1));
+        assert!((chosen.score - 0.5).abs() < 1e-6);
+        // West agrees more (0.85 against 0.5) but is less robust: East wins weighted
+        // (0.45 against 0.425), West unweighted.
+        let east = |p: usize| if p == 0 { 0.5 } else { 0.85 };
+        assert_eq!(choose(&library, &id, &east, true).unwrap().predicate, 0);
+        assert_eq!(choose(&library, &id, &east, false).unwrap().predicate, 2);
+        // Nothing agrees: no choice (the caller follows its guidance).
+        assert!(choose(&library, &id, &|_| -1.0, true).is_none());
+    }
+
+    #[test]
+    fn the_action_is_the_policy_greedy_or_best_allowed() {
+        let library = library();
+        let id = library.contexts.identify(&[0.0, 1.0]).unwrap();
+        assert_eq!(act(&library, &id, 0, &[0.0, 1.0], None).unwrap(), 4);
+        let no_wait = [true, true, true, true, false];
+        assert_eq!(
+            act(&library, &id, 0, &[0.0, 1.0], Some(&no_wait)).unwrap(),
+            3
+        );
+        assert_eq!(
+            act(&library, &id, 7, &[0.0, 1.0], None),
+            Err(AgentError::NoCapability(7))
+        );
+        let (choice, action) = decide(&library, &[1.0, 0.0], &|_| 1.0, true)
+            .unwrap()
+            .unwrap();
+        assert_eq!((choice.predicate, action), (0, 4));
+    }
+}
