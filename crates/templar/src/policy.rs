@@ -686,6 +686,9 @@ struct EmpiricalModel {
     reward_sum: Vec<f32>,
     terminal: Vec<u32>,
     next: Vec<Vec<(usize, u32)>>,
+    /// The states with at least one recorded transition, ascending. Only these are swept: an
+    /// unvisited state's row is `initial` throughout, so its value never changes.
+    visited: Vec<usize>,
 }
 
 impl EmpiricalModel {
@@ -697,10 +700,14 @@ impl EmpiricalModel {
             reward_sum: vec![0.0; n],
             terminal: vec![0; n],
             next: vec![Vec::new(); n],
+            visited: Vec::new(),
         }
     }
 
     fn record(&mut self, s: usize, a: usize, step: &Step) {
+        if let Err(at) = self.visited.binary_search(&s) {
+            self.visited.insert(at, s);
+        }
         let i = s * self.actions + a;
         self.visits[i] += 1;
         self.reward_sum[i] += step.reward;
@@ -713,20 +720,20 @@ impl EmpiricalModel {
         }
     }
 
-    /// Gauss-Seidel value iteration in place on `q`.
+    /// Gauss-Seidel value iteration in place on `q`, over the visited states in ascending
+    /// order (the rows of the others stay `initial`, as `q` was created).
     fn solve(&self, q: &mut TabularPolicy, gamma: f32, initial: f32, sweeps: u32) {
-        let states = q.states;
-        let mut value: Vec<f32> = (0..states)
-            .map(|s| {
-                q.values(s)
-                    .iter()
-                    .copied()
-                    .fold(f32::NEG_INFINITY, f32::max)
-            })
-            .collect();
+        let mut value = vec![initial; q.states];
+        for &s in &self.visited {
+            value[s] = q
+                .values(s)
+                .iter()
+                .copied()
+                .fold(f32::NEG_INFINITY, f32::max);
+        }
         for _ in 0..sweeps {
             let mut change = 0.0f32;
-            for s in 0..states {
+            for &s in &self.visited {
                 for a in 0..self.actions {
                     let i = s * self.actions + a;
                     let n = self.visits[i];
