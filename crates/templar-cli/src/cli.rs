@@ -54,6 +54,8 @@ pub enum Command {
     Contexts(commands::contexts::ContextsArgs),
     /// Evaluate agents side by side on fresh test worlds (summary, Fig. 4, Fig. 5, report).
     Eval(commands::eval::EvalArgs),
+    /// Combine the folders of `eval --shard K/N` into one (summary, figures, report).
+    Merge(commands::merge::MergeArgs),
     /// Run the whole paper experiment with embedded defaults into one folder.
     Reproduce(commands::reproduce::ReproduceArgs),
     /// Print the summary of a file templar wrote (contexts, ...).

@@ -43,6 +43,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Contexts(args) => commands::contexts::run(&env, args)?,
         Command::Show(args) => commands::show::run(&env, args)?,
         Command::Eval(args) => commands::eval::run(&env, args)?,
+        Command::Merge(args) => commands::merge::run(&env, args)?,
         Command::Reproduce(args) => commands::reproduce::run(&env, args)?,
     }
     Ok(ExitCode::SUCCESS)

@@ -2,6 +2,7 @@
 //! summary, Fig. 4, Fig. 5 and report.html into one folder.
 
 use std::collections::BTreeMap;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -16,6 +17,7 @@ use templar_nav::lifelong::{LifelongParams, LifelongTrainer};
 
 use super::Env;
 use super::contexts::experiment_spec;
+use super::merge::{Shard, ShardManifest, write_manifest};
 use crate::cli::UsageError;
 use crate::figures::histogram::draw_histogram;
 use crate::figures::worlds::{Panel, draw_worlds};
@@ -52,6 +54,10 @@ pub struct EvalArgs {
     /// their capabilities trained offline in training worlds (off by default).
     #[arg(long)]
     pub lifelong: bool,
+    /// Evaluate only the K-th of N disjoint slices of the test worlds (each world keeps its
+    /// seed and streams); combine the N folders with `templar merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
 }
 
 /// Writes a figure document as `<stem>.svg` and `<stem>.png` in `dir`.
@@ -85,14 +91,25 @@ pub fn run_evaluation(
     agents: &[AgentEntry],
     quiet: bool,
 ) -> Result<Evaluation> {
-    let bar = progress(spec.eval.worlds as u64, "evaluate", quiet);
-    let evaluation = eval::evaluate(spec, agents, &|| bar.inc(1)).context("evaluation failed")?;
+    run_evaluation_of(spec, agents, 0..spec.eval.worlds, quiet)
+}
+
+/// [`run_evaluation`] on the test worlds `indices` only.
+pub fn run_evaluation_of(
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    indices: Range<usize>,
+    quiet: bool,
+) -> Result<Evaluation> {
+    let bar = progress(indices.len() as u64, "evaluate", quiet);
+    let evaluation = eval::evaluate_worlds(spec, agents, indices, &|| bar.inc(1))
+        .context("evaluation failed")?;
     bar.finish_and_clear();
     Ok(evaluation)
 }
 
 /// The library an evaluation acted from, as summary.json records it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LibraryRef {
     /// The file (absolute when it can be resolved).
     pub path: PathBuf,
@@ -263,13 +280,24 @@ pub fn run(env: &Env, args: &EvalArgs) -> Result<()> {
             checksum: l.checksum(),
         });
     let library = loaded.map(Arc::new);
+    let worlds = match args.shard {
+        Some(shard) if shard.n > spec.eval.worlds => {
+            return Err(UsageError(format!(
+                "--shard {shard}: more shards than the {} test worlds",
+                spec.eval.worlds
+            ))
+            .into());
+        }
+        Some(shard) => eval::shard_worlds(spec.eval.worlds, shard.k, shard.n),
+        None => 0..spec.eval.worlds,
+    };
     let mut agents = entries(&args.agents, &spec, library.as_ref())?;
     if args.lifelong {
         agents = with_lifelong(agents, &spec)?;
     }
     crate::output::prepare_dir(&args.out)?;
     let quiet = env.global.quiet || env.global.json;
-    let evaluation = run_evaluation(&spec, &agents, quiet)?;
+    let evaluation = run_evaluation_of(&spec, &agents, worlds.clone(), quiet)?;
     let pipeline = PipelineSummary {
         landmarks: library.as_ref().map(|l| l.contexts.len()),
         capabilities: library.as_ref().map(|l| l.capabilities.len()),
@@ -285,6 +313,16 @@ pub fn run(env: &Env, args: &EvalArgs) -> Result<()> {
         stages,
         library_ref.as_ref(),
     )?;
+    if let Some(shard) = args.shard {
+        let manifest = ShardManifest {
+            shard,
+            worlds: [worlds.start, worlds.end],
+            agents: args.agents.iter().map(|a| a.trim().to_owned()).collect(),
+            lifelong: args.lifelong,
+            library: library_ref.clone(),
+        };
+        write_manifest(&args.out, &manifest)?;
+    }
     if env.global.json {
         println!("{}", serde_json::to_string(&summary)?);
     } else if !env.global.quiet {

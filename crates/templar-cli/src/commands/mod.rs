@@ -15,6 +15,7 @@ pub mod contexts;
 pub mod episode;
 pub mod eval;
 pub mod explore;
+pub mod merge;
 pub mod reproduce;
 pub mod reproduce_grid;
 pub mod show;

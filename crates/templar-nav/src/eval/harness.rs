@@ -381,6 +381,47 @@ impl Evaluation {
     }
 }
 
+/// The test worlds of shard `k` of `n` (1-based) among `worlds`: contiguous, so the shards in
+/// order hold the worlds in order, and disjoint, covering `0..worlds` exactly. Each world keeps
+/// its index, hence its seed and streams.
+pub fn shard_worlds(worlds: usize, k: usize, n: usize) -> std::ops::Range<usize> {
+    let bound = |i: usize| (worlds * i).checked_div(n).unwrap_or(0);
+    bound(k.saturating_sub(1).min(n))..bound(k.min(n))
+}
+
+impl Evaluation {
+    /// The evaluations of consecutive shards as one: episodes and skipped worlds in shard
+    /// order, timings and lifelong tallies summed, seconds summed (CPU time of the shards).
+    pub fn concat(agents: Vec<String>, shards: Vec<Evaluation>) -> Evaluation {
+        let mut out = Evaluation {
+            timings: agents
+                .iter()
+                .map(|a| (a.clone(), DecisionTiming::default()))
+                .collect(),
+            agents,
+            episodes: Vec::new(),
+            skipped: Vec::new(),
+            seconds: 0.0,
+            lifelong: BTreeMap::new(),
+        };
+        for shard in shards {
+            out.episodes.extend(shard.episodes);
+            out.skipped.extend(shard.skipped);
+            out.seconds += shard.seconds;
+            for (name, t) in &shard.timings {
+                out.timings.entry(name.clone()).or_default().merge(t);
+            }
+            for (name, r) in shard.lifelong {
+                let total = out.lifelong.entry(name).or_default();
+                total.new_contexts += r.new_contexts;
+                total.capabilities_added += r.capabilities_added;
+                total.failures += r.failures;
+            }
+        }
+        out
+    }
+}
+
 /// The seed of test world `index`.
 pub fn test_world_seed(spec: &ExperimentSpec, index: usize) -> u64 {
     streams::world_seed(spec.seed, WorldKind::Test, index as u64)
@@ -568,4 +609,25 @@ pub fn sample_episode(
     };
     let record = run_episode_with(&plan, &spec.nav(), &world, controller.as_mut(), &options);
     Ok((world, Some(record)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_are_contiguous_disjoint_and_cover_the_worlds() {
+        let thirds: Vec<_> = (1..=3).map(|k| shard_worlds(10, k, 3)).collect();
+        assert_eq!(thirds, [0..3, 3..6, 6..10]);
+        for (worlds, n) in [(1, 1), (7, 7), (1549, 16), (40, 3)] {
+            let mut next = 0;
+            for k in 1..=n {
+                let range = shard_worlds(worlds, k, n);
+                assert_eq!(range.start, next, "{worlds} worlds, shard {k}/{n}");
+                assert!(!range.is_empty(), "{worlds} worlds, shard {k}/{n}");
+                next = range.end;
+            }
+            assert_eq!(next, worlds);
+        }
+    }
 }
