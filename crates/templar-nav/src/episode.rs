@@ -13,6 +13,7 @@ use crate::planning::{self, Guidance, Path, PlanError};
 use crate::sensors::RangeSensor;
 use crate::spec::NavSpec;
 use crate::streams;
+use crate::trace::{Decision, Trace, TraceStep};
 use crate::world::{Disc, World};
 
 /// What every controller sees at one step.
@@ -61,6 +62,11 @@ pub trait Controller {
     fn stats(&self) -> ControllerStats {
         ControllerStats::default()
     }
+    /// What the last `act` perceived and chose, for traces; asked only when
+    /// [`EpisodeOptions::record_trace`] is on. The default (baselines) explains nothing.
+    fn explain(&self) -> Option<Decision> {
+        None
+    }
 }
 
 /// Counters a controller reports about its episode, copied into the [`EpisodeRecord`].
@@ -85,6 +91,10 @@ pub struct EpisodeOptions {
     pub record_obstacles: bool,
     /// Replace the spec's step cap.
     pub max_steps_override: Option<usize>,
+    /// Keep a per-step [`Trace`] (scan, action, collision cause, the controller's explanation),
+    /// for `templar view`.
+    #[serde(default)]
+    pub record_trace: bool,
 }
 
 /// The outcome of one episode.
@@ -135,6 +145,9 @@ pub struct EpisodeRecord {
     pub trajectory: Option<Vec<Vec2>>,
     /// Each obstacle's centre at every step, t = 0 included, if recorded.
     pub obstacle_traces: Option<Vec<Vec<Vec2>>>,
+    /// The per-step trace, if recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trace: Option<Trace>,
 }
 
 /// What every episode in one world needs from the planners, computed once and shared across
@@ -223,6 +236,7 @@ pub fn run_episode_with(
         mut wall_steps,
         mut obstacle_steps,
     ] = [0u64; 4];
+    let mut steps_trace: Option<Vec<TraceStep>> = options.record_trace.then(Vec::new);
     let radius = spec.agent.radius;
     let mut min_clearance =
         dynamics::clearance(position, radius, &world.boundary, obstacles.discs());
@@ -249,8 +263,22 @@ pub fn run_episode_with(
         } else {
             controller.act(&percept, None)
         };
+        let seen = steps_trace.as_ref().map(|_| {
+            let centres: Vec<Vec2> = obstacles.discs().iter().map(|d| d.center).collect();
+            (centres, controller.explain())
+        });
         obstacles.step();
         let outcome = dynamics.step(position, action, &world.boundary, obstacles.discs());
+        if let (Some(steps_trace), Some((centres, decision))) = (steps_trace.as_mut(), seen) {
+            steps_trace.push(TraceStep {
+                position,
+                obstacles: centres,
+                ranges: ranges.clone(),
+                action,
+                collision: outcome.cause.map(Into::into),
+                decision,
+            });
+        }
         path_length += position.distance(outcome.position);
         position = outcome.position;
         collisions += u64::from(outcome.collision);
@@ -303,6 +331,11 @@ pub fn run_episode_with(
         stats: controller.stats(),
         trajectory,
         obstacle_traces: traces,
+        trace: steps_trace.map(|steps| Trace {
+            steps,
+            end: position,
+            end_obstacles: obstacles.discs().iter().map(|d| d.center).collect(),
+        }),
     }
 }
 

@@ -27,5 +27,6 @@ pub mod sensors;
 pub mod sim;
 pub mod spec;
 pub mod streams;
+pub mod trace;
 pub mod training;
 pub mod world;

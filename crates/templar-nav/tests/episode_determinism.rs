@@ -58,6 +58,7 @@ fn record_all(steps: Option<usize>) -> EpisodeOptions {
         record_trajectory: true,
         record_obstacles: true,
         max_steps_override: steps,
+        record_trace: false,
     }
 }
 

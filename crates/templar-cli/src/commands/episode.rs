@@ -130,7 +130,7 @@ pub fn run(env: &Env, args: &EpisodeArgs) -> Result<()> {
     let options = EpisodeOptions {
         record_trajectory: drawing,
         record_obstacles: drawing,
-        max_steps_override: None,
+        ..EpisodeOptions::default()
     };
     let record = run_episode(spec, &world, agent.as_mut(), &options)
         .with_context(|| format!("cannot run an episode in world {}", world.seed))?;

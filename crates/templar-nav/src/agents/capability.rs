@@ -59,6 +59,7 @@ use crate::lifelong::{LifelongLearner, LifelongReport};
 use crate::motion::{self, MotionTracker};
 use crate::ring::{ACTIONS, HEADINGS, PREDICATES, WAIT, heading_vector, predicate_vector};
 use crate::sensors::RangeSensor;
+use crate::trace::{Decision, DecisionMemo};
 use crate::world::World;
 
 /// The agent's name in result files.
@@ -297,6 +298,7 @@ pub struct CapabilityAgent {
     walls_sensor: Option<RangeSensor>,
     walls: Vec<f32>,
     motion: MotionTracker,
+    memo: DecisionMemo,
 }
 
 impl CapabilityAgent {
@@ -325,6 +327,7 @@ impl CapabilityAgent {
             walls_sensor: None,
             walls: Vec::new(),
             motion: MotionTracker::default(),
+            memo: DecisionMemo::default(),
         })
     }
 
@@ -468,6 +471,7 @@ impl CapabilityAgent {
             self.counters.fallback_steps += 1;
             return self.guided(guidance);
         };
+        self.memo.identification = Some(id);
         if !id.familiar {
             self.stats.unfamiliar_steps += 1;
         }
@@ -494,6 +498,7 @@ impl CapabilityAgent {
                 (c, p)
             }
         };
+        self.memo.chosen.push(capability);
         if let Some(commitment) = self.commitment.as_mut() {
             commitment.steps += 1;
         }
@@ -586,6 +591,7 @@ impl Controller for CapabilityAgent {
                 self.max_range,
             );
         }
+        self.memo.start(self.counters);
         let action = self.decide(percept);
         self.stuck.last_action = Some(world_index(&action));
         action
@@ -593,6 +599,10 @@ impl Controller for CapabilityAgent {
 
     fn stats(&self) -> ControllerStats {
         self.stats
+    }
+
+    fn explain(&self) -> Option<Decision> {
+        Some(self.memo.decision(&self.library, self.counters))
     }
 }
 

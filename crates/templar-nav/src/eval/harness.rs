@@ -594,6 +594,21 @@ pub fn sample_episode(
     entry: &AgentEntry,
     index: usize,
 ) -> Result<(World, Option<EpisodeRecord>), EvalError> {
+    let options = EpisodeOptions {
+        record_trajectory: true,
+        record_obstacles: true,
+        ..EpisodeOptions::default()
+    };
+    sample_episode_with(spec, entry, index, &options)
+}
+
+/// [`sample_episode`] with what to record chosen by `options` (a trace for the viewer).
+pub fn sample_episode_with(
+    spec: &ExperimentSpec,
+    entry: &AgentEntry,
+    index: usize,
+    options: &EpisodeOptions,
+) -> Result<(World, Option<EpisodeRecord>), EvalError> {
     let (world, plan) = test_world(spec, index)?;
     let controller = entry.controller(spec).map_err(|source| EvalError::Agent {
         name: entry.display_name.clone(),
@@ -602,12 +617,7 @@ pub fn sample_episode(
     let Some(mut controller) = controller else {
         return Ok((world, None));
     };
-    let options = EpisodeOptions {
-        record_trajectory: true,
-        record_obstacles: true,
-        max_steps_override: None,
-    };
-    let record = run_episode_with(&plan, &spec.nav(), &world, controller.as_mut(), &options);
+    let record = run_episode_with(&plan, &spec.nav(), &world, controller.as_mut(), options);
     Ok((world, Some(record)))
 }
 

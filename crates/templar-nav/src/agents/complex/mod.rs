@@ -86,6 +86,7 @@ use crate::experiment::ExperimentSpec;
 use crate::motion::{self, MotionTracker};
 use crate::ring::{PREDICATES, predicate_vector};
 use crate::sensors::RangeSensor;
+use crate::trace::{Decision, DecisionMemo};
 use crate::world::World;
 
 /// The agent's name in result files.
@@ -185,6 +186,7 @@ pub struct ComplexAgent {
     detour: usize,
     stats: ControllerStats,
     counters: AgentCounters,
+    memo: DecisionMemo,
 }
 
 impl ComplexAgent {
@@ -210,6 +212,7 @@ impl ComplexAgent {
             detour: 0,
             stats: ControllerStats::default(),
             counters: AgentCounters::default(),
+            memo: DecisionMemo::default(),
         })
     }
 
@@ -308,6 +311,7 @@ impl Controller for ComplexAgent {
     }
 
     fn act(&mut self, percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
+        self.memo.start(self.counters);
         self.estimate_closing(percept);
         self.track_blocking(percept.position);
         if let Some(sensor) = self.map_sensor.as_ref() {
@@ -333,6 +337,7 @@ impl Controller for ComplexAgent {
             self.counters.fallback_steps += 1;
             return heading_action(percept.guidance);
         };
+        self.memo.identification = Some(id);
         if !id.familiar {
             self.stats.unfamiliar_steps += 1;
         }
@@ -355,6 +360,7 @@ impl Controller for ComplexAgent {
             self.counters.fallback_steps += 1;
             return heading_action(desired);
         }
+        self.memo.chosen.extend(chosen.iter().map(|&(c, _)| c));
         if chosen.len() >= 2 {
             self.counters.simplex_steps += 1;
         }
@@ -392,5 +398,9 @@ impl Controller for ComplexAgent {
 
     fn stats(&self) -> ControllerStats {
         self.stats
+    }
+
+    fn explain(&self) -> Option<Decision> {
+        Some(self.memo.decision(&self.library, self.counters))
     }
 }
