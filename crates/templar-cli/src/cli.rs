@@ -60,6 +60,8 @@ pub enum Command {
     Reproduce(commands::reproduce::ReproduceArgs),
     /// Print the summary of a file templar wrote (contexts, ...).
     Show(commands::show::ShowArgs),
+    /// Replay agents' episodes in one world as a self-contained HTML page (step by step).
+    View(commands::view::ViewArgs),
 }
 
 /// A mistake in how templar was called (unknown agent, bad option value): exit code 2.

@@ -17,6 +17,7 @@ pub mod figures;
 pub mod library_file;
 pub mod output;
 pub mod report;
+pub mod viewer;
 pub mod world_file;
 
 use cli::{Cli, Command, UsageError};
@@ -45,6 +46,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Eval(args) => commands::eval::run(&env, args)?,
         Command::Merge(args) => commands::merge::run(&env, args)?,
         Command::Reproduce(args) => commands::reproduce::run(&env, args)?,
+        Command::View(args) => commands::view::run(&env, args)?,
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -130,6 +130,44 @@ fn inline_svg(text: &str) -> &str {
     text.find("<svg").map_or(text, |i| &text[i..])
 }
 
+/// Links to the episode viewers in `dir/viewer/` (none when the folder is absent): the Fig. 4
+/// worlds with every agent, then each agent's worst episodes.
+fn viewer_links(dir: &Path) -> Result<String> {
+    let folder = dir.join("viewer");
+    if !folder.is_dir() {
+        return Ok(String::new());
+    }
+    let mut names: Vec<String> = std::fs::read_dir(&folder)
+        .with_context(|| format!("cannot list {}", folder.display()))?
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .filter(|n| n.ends_with(".html"))
+        .collect();
+    names.sort();
+    let mut html = String::from(
+        "<h2>Episode viewers</h2>\n<p>Step-by-step replays (open in a browser): scan, identified landmark, applicable and chosen capabilities, collisions by cause.</p>\n",
+    );
+    for (heading, prefix) in [
+        ("Fig. 4 worlds, every agent", "world-"),
+        (
+            "Each agent's worst episodes (failures first, then the largest path error)",
+            "worst-",
+        ),
+    ] {
+        let _ = write!(html, "<h3>{heading}</h3>\n<p>");
+        for name in names.iter().filter(|n| n.starts_with(prefix)) {
+            let label = name.trim_end_matches(".html").trim_start_matches(prefix);
+            let _ = write!(
+                html,
+                "<a href=\"viewer/{}\">{}</a> ",
+                escape(name),
+                escape(label)
+            );
+        }
+        html.push_str("</p>\n");
+    }
+    Ok(html)
+}
+
 /// The page for `summary` with every `*.svg` of `dir` inlined (sorted by name).
 pub fn render(summary: &Summary, dir: &Path) -> Result<String> {
     let mut html = format!(
@@ -192,6 +230,7 @@ pub fn render(summary: &Summary, dir: &Path) -> Result<String> {
             escape(&name)
         );
     }
+    html.push_str(&viewer_links(dir)?);
     if !summary.skipped_worlds.is_empty() {
         let _ = writeln!(
             html,

@@ -137,7 +137,8 @@ pub fn write_summary(dir: &Path, summary: &Summary, library: Option<&LibraryRef>
 }
 
 /// Writes episodes.jsonl, timings.json, summary.json, Fig. 4, Fig. 5 and report.html into
-/// `dir`, and returns the summary.
+/// `dir`, and returns the summary; with `viewers`, also the episode viewers the report links
+/// (`viewer/`, see [`super::view::write_report_viewers`]).
 pub fn write_outputs(
     dir: &Path,
     spec: &ExperimentSpec,
@@ -146,6 +147,7 @@ pub fn write_outputs(
     pipeline: PipelineSummary,
     mut stage_seconds: BTreeMap<String, f64>,
     library: Option<&LibraryRef>,
+    viewers: bool,
 ) -> Result<Summary> {
     write_atomic(
         &dir.join("episodes.jsonl"),
@@ -164,6 +166,7 @@ pub fn write_outputs(
         "fig5-histogram",
         &draw_histogram(&summary, &evaluation.episodes),
     )?;
+    let mut fig4_worlds = Vec::new();
     if let Some(entry) = fig4_entry(agents) {
         let mut panels = Vec::new();
         for index in 0..spec.eval.worlds {
@@ -172,6 +175,7 @@ pub fn write_outputs(
             }
             if let Ok((world, Some(record))) = eval::sample_episode(spec, entry, index) {
                 panels.push(Panel { world, record });
+                fig4_worlds.push(index);
             }
         }
         let title = format!(
@@ -182,6 +186,11 @@ pub fn write_outputs(
         write_document(dir, "fig4-worlds", &draw_worlds(&panels, &title))?;
     }
     stage_seconds.insert("figures".into(), clock.elapsed().as_secs_f64());
+    if viewers {
+        let clock = Instant::now();
+        super::view::write_report_viewers(dir, spec, agents, evaluation, &fig4_worlds)?;
+        stage_seconds.insert("viewers".into(), clock.elapsed().as_secs_f64());
+    }
     let summary = Summary {
         stage_seconds,
         ..summary
@@ -312,6 +321,7 @@ pub fn run(env: &Env, args: &EvalArgs) -> Result<()> {
         pipeline,
         stages,
         library_ref.as_ref(),
+        false,
     )?;
     if let Some(shard) = args.shard {
         let manifest = ShardManifest {

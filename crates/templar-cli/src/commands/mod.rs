@@ -20,6 +20,7 @@ pub mod reproduce;
 pub mod reproduce_grid;
 pub mod show;
 pub mod train;
+pub mod view;
 pub mod world;
 
 /// What every subcommand gets: the global options and the validated spec.

@@ -357,6 +357,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
         pipeline,
         stages,
         Some(&library_ref),
+        true,
     )?;
     summary
         .stage_seconds

@@ -56,7 +56,7 @@ fn bounds(world: &World, layers: &WorldLayers<'_>) -> (Vec2, Vec2) {
 
 /// A disc colour per obstacle: 16 distinct colours (up to 15 obstacles each get their own),
 /// none of them the trajectory's blue or the start's green.
-fn obstacle_colour(i: usize) -> &'static str {
+pub(crate) fn obstacle_colour(i: usize) -> &'static str {
     const PALETTE: [&str; 16] = [
         "#d62728", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf", "#7f7f7f",
         "#ff9896", "#ffbb78", "#c5b0d5", "#c49c94", "#f7b6d2", "#dbdb8d", "#9edae5", "#393b79",

@@ -1,0 +1,268 @@
+//! `templar view`: replay agents' episodes in one world as a self-contained HTML page; and the
+//! viewers `reproduce` links from its report (Fig. 4's worlds, each agent's worst episodes).
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use rayon::prelude::*;
+use templar::library::CapabilityLibrary;
+use templar_nav::episode::{EpisodeOptions, EpisodeRecord, WorldPlan, run_episode_with};
+use templar_nav::eval::{self, AgentEntry, EpisodeResult, Evaluation};
+use templar_nav::experiment::ExperimentSpec;
+use templar_nav::world::World;
+
+use super::episode::controller;
+use super::{Env, world};
+use crate::output::{Overwrite, write_atomic};
+use crate::viewer::{PageInfo, Replay, page};
+use crate::world_file;
+
+/// Options of `templar view`.
+#[derive(Debug, Clone, Args)]
+pub struct ViewArgs {
+    /// The capability library the `capability`, `capability-no-delta` and `complex` agents act
+    /// from.
+    #[arg(long, value_name = "FILE")]
+    pub library: Option<PathBuf>,
+    /// Generate the world from this seed (as `templar world --seed`).
+    #[arg(long, value_name = "SEED", conflicts_with = "world")]
+    pub world_seed: Option<u64>,
+    /// Load the world from a GeoJSON file instead.
+    #[arg(long, value_name = "FILE")]
+    pub world: Option<PathBuf>,
+    /// The agents to replay side by side, comma-separated (any of `templar episode`'s).
+    #[arg(
+        long,
+        value_name = "NAMES",
+        value_delimiter = ',',
+        default_value = "complex,dwa,orca"
+    )]
+    pub agents: Vec<String>,
+    /// The HTML file to write.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// What to record for a page: the trajectory, the obstacles and the per-step trace.
+pub const TRACED: EpisodeOptions = EpisodeOptions {
+    record_trajectory: true,
+    record_obstacles: true,
+    max_steps_override: None,
+    record_trace: true,
+};
+
+/// A traced episode and the library its agent acted from (for its landmark glyphs).
+type Traced = (EpisodeRecord, Option<Arc<CapabilityLibrary>>);
+
+/// Episodes of each agent linked from the report, worst first.
+pub const WORST: usize = 10;
+
+/// The page of `episodes` (record, the library its agent acted from) in `world`.
+fn render(
+    spec: &ExperimentSpec,
+    world: &World,
+    episodes: &[Traced],
+    title: &str,
+) -> Result<String> {
+    let replays: Vec<Replay<'_>> = episodes
+        .iter()
+        .map(|(record, library)| Replay {
+            record,
+            contexts: library.as_deref().map(|l| &l.contexts),
+        })
+        .collect();
+    let info = PageInfo {
+        title,
+        agent_radius: spec.agent.radius,
+        max_range: spec.sensors.max_range,
+    };
+    Ok(page(world, &replays, &info)?)
+}
+
+/// Runs `templar view`.
+pub fn run(env: &Env, args: &ViewArgs) -> Result<()> {
+    let spec = env.spec.spec();
+    let library = match &args.library {
+        Some(path) => Some(Arc::new(CapabilityLibrary::load(path)?)),
+        None => None,
+    };
+    // Check every agent before the (slower) world generation: a typo fails at once.
+    let mut agents = args
+        .agents
+        .iter()
+        .map(|name| controller(name, env.spec.experiment(), library.as_ref()))
+        .collect::<Result<Vec<_>>>()?;
+    let seed = args.world_seed.or(env.global.seed).unwrap_or(0);
+    let world = match &args.world {
+        Some(path) => world_file::load(path, spec, seed)?,
+        None => world::generate(spec, seed)?,
+    };
+    let plan = WorldPlan::new(spec, &world)
+        .with_context(|| format!("cannot plan world {}", world.seed))?;
+    let episodes: Vec<_> = agents
+        .iter_mut()
+        .map(|agent| {
+            let record = run_episode_with(&plan, spec, &world, agent.as_mut(), &TRACED);
+            (record, library.clone())
+        })
+        .collect();
+    let title = format!("templar view: world {}", world.seed);
+    let html = render(env.spec.experiment(), &world, &episodes, &title)?;
+    write_atomic(&args.out, html.as_bytes(), Overwrite::Allow)?;
+    if !env.global.quiet {
+        println!(
+            "wrote {} ({} agents, {} KB)",
+            args.out.display(),
+            episodes.len(),
+            html.len() / 1024
+        );
+    }
+    Ok(())
+}
+
+/// The traced episodes of `agents` in test world `index`, with the world.
+fn traced(
+    spec: &ExperimentSpec,
+    agents: &[&AgentEntry],
+    index: usize,
+) -> Result<Option<(World, Vec<Traced>)>> {
+    let mut world = None;
+    let mut episodes = Vec::new();
+    for entry in agents {
+        let (w, record) = eval::sample_episode_with(spec, entry, index, &TRACED)?;
+        if let Some(mut record) = record {
+            record.agent.clone_from(&entry.display_name);
+            episodes.push((record, entry.library.clone()));
+        }
+        world = Some(w);
+    }
+    Ok(world
+        .filter(|_| !episodes.is_empty())
+        .map(|w| (w, episodes)))
+}
+
+/// An agent's episodes, worst first: failures, then by path error, then by collisions.
+pub fn worst<'a>(episodes: &'a [EpisodeResult], agent: &str, n: usize) -> Vec<&'a EpisodeResult> {
+    let mut mine: Vec<&EpisodeResult> = episodes.iter().filter(|e| e.agent == agent).collect();
+    mine.sort_by(|a, b| {
+        a.success
+            .cmp(&b.success)
+            .then(
+                b.path_error
+                    .unwrap_or(0.0)
+                    .total_cmp(&a.path_error.unwrap_or(0.0)),
+            )
+            .then(b.collisions.cmp(&a.collisions))
+            .then(a.world_index.cmp(&b.world_index))
+    });
+    mine.truncate(n);
+    mine
+}
+
+/// The file name of the viewer of test world `index` with every agent.
+pub fn world_page(index: usize) -> String {
+    format!("world-{index:04}.html")
+}
+
+/// The file name of the viewer of `agent`'s `rank`-th worst episode (in test world `index`).
+pub fn worst_page(agent: &str, rank: usize, index: usize) -> String {
+    format!("worst-{agent}-{rank:02}-world-{index:04}.html")
+}
+
+/// Writes `dir/viewer/`: every agent in each of the Fig. 4 worlds `fig4`, and each agent's
+/// [`WORST`] worst episodes on its own. Pages are independent: they are built in parallel.
+pub fn write_report_viewers(
+    dir: &Path,
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    evaluation: &Evaluation,
+    fig4: &[usize],
+) -> Result<()> {
+    let out = dir.join("viewer");
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let runnable: Vec<&AgentEntry> = agents.iter().filter(|a| !a.is_optimal()).collect();
+    // (file name, title prefix, agents, test world) of every page.
+    let mut pages: Vec<(String, String, Vec<&AgentEntry>, usize)> = fig4
+        .iter()
+        .map(|&index| {
+            let name = world_page(index);
+            (
+                name,
+                format!("test world {index}: every agent"),
+                runnable.clone(),
+                index,
+            )
+        })
+        .collect();
+    for entry in &runnable {
+        let worst_episodes = worst(&evaluation.episodes, &entry.display_name, WORST);
+        for (rank, e) in worst_episodes.into_iter().enumerate() {
+            let title = format!(
+                "{}: worst episode {} of {WORST}, test world {}",
+                entry.display_name,
+                rank + 1,
+                e.world_index
+            );
+            let name = worst_page(&entry.display_name, rank + 1, e.world_index);
+            pages.push((name, title, vec![*entry], e.world_index));
+        }
+    }
+    pages
+        .par_iter()
+        .map(|(name, title, entries, index)| {
+            let Some((world, episodes)) = traced(spec, entries, *index)? else {
+                return Ok(());
+            };
+            let title = format!("{title} (seed {})", world.seed);
+            let html = render(spec, &world, &episodes, &title)?;
+            write_atomic(&out.join(name), html.as_bytes(), Overwrite::Allow)?;
+            Ok(())
+        })
+        .collect::<Result<Vec<()>>>()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn result(index: usize, success: bool, error: Option<f32>, collisions: u64) -> EpisodeResult {
+        EpisodeResult {
+            world_seed: index as u64,
+            world_index: index,
+            agent: "a".into(),
+            privileged: false,
+            success,
+            path_length: 1.0,
+            optimal_length: Some(1.0),
+            path_error: error,
+            collisions,
+            collision_free: collisions == 0,
+            blocked_steps: collisions,
+            struck_steps: 0,
+            steps: 10,
+            step_cap: 100,
+            unfamiliar_steps: 0,
+            decisions: 0,
+            aborted: false,
+        }
+    }
+
+    #[test]
+    fn worst_puts_failures_first_then_the_largest_errors() {
+        let episodes = vec![
+            result(0, true, Some(0.1), 0),
+            result(1, false, None, 0),
+            result(2, true, Some(0.5), 0),
+            result(3, true, Some(0.1), 4),
+        ];
+        let order: Vec<usize> = worst(&episodes, "a", 3)
+            .iter()
+            .map(|e| e.world_index)
+            .collect();
+        assert_eq!(order, vec![1, 2, 3]);
+        assert!(worst(&episodes, "b", 3).is_empty());
+    }
+}
