@@ -125,6 +125,30 @@ fn reproduce_quick_writes_every_artefact_and_summary_key() {
         !html.contains("src=\"http"),
         "report must not load anything"
     );
+    // The report links a viewer of every agent in each Fig. 4 world, and each agent's 10 worst
+    // episodes; every link points at a written page.
+    let viewers: Vec<String> = std::fs::read_dir(out.join("viewer"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        viewers.iter().any(|n| n.starts_with("world-")),
+        "{viewers:?}"
+    );
+    let worst = |agent: &str| {
+        viewers
+            .iter()
+            .filter(|n| n.starts_with(&format!("worst-{agent}-")))
+            .count()
+    };
+    assert_eq!(worst("complex"), 10, "{viewers:?}");
+    assert_eq!(worst("orca"), 10, "{viewers:?}");
+    for name in &viewers {
+        assert!(
+            html.contains(&format!("href=\"viewer/{name}\"")),
+            "{name} not linked"
+        );
+    }
 
     // A second run refuses to overwrite the library without --force.
     let again = Command::new(env!("CARGO_BIN_EXE_templar"))
