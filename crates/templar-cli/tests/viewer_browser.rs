@@ -130,10 +130,17 @@ fn the_viewer_shows_the_trace_in_chromium() {
     ]);
     let html = std::fs::read_to_string(&page).unwrap();
     assert!(html.len() < 2_000_000, "{} bytes", html.len());
-    assert!(
-        !html.contains("http://") && !html.contains("https://"),
-        "no network"
-    );
+    // Nothing is loaded: no external source, link or request (the glyphs' SVG namespace is
+    // an identifier, not a load).
+    for load in [
+        "src=\"http",
+        "href=\"http",
+        "fetch(",
+        "XMLHttpRequest",
+        "<link",
+    ] {
+        assert!(!html.contains(load), "the page loads something: {load}");
+    }
     let data = trace_data(&html);
     let complex = &data["agents"][0];
     assert_eq!(complex["name"], "complex");
