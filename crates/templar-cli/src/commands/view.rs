@@ -242,11 +242,15 @@ mod tests {
             collision_free: collisions == 0,
             blocked_steps: collisions,
             struck_steps: 0,
+            wall_steps: collisions,
+            obstacle_steps: 0,
+            min_clearance: None,
+            time_to_goal: success.then_some(10),
+            avoidable: None,
             steps: 10,
             step_cap: 100,
             unfamiliar_steps: 0,
             decisions: 0,
-            aborted: false,
         }
     }
 
