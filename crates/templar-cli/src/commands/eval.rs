@@ -136,6 +136,15 @@ pub fn write_summary(dir: &Path, summary: &Summary, library: Option<&LibraryRef>
     )
 }
 
+/// What [`write_outputs`] records beyond the evaluation.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Extras<'a> {
+    /// The library the evaluation acted from, for summary.json.
+    pub library: Option<&'a LibraryRef>,
+    /// Write the episode viewers the report links (`viewer/`).
+    pub viewers: bool,
+}
+
 /// Writes episodes.jsonl, timings.json, summary.json, Fig. 4, Fig. 5 and report.html into
 /// `dir`, and returns the summary; with `viewers`, also the episode viewers the report links
 /// (`viewer/`, see [`super::view::write_report_viewers`]).
@@ -146,9 +155,9 @@ pub fn write_outputs(
     evaluation: &Evaluation,
     pipeline: PipelineSummary,
     mut stage_seconds: BTreeMap<String, f64>,
-    library: Option<&LibraryRef>,
-    viewers: bool,
+    extras: Extras<'_>,
 ) -> Result<Summary> {
+    let Extras { library, viewers } = extras;
     write_atomic(
         &dir.join("episodes.jsonl"),
         evaluation.episodes_jsonl().as_bytes(),
@@ -320,8 +329,10 @@ pub fn run(env: &Env, args: &EvalArgs) -> Result<()> {
         &evaluation,
         pipeline,
         stages,
-        library_ref.as_ref(),
-        false,
+        Extras {
+            library: library_ref.as_ref(),
+            viewers: false,
+        },
     )?;
     if let Some(shard) = args.shard {
         let manifest = ShardManifest {

@@ -356,8 +356,10 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
         &evaluation,
         pipeline,
         stages,
-        Some(&library_ref),
-        true,
+        super::eval::Extras {
+            library: Some(&library_ref),
+            viewers: true,
+        },
     )?;
     summary
         .stage_seconds

@@ -14,10 +14,9 @@ use templar_nav::experiment::ExperimentSpec;
 use templar_nav::world::World;
 
 use super::episode::controller;
-use super::{Env, world};
+use super::{Env, obtain_world, world};
 use crate::output::{Overwrite, write_atomic};
 use crate::viewer::{PageInfo, Replay, page};
-use crate::world_file;
 
 /// Options of `templar view`.
 #[derive(Debug, Clone, Args)]
@@ -96,7 +95,7 @@ pub fn run(env: &Env, args: &ViewArgs) -> Result<()> {
         .collect::<Result<Vec<_>>>()?;
     let seed = args.world_seed.or(env.global.seed).unwrap_or(0);
     let world = match &args.world {
-        Some(path) => world_file::load(path, spec, seed)?,
+        Some(path) => obtain_world(env, Some(path))?,
         None => world::generate(spec, seed)?,
     };
     let plan = WorldPlan::new(spec, &world)
