@@ -305,7 +305,10 @@ pub fn run(env: &Env, args: &MergeArgs) -> Result<()> {
         &evaluation,
         pipeline,
         stages,
-        manifest.library.as_ref(),
+        super::eval::Extras {
+            library: manifest.library.as_ref(),
+            viewers: false,
+        },
     )?;
     if env.global.json {
         println!("{}", serde_json::to_string(&summary)?);
