@@ -233,18 +233,7 @@ mod tests {
     use super::*;
 
     fn square_world(obstacles: Vec<Disc>, start: Vec2, goal: Vec2) -> World {
-        World {
-            seed: 0,
-            boundary: vec![
-                Vec2::new(0.0, 0.0),
-                Vec2::new(10.0, 0.0),
-                Vec2::new(10.0, 10.0),
-                Vec2::new(0.0, 10.0),
-            ],
-            obstacles,
-            start,
-            goal,
-        }
+        World::test_room(0, obstacles, start, goal)
     }
 
     #[test]
