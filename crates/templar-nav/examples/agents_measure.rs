@@ -2,7 +2,8 @@
 //! complex agents on fresh test worlds.
 //!
 //! `cargo run --release -p templar-nav --example agents_measure -- LIBRARY.json [WORLDS]`
-//! trains and saves the library when the file does not exist yet.
+//! trains and saves the library when the file does not exist yet. `KIND=validation` measures on
+//! validation worlds (training population beyond the training indices) instead of test worlds.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -286,10 +287,16 @@ fn main() {
     };
     // FAILS=1 records trajectories and prints every failed episode (world index, where it ended).
     let fails = std::env::var("FAILS").is_ok();
+    // KIND=validation: training-population worlds beyond those training uses, for tuning.
+    let (kind, base) = match std::env::var("KIND").as_deref() {
+        Ok("validation") => (WorldKind::Training, streams::VALIDATION_INDEX),
+        _ => (WorldKind::Test, 0),
+    };
+    eprintln!("worlds: {worlds} of {kind:?} from index {base}");
     let results: Vec<Vec<(EpisodeRecord, f64)>> = (0..worlds)
         .into_par_iter()
         .map(|i| {
-            let seed = streams::world_seed(spec.seed, WorldKind::Test, i as u64);
+            let seed = streams::world_seed(spec.seed, kind, base + i as u64);
             let world = World::generate(&nav, seed).expect("world");
             let plan = WorldPlan::new(&nav, &world).expect("plan");
             (0..labels.len())

@@ -18,22 +18,35 @@
 //!
 //! A [`MotionTracker`] keeps the previous scan and position of one agent (a training rollout or
 //! an online agent: the same code, so training and execution see the same state) and reports the
-//! **motion class**: 0 when nothing approaches within [`DANGER_RANGE`], else `1 + k` for the
-//! canonical quadrant `k` ([`SECTORS`]: East, North, West, South) of the nearest approaching
-//! obstacle. A capability's fine state is `class * units + unit` ([`fine_state`]): class 0 is the
-//! static fine unit, so a library without motion is the one-class case.
+//! **motion class** of the nearest *danger*: an obstacle approaching within [`DANGER_RANGE`], or
+//! any obstacle (approaching or not: own moves into slow or receding discs collide too) within
+//! [`NEAR_RANGE`]. Class 0 is no danger; else `1 + 2 k + near` for the canonical octant `k`
+//! ([`SECTORS`]) of the danger ray and `near` = whether it reads within [`NEAR_RANGE`] (contact
+//! within about two steps).
+//!
+//! A capability's fine state ([`fine_state`]) is its landmark's fine unit when there is no
+//! danger, and one of [`DANGER_STATES`] states after the units otherwise: `units + class - 1`.
+//! The danger states are shared by all fine units of the landmark, so that what a capability
+//! learns about getting out of an obstacle's way in one place holds in every place of its
+//! context: the per-unit alternative (`class * units + unit`) split the same experience over
+//! hundreds of units and did not learn to dodge within the budget (issue 11 note).
 
 use glam::Vec2;
 use templar::context::{ContextError, ContextSet, Identification};
 use templar::symmetry::SymmetryGroup;
 
-/// Canonical sectors an approaching obstacle is placed in (quadrants centred on E, N, W, S).
-pub const SECTORS: usize = 4;
-/// Motion classes of a fine state: none, or one per sector.
-pub const MOTION_CLASSES: usize = 1 + SECTORS;
-/// Largest reading (metres, from the agent's centre) at which an approaching obstacle sets the
-/// motion class: about four steps of the fastest closing (agent and obstacle head-on).
+/// Canonical sectors a danger is placed in (octants, 0 centred on East, counter-clockwise).
+pub const SECTORS: usize = 8;
+/// Motion classes: none, or one per (sector, near or not).
+pub const MOTION_CLASSES: usize = 1 + 2 * SECTORS;
+/// Fine states a capability adds to its landmark's units for the danger classes.
+pub const DANGER_STATES: usize = MOTION_CLASSES - 1;
+/// Largest reading (metres, from the agent's centre) at which an approaching obstacle is a
+/// danger: about four steps of the fastest closing (agent and obstacle head-on).
 pub const DANGER_RANGE: f32 = 1.0;
+/// Largest reading at which any obstacle is a danger, and a danger counts as near: the gap to a
+/// disc read there is at most 0.35 m, closed within about two steps head-on.
+pub const NEAR_RANGE: f32 = 0.5;
 
 /// The tunables of [`estimate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,6 +75,8 @@ pub struct MotionEstimate {
     pub closing: Vec<f32>,
     /// The ray of the nearest obstacle closing faster than `approach_speed`, if any.
     pub approaching: Option<usize>,
+    /// The ray of the nearest obstacle seen now, approaching or not, if any.
+    pub nearest: Option<usize>,
 }
 
 /// Motion from the `previous` and `current` scans (normalised by `max_range`, ray `i` at angle
@@ -77,6 +92,7 @@ pub fn estimate(
     params: &MotionParams,
 ) -> MotionEstimate {
     let n = current.len();
+    let nearest = nearest_obstacle(current, walls_only, max_range, params);
     let mut raw = vec![None; n];
     for i in 0..n {
         let (Some(&before), Some(&wall)) = (previous.get(i), walls_only.get(i)) else {
@@ -116,7 +132,25 @@ pub fn estimate(
     MotionEstimate {
         closing,
         approaching: best.map(|(i, _)| i),
+        nearest,
     }
+}
+
+/// The ray of the nearest reading of `current` that is shorter than the `walls_only` scan by at
+/// least `obstacle_gap` (an obstacle), if any: needs no history.
+pub fn nearest_obstacle(
+    current: &[f32],
+    walls_only: &[f32],
+    max_range: f32,
+    params: &MotionParams,
+) -> Option<usize> {
+    current
+        .iter()
+        .zip(walls_only)
+        .enumerate()
+        .filter(|(_, (now, wall))| (**wall - **now) * max_range >= params.obstacle_gap)
+        .min_by(|a, b| a.1.0.total_cmp(b.1.0))
+        .map(|(i, _)| i)
 }
 
 /// The canonical octant (0 = East, counter-clockwise, of 8) of ray `ray` of `rays` after the
@@ -140,9 +174,10 @@ pub fn canonical_sector(
 }
 
 /// The fine state of observation `o` identified as `id`, with motion class `class`, in a policy
-/// of `states` states: `class * units + unit` for the nearest fine unit of `id`'s landmark
-/// (of `units`), class 0 when the policy has no room for `class` (a library learned without
-/// motion).
+/// of `states` states: the nearest fine unit of `id`'s landmark (of `units`) without danger,
+/// `units + class - 1` with one; the unit when the policy has no danger states (a library
+/// learned without motion, or with the per-unit quadrant classes of before, which then act as
+/// without motion).
 pub fn fine_state(
     contexts: &ContextSet,
     id: &Identification,
@@ -155,8 +190,8 @@ pub fn fine_state(
         .landmarks()
         .get(id.landmark)
         .map_or(1, |l| l.fine.len().max(1));
-    let state = class * units + unit;
-    Ok(if state < states { state } else { unit })
+    let danger = (1..MOTION_CLASSES).contains(&class) && states == units + DANGER_STATES;
+    Ok(if danger { units + class - 1 } else { unit })
 }
 
 /// One agent's scan history, for its motion class (see the module docs).
@@ -166,6 +201,7 @@ pub struct MotionTracker {
     previous: Vec<f32>,
     previous_position: Option<Vec2>,
     danger: Option<usize>,
+    danger_range: f32,
 }
 
 impl MotionTracker {
@@ -182,11 +218,13 @@ impl MotionTracker {
         self.previous.clear();
         self.previous_position = None;
         self.danger = None;
+        self.danger_range = f32::INFINITY;
     }
 
     /// Takes the scan `ranges` (normalised by `max_range`) made at `position`, with `walls_only`
-    /// the walls-only scan there, and returns the ray of the nearest obstacle approaching
-    /// within [`DANGER_RANGE`] (none on the first scan).
+    /// the walls-only scan there, and returns the danger ray (see the module docs): the nearer
+    /// of the nearest obstacle approaching within [`DANGER_RANGE`] (none on the first scan) and
+    /// the nearest obstacle within [`NEAR_RANGE`].
     pub fn observe(
         &mut self,
         ranges: &[f32],
@@ -194,18 +232,26 @@ impl MotionTracker {
         position: Vec2,
         max_range: f32,
     ) -> Option<usize> {
-        self.danger = self.previous_position.and_then(|before| {
-            let seen = estimate(
+        let reading = |ray: usize| ranges[ray] * max_range;
+        let approaching = self.previous_position.and_then(|before| {
+            estimate(
                 &self.previous,
                 ranges,
                 walls_only,
                 position - before,
                 max_range,
                 &self.params,
-            );
-            seen.approaching
-                .filter(|&ray| ranges[ray] * max_range <= DANGER_RANGE)
+            )
+            .approaching
+            .filter(|&ray| reading(ray) <= DANGER_RANGE)
         });
+        let near = nearest_obstacle(ranges, walls_only, max_range, &self.params)
+            .filter(|&ray| reading(ray) <= NEAR_RANGE);
+        self.danger = match (approaching, near) {
+            (Some(a), Some(n)) => Some(if reading(n) < reading(a) { n } else { a }),
+            (a, n) => a.or(n),
+        };
+        self.danger_range = self.danger.map_or(f32::INFINITY, reading);
         self.previous.clear();
         self.previous.extend_from_slice(ranges);
         self.previous_position = Some(position);
@@ -217,12 +263,13 @@ impl MotionTracker {
         self.danger
     }
 
-    /// The motion class of the last scan read through group element `g`: 0, or 1 + the
-    /// canonical sector of the danger ray.
+    /// The motion class of the last scan read through group element `g`: 0, or
+    /// `1 + 2 k + near` for the canonical octant `k` of the danger ray (see the module docs).
     pub fn class(&self, group: &SymmetryGroup, g: usize) -> usize {
+        let near = usize::from(self.danger_range <= NEAR_RANGE);
         self.danger
             .and_then(|ray| canonical_sector(group, g, ray, SECTORS))
-            .map_or(0, |k| 1 + k)
+            .map_or(0, |k| 1 + 2 * k + near)
     }
 }
 
@@ -273,7 +320,7 @@ mod tests {
     }
 
     #[test]
-    fn the_motion_class_is_the_canonical_quadrant_of_a_near_approaching_disc() {
+    fn the_motion_class_is_the_canonical_octant_and_nearness_of_the_danger() {
         let spec = NavSpec::default();
         let max_range = spec.sensors.max_range;
         let agent = Vec2::new(5.0, 5.0);
@@ -292,8 +339,8 @@ mod tests {
         let group = square_ring(32).unwrap();
         let rot90 = group.find("rot90").unwrap();
         let mut tracker = MotionTracker::default();
-        // No history: no class. Then a disc 0.6 m East closing: quadrant East (class 1), North
-        // (class 2) after a quarter turn.
+        // No history and 0.7 m away: no danger. Then closing to 0.61 m: approaching East,
+        // not near (class 1 + 2 x 0 + 0); North (octant 2: class 5) after a quarter turn.
         assert_eq!(tracker.observe(&scan(6.0), &walls, agent, max_range), None);
         assert_eq!(tracker.class(&group, 0), 0);
         assert_eq!(
@@ -301,12 +348,63 @@ mod tests {
             Some(0)
         );
         assert_eq!(tracker.class(&group, 0), 1);
-        assert_eq!(tracker.class(&group, rot90), 2);
+        assert_eq!(tracker.class(&group, rot90), 5);
+        // Within the near range: near (class 2), even on a first scan and standing still.
+        tracker.reset();
+        assert_eq!(
+            tracker.observe(&scan(5.75), &walls, agent, max_range),
+            Some(0)
+        );
+        assert_eq!(tracker.class(&group, 0), 2);
+        assert_eq!(
+            tracker.observe(&scan(5.75), &walls, agent, max_range),
+            Some(0)
+        );
+        assert_eq!(tracker.class(&group, rot90), 6);
         // The same approach beyond the danger range sets no class.
         tracker.reset();
         tracker.observe(&scan(6.5), &walls, agent, max_range);
         assert_eq!(tracker.observe(&scan(6.41), &walls, agent, max_range), None);
         assert_eq!(tracker.class(&group, 0), 0);
+    }
+
+    #[test]
+    fn a_danger_class_is_a_state_after_the_units_only_in_a_policy_with_danger_states() {
+        let spec = NavSpec::default();
+        let agent = Vec2::new(5.0, 5.0);
+        let world = World::test_room(3, vec![], agent, agent);
+        let o = RangeSensor::new(&world, &spec).scan_vec(agent, &[]);
+        let units: Vec<Vec<f32>> = vec![o.clone(), o.iter().map(|r| r * 0.5).collect()];
+        let contexts = ContextSet::build(
+            vec![templar::context::RawLandmark {
+                prototype: o.clone(),
+                fine: units,
+                units: vec![0, 1],
+                samples: 2,
+            }],
+            square_ring(32).unwrap(),
+            0.0,
+        )
+        .unwrap();
+        let id = contexts.identify(&o).unwrap();
+        let unit = contexts.fine_state(&id, &o).unwrap();
+        let with_danger = 2 + DANGER_STATES;
+        assert_eq!(
+            fine_state(&contexts, &id, &o, 0, with_danger).unwrap(),
+            unit
+        );
+        assert_eq!(fine_state(&contexts, &id, &o, 1, with_danger).unwrap(), 2);
+        assert_eq!(
+            fine_state(&contexts, &id, &o, MOTION_CLASSES - 1, with_danger).unwrap(),
+            with_danger - 1
+        );
+        // Without danger states (or another layout), or a class out of range: the unit.
+        assert_eq!(fine_state(&contexts, &id, &o, 3, 2).unwrap(), unit);
+        assert_eq!(fine_state(&contexts, &id, &o, 3, 10).unwrap(), unit);
+        assert_eq!(
+            fine_state(&contexts, &id, &o, MOTION_CLASSES, with_danger).unwrap(),
+            unit
+        );
     }
 
     #[test]

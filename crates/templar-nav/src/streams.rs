@@ -41,6 +41,10 @@ pub use templar::train::purpose as training;
 /// shared with every domain).
 pub use templar::train::world_seed;
 
+/// The first index of the validation worlds: training-population worlds far beyond the ones
+/// training uses (`explore.worlds`), for tuning agents and learning without touching test worlds.
+pub const VALIDATION_INDEX: u64 = 1 << 20;
+
 /// The stream for `purpose` in the world with seed `world_seed`.
 pub fn world_stream(world_seed: u64, purpose: u64) -> ChaCha8Rng {
     stream(world_seed, 0, purpose)

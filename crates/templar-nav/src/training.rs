@@ -34,7 +34,7 @@ use crate::actions::{HEADINGS, command, heading_vector};
 use crate::experiment::{ExperimentError, ExperimentSpec};
 use crate::geometry;
 use crate::goals::Goals;
-use crate::motion::{self, MOTION_CLASSES, MotionTracker};
+use crate::motion::{self, DANGER_STATES, MotionTracker};
 use crate::ring::{ACTIONS, PREDICATE_NAMES, PREDICATES};
 use crate::sim::Simulation;
 use crate::spec::NavSpec;
@@ -83,7 +83,7 @@ pub struct Navigation {
     spec: ExperimentSpec,
     nav: NavSpec,
     goals: Goals,
-    motion_classes: usize,
+    danger_states: usize,
 }
 
 impl Navigation {
@@ -94,14 +94,14 @@ impl Navigation {
             spec: spec.clone(),
             nav: spec.nav(),
             goals: Goals::from_spec(&spec.training),
-            motion_classes: MOTION_CLASSES,
+            danger_states: DANGER_STATES,
         })
     }
 
     /// The domain whose fine state is the fine unit alone (the paper's perception, before
-    /// motion entered it: the measurement baseline).
+    /// motion entered it: the measurement baseline), without danger states.
     pub fn without_motion(mut self) -> Self {
-        self.motion_classes = 1;
+        self.danger_states = 0;
         self
     }
 
@@ -141,7 +141,7 @@ pub struct NavRollout {
     walls: Vec<f32>,
     max_range: f32,
     motion: MotionTracker,
-    motion_classes: usize,
+    danger_states: usize,
 }
 
 impl train::Rollout for NavRollout {
@@ -190,7 +190,7 @@ impl train::Rollout for NavRollout {
             &id,
             &self.ranges,
             self.motion.class(contexts.group(), element),
-            unit_count(contexts, landmark) * self.motion_classes,
+            unit_count(contexts, landmark) + self.danger_states,
         )
     }
 }
@@ -295,13 +295,13 @@ impl Domain for Navigation {
             origin: start.position,
             max_range: self.nav.sensors.max_range,
             motion: MotionTracker::default(),
-            motion_classes: self.motion_classes,
+            danger_states: self.danger_states,
         }
     }
 
-    /// The landmark's fine units, once per motion class ([`crate::motion`]).
+    /// The landmark's fine units, then the danger states ([`crate::motion`]).
     fn fine_states(&self, contexts: &ContextSet, landmark: usize) -> usize {
-        unit_count(contexts, landmark) * self.motion_classes
+        unit_count(contexts, landmark) + self.danger_states
     }
 
     fn judge(
@@ -351,7 +351,7 @@ impl Domain for Navigation {
             "producer": "templar-nav::training",
             "spec": self.spec,
             "seed": self.spec.seed,
-            "motion_classes": self.motion_classes,
+            "danger_states": self.danger_states,
             "reward": {
                 "step_cost": STEP_COST,
                 "success_bonus": SUCCESS_BONUS,

@@ -315,11 +315,11 @@ impl CapabilityLibrary {
                     self.predicates.len()
                 ));
             }
-            // A domain may add classes to the fine units (motion): a whole number of copies.
+            // A domain may add states to the fine units (motion), never have fewer.
             let units = landmark.fine.len().max(1);
-            if c.policy.states() == 0 || c.policy.states() % units != 0 {
+            if c.policy.states() < units {
                 return Err(format!(
-                    "capability {id}: policy has {} states, not a multiple of landmark {}'s {} fine states",
+                    "capability {id}: policy has {} states, fewer than landmark {}'s {} fine states",
                     c.policy.states(),
                     c.context,
                     landmark.fine.len()
