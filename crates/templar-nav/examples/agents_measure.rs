@@ -140,13 +140,18 @@ fn main() {
         nav.world.obstacles_min = 0;
         nav.world.obstacles_max = 0;
     }
-    // CAP_NOESCAPE, CAP_NOFORWARD, CAP_WATCHDOG=steps (0 = off): the capability agent's fixes.
+    // CAP_NOESCAPE, CAP_NOFORWARD, CAP_WATCHDOG=steps (0 = off), CAP_BLIND: the capability
+    // agent's options.
     let mut capability_params = CapabilityParams::default();
     if std::env::var("CAP_NOESCAPE").is_ok() {
         capability_params.escape_stuck = false;
     }
     if std::env::var("CAP_NOFORWARD").is_ok() {
         capability_params.forward_only = false;
+    }
+    // CAP_BLIND: the final capability and the fallback act in danger too (as before).
+    if std::env::var("CAP_BLIND").is_ok() {
+        capability_params.learned_in_danger = false;
     }
     if let Some(w) = std::env::var("CAP_WATCHDOG")
         .ok()

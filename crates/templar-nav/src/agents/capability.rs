@@ -39,6 +39,16 @@
 //! distance (line of sight in the observation), the agent heads straight at it with speed
 //! `min(1, distance / step)`: "g must appear as the output of a capability" (section 6).
 //!
+//! # Danger hands over to the capabilities
+//!
+//! The final capability walks a straight line blind to obstacles. With `learned_in_danger` on
+//! (the default), it does not apply while the motion class reports a danger (an obstacle
+//! approaching within [`crate::motion::DANGER_RANGE`] or any within
+//! [`crate::motion::NEAR_RANGE`]): the capabilities act, their policies at the danger state
+//! deciding how to get out of the way. Nothing here says how to avoid, only which policy acts.
+//! (Letting capabilities whose predicate points away from the guidance act in danger too, instead
+//! of the guidance fallback, gained little and cost path length: BENCHMARKS.md.)
+//!
 //! Unfamiliar observations (`d >= tau`) still use the closest context and are counted in
 //! [`ControllerStats::unfamiliar_steps`]. Nothing is learned on test worlds unless a
 //! [`LifelongLearner`] is attached.
@@ -137,6 +147,9 @@ pub struct CapabilityParams {
     /// Steps without a new best static-map distance to the goal after which the agent follows
     /// the guidance directly for as many steps (see the module docs); `None`: never.
     pub watchdog_steps: Option<usize>,
+    /// With a danger perceived, let the capabilities act instead of the final capability (see
+    /// the module docs).
+    pub learned_in_danger: bool,
 }
 
 impl Default for CapabilityParams {
@@ -147,6 +160,7 @@ impl Default for CapabilityParams {
             escape_stuck: true,
             forward_only: true,
             watchdog_steps: Some(40),
+            learned_in_danger: true,
         }
     }
 }
@@ -450,8 +464,10 @@ impl CapabilityAgent {
     }
 
     fn decide(&mut self, percept: &Percept<'_>) -> Action {
+        let in_danger = self.params.learned_in_danger && self.motion.danger().is_some();
         if let Some(action) = final_capability(percept, self.max_range, self.step_length)
             && !self.stuck.masked[world_index(&action)]
+            && !in_danger
         {
             self.counters.final_steps += 1;
             self.commitment = None;
