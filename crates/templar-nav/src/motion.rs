@@ -20,10 +20,9 @@
 //! an online agent: the same code, so training and execution see the same state) and reports the
 //! **motion class** of the nearest *danger*: an obstacle approaching within [`DANGER_RANGE`], or
 //! any obstacle (approaching or not: own moves into slow or receding discs collide too) within
-//! [`NEAR_RANGE`]. Class 0 is no danger; else the class numbers the canonical octant
-//! ([`SECTORS`]) of the danger ray, whether it reads within [`NEAR_RANGE`] (contact within about
-//! two steps), and on which sides of it a wall is within [`WALL_RANGE`] (where getting out of
-//! the way is blocked): [`MotionTracker::class`].
+//! [`NEAR_RANGE`]. Class 0 is no danger; else `1 + 2 k + near` for the canonical octant `k`
+//! ([`SECTORS`]) of the danger ray and `near` = whether it reads within [`NEAR_RANGE`] (contact
+//! within about two steps).
 //!
 //! A capability's fine state ([`fine_state`]) is its landmark's fine unit when there is no
 //! danger, and one of [`DANGER_STATES`] states after the units otherwise: `units + class - 1`.
@@ -38,11 +37,8 @@ use templar::symmetry::SymmetryGroup;
 
 /// Canonical sectors a danger is placed in (octants, 0 centred on East, counter-clockwise).
 pub const SECTORS: usize = 8;
-/// Wall sides of a danger: none, a wall on its left, on its right, on both (see
-/// [`MotionTracker::class`]).
-pub const WALL_SIDES: usize = 4;
-/// Motion classes: none, or one per (sector, near or not, wall sides).
-pub const MOTION_CLASSES: usize = 1 + 2 * SECTORS * WALL_SIDES;
+/// Motion classes: none, or one per (sector, near or not).
+pub const MOTION_CLASSES: usize = 1 + 2 * SECTORS;
 /// Fine states a capability adds to its landmark's units for the danger classes.
 pub const DANGER_STATES: usize = MOTION_CLASSES - 1;
 /// Largest reading (metres, from the agent's centre) at which an approaching obstacle is a
@@ -51,9 +47,6 @@ pub const DANGER_RANGE: f32 = 1.0;
 /// Largest reading at which any obstacle is a danger, and a danger counts as near: the gap to a
 /// disc read there is at most 0.35 m, closed within about two steps head-on.
 pub const NEAR_RANGE: f32 = 0.5;
-/// Largest walls-only reading at which a wall beside a danger counts (two steps of gap for the
-/// agent's disc), so that getting out of the way is learned apart from where a wall blocks it.
-pub const WALL_RANGE: f32 = 0.45;
 
 /// The tunables of [`estimate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -209,8 +202,6 @@ pub struct MotionTracker {
     previous_position: Option<Vec2>,
     danger: Option<usize>,
     danger_range: f32,
-    walls: Vec<f32>,
-    max_range: f32,
 }
 
 impl MotionTracker {
@@ -261,9 +252,6 @@ impl MotionTracker {
             (a, n) => a.or(n),
         };
         self.danger_range = self.danger.map_or(f32::INFINITY, reading);
-        self.walls.clear();
-        self.walls.extend_from_slice(walls_only);
-        self.max_range = max_range;
         self.previous.clear();
         self.previous.extend_from_slice(ranges);
         self.previous_position = Some(position);
@@ -275,31 +263,18 @@ impl MotionTracker {
         self.danger
     }
 
+    /// Whether the last danger reads within [`NEAR_RANGE`] (contact within about two steps).
+    pub fn near_danger(&self) -> bool {
+        self.danger.is_some() && self.danger_range <= NEAR_RANGE
+    }
+
     /// The motion class of the last scan read through group element `g`: 0, or
-    /// `1 + (2 k + near) x WALL_SIDES + side` for the canonical octant `k` of the danger ray,
-    /// `near` = it reads within [`NEAR_RANGE`], and `side` = 1 (left of the danger, 1 to 3
-    /// octants counter-clockwise from it) + 2 (right) for the walls reading within
-    /// [`WALL_RANGE`]; in the canonical frame, since a reflection swaps left and right.
+    /// `1 + 2 k + near` for the canonical octant `k` of the danger ray (see the module docs).
     pub fn class(&self, group: &SymmetryGroup, g: usize) -> usize {
         let near = usize::from(self.danger_range <= NEAR_RANGE);
-        let Some(k) = self
-            .danger
+        self.danger
             .and_then(|ray| canonical_sector(group, g, ray, SECTORS))
-        else {
-            return 0;
-        };
-        let mut side = 0;
-        for (ray, &wall) in self.walls.iter().enumerate() {
-            if wall * self.max_range > WALL_RANGE {
-                continue;
-            }
-            match canonical_sector(group, g, ray, SECTORS).map(|w| (w + SECTORS - k) % SECTORS) {
-                Some(1..=3) => side |= 1,
-                Some(5..=7) => side |= 2,
-                _ => {}
-            }
-        }
-        1 + (2 * k + near) * WALL_SIDES + side
+            .map_or(0, |k| 1 + 2 * k + near)
     }
 }
 
@@ -370,8 +345,7 @@ mod tests {
         let rot90 = group.find("rot90").unwrap();
         let mut tracker = MotionTracker::default();
         // No history and 0.7 m away: no danger. Then closing to 0.61 m: approaching East,
-        // not near, no wall within reach (class 1); North (octant 2: class 1 + 4 x 4) after a
-        // quarter turn.
+        // not near (class 1 + 2 x 0 + 0); North (octant 2: class 5) after a quarter turn.
         assert_eq!(tracker.observe(&scan(6.0), &walls, agent, max_range), None);
         assert_eq!(tracker.class(&group, 0), 0);
         assert_eq!(
@@ -379,19 +353,21 @@ mod tests {
             Some(0)
         );
         assert_eq!(tracker.class(&group, 0), 1);
-        assert_eq!(tracker.class(&group, rot90), 17);
-        // Within the near range: near (class 1 + 1 x 4), even on a first scan and standing still.
+        assert_eq!(tracker.class(&group, rot90), 5);
+        assert!(!tracker.near_danger());
+        // Within the near range: near (class 2), even on a first scan and standing still.
         tracker.reset();
         assert_eq!(
             tracker.observe(&scan(5.75), &walls, agent, max_range),
             Some(0)
         );
-        assert_eq!(tracker.class(&group, 0), 5);
+        assert_eq!(tracker.class(&group, 0), 2);
+        assert!(tracker.near_danger());
         assert_eq!(
             tracker.observe(&scan(5.75), &walls, agent, max_range),
             Some(0)
         );
-        assert_eq!(tracker.class(&group, rot90), 21);
+        assert_eq!(tracker.class(&group, rot90), 6);
         // The same approach beyond the danger range sets no class.
         tracker.reset();
         tracker.observe(&scan(6.5), &walls, agent, max_range);

@@ -42,12 +42,11 @@
 //! # Danger hands over to the capabilities
 //!
 //! The final capability walks a straight line blind to obstacles. With `learned_in_danger` on
-//! (the default), it does not apply while the motion class reports a danger (an obstacle
-//! approaching within [`crate::motion::DANGER_RANGE`] or any within
-//! [`crate::motion::NEAR_RANGE`]): the capabilities act, their policies at the danger state
-//! deciding how to get out of the way. Nothing here says how to avoid, only which policy acts.
-//! (Letting capabilities whose predicate points away from the guidance act in danger too, instead
-//! of the guidance fallback, gained little and cost path length: BENCHMARKS.md.)
+//! (the default), it does not apply while the motion class reports a near danger (an obstacle
+//! within [`crate::motion::NEAR_RANGE`]): the capabilities act, their policies at the danger
+//! state deciding how to get out of the way. Nothing here says how to avoid, only which policy
+//! acts. (Handing over at every danger, or also instead of the guidance fallback, or lifting
+//! `forward_only` in danger, gained less and cost more path length: BENCHMARKS.md.)
 //!
 //! Unfamiliar observations (`d >= tau`) still use the closest context and are counted in
 //! [`ControllerStats::unfamiliar_steps`]. Nothing is learned on test worlds unless a
@@ -147,7 +146,7 @@ pub struct CapabilityParams {
     /// Steps without a new best static-map distance to the goal after which the agent follows
     /// the guidance directly for as many steps (see the module docs); `None`: never.
     pub watchdog_steps: Option<usize>,
-    /// With a danger perceived, let the capabilities act instead of the final capability (see
+    /// With a near danger perceived, let the capabilities act instead of the final capability (see
     /// the module docs).
     pub learned_in_danger: bool,
 }
@@ -464,7 +463,7 @@ impl CapabilityAgent {
     }
 
     fn decide(&mut self, percept: &Percept<'_>) -> Action {
-        let in_danger = self.params.learned_in_danger && self.motion.danger().is_some();
+        let in_danger = self.params.learned_in_danger && self.motion.near_danger();
         if let Some(action) = final_capability(percept, self.max_range, self.step_length)
             && !self.stuck.masked[world_index(&action)]
             && !in_danger
