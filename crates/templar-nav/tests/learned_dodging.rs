@@ -36,7 +36,7 @@ fn spec() -> ExperimentSpec {
     spec.seed = 11;
     spec.world.obstacle_turn_sigma = 0.0;
     spec.training.starts_per_world = 80;
-    spec.training.model_based = spec.training.model_based.episodes(1500);
+    spec.training.model_based = spec.training.model_based.episodes(3000);
     spec.training.robustness_rollouts = 100;
     spec.complex.joint_rollouts = 10;
     spec
