@@ -11,14 +11,16 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 use templar::library::CapabilityLibrary;
+use templar::train::Domain;
 use templar_nav::agents::capability::{CapabilityAgent, CapabilityParams, world_index};
 use templar_nav::episode::{EpisodeOptions, WorldPlan, run_episode_with};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::motion::{self, MotionTracker};
-use templar_nav::ring::{HEADINGS, WAIT, heading_vector, predicate_vector};
+use templar_nav::ring::WAIT;
 use templar_nav::sensors::RangeSensor;
 use templar_nav::streams::{self, WorldKind};
 use templar_nav::trace::{Collision, Mode};
+use templar_nav::training::Navigation;
 use templar_nav::world::World;
 
 #[derive(Default)]
@@ -51,6 +53,7 @@ fn main() {
         _ => (WorldKind::Training, streams::VALIDATION_INDEX),
     };
     let library = Arc::new(CapabilityLibrary::load(&path).expect("library"));
+    let domain = Navigation::new(&spec).expect("spec");
     let nav = spec.nav();
     let agent_radius = nav.agent.radius;
     let max_range = nav.sensors.max_range;
@@ -180,13 +183,7 @@ fn main() {
                 // An unvisited state was settled to the action prior (straight to the
                 // predicate): `cos(heading - direction)`, wait 0.
                 let prior: Vec<f32> = (0..row.len())
-                    .map(|a| {
-                        if a < HEADINGS {
-                            heading_vector(a).dot(predicate_vector(capability.predicate))
-                        } else {
-                            0.0
-                        }
-                    })
+                    .map(|a| domain.action_prior(capability.predicate, a))
                     .collect();
                 let unvisited = row.iter().zip(&prior).all(|(q, p)| (q - p).abs() < 1e-6);
                 let untried = row.iter().filter(|&&q| q == row[canonical]).count();

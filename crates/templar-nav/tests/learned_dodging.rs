@@ -15,12 +15,13 @@ use templar::context::{ContextSet, RawLandmark};
 use templar::library::CapabilityLibrary;
 use templar::policy::TabularPolicy;
 use templar::robustness::Robustness;
+use templar::train::Domain;
 use templar::train::{RolloutTask, StartPools, run_rollouts};
 use templar_nav::agents::capability::{CapabilityAgent, CapabilityParams};
 use templar_nav::episode::{Action, Controller, EpisodeOptions, Percept, Privileged, run_episode};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::obstacles::ObstacleSim;
-use templar_nav::ring::{ACTIONS, HEADINGS, heading_vector, predicate_vector, square_ring};
+use templar_nav::ring::{ACTIONS, square_ring};
 use templar_nav::sim::Simulation;
 use templar_nav::training::{Navigation, train_in_worlds};
 use templar_nav::world::{Disc, World};
@@ -160,16 +161,11 @@ fn rate(
     run_rollouts(&mut task, &[policy], TRIALS, budget, &mut rng).0
 }
 
-/// Full speed along the predicate in every state: the straight walk.
-fn straight_policy(states: usize, predicate: usize) -> TabularPolicy {
+/// Full speed along the predicate in every state (the domain's action prior): the straight walk.
+fn straight_policy(spec: &ExperimentSpec, states: usize, predicate: usize) -> TabularPolicy {
+    let domain = Navigation::new(spec).unwrap();
     let row: Vec<f32> = (0..ACTIONS)
-        .map(|a| {
-            if a < HEADINGS {
-                heading_vector(a).dot(predicate_vector(predicate))
-            } else {
-                0.0
-            }
-        })
+        .map(|a| domain.action_prior(predicate, a))
         .collect();
     TabularPolicy::from_table(states, ACTIONS, row.repeat(states)).unwrap()
 }
@@ -188,7 +184,7 @@ fn delta_of_a_dodging_capability_is_estimated_among_moving_obstacles() {
     let moving = moving_corridors(300, 8);
     let learned_moving = rate(fixture, moving.clone(), 0, &capability.policy);
     let learned_static = rate(fixture, without_discs(&moving), 0, &capability.policy);
-    let straight = straight_policy(capability.policy.states(), 0);
+    let straight = straight_policy(&fixture.spec, capability.policy.states(), 0);
     let straight_moving = rate(fixture, moving, 0, &straight);
     let delta = |r: &Robustness| 1.0 - r.success_rate();
     assert!(learned_moving.trials >= 200 && learned_static.trials >= 200);
