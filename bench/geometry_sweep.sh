@@ -3,8 +3,10 @@
 # (agent radius 0.05-0.4, 0-40 obstacles of radius 0.05-1.0, scale 1-50 m, 3-30 sides), each
 # generated (bounded draws), planned (L*, guidance) and, as a raw world with overlapping
 # obstacles, planned again; L* against grid A* on every GRID_EVERY-th world whose grid is at
-# most 400,000 cells. Zero failures required; any world over BOUND seconds is listed, any
-# over HANG seconds stops the sweep with exit 2.
+# most 400,000 cells. Zero failures required; any world over BOUND seconds (wall) is listed,
+# any over HANG seconds of its worker's CPU time (or WALL_HANG seconds of wall time, a far
+# backstop) stops the sweep with exit 2. CPU time, so that a chunk niced behind builds is not
+# taken for a hang: a world that really hangs spins, and its CPU time passes any budget.
 #
 # Runs in chunks of CHUNK worlds, one JSON file each under OUT_DIR (written atomically); a
 # rerun skips the chunks already done, so an interrupted sweep resumes. The totals of all
@@ -21,6 +23,7 @@ CHUNK=${CHUNK:-5000}
 GRID_EVERY=${GRID_EVERY:-20}
 BOUND=${BOUND:-1}
 HANG=${HANG:-60}
+WALL_HANG=${WALL_HANG:-3600}
 cargo build --release -p templar-nav --example geometry_sweep
 mkdir -p "$OUT_DIR"
 for ((first = 0; first < WORLDS; first += CHUNK)); do
@@ -31,7 +34,7 @@ for ((first = 0; first < WORLDS; first += CHUNK)); do
     status=0
     nice -n 19 target/release/examples/geometry_sweep --first "$first" --worlds "$count" \
         --threads "$THREADS" --grid-every "$GRID_EVERY" --bound-seconds "$BOUND" \
-        --hang-seconds "$HANG" >"$out.tmp" || status=$?
+        --hang-seconds "$HANG" --wall-hang-seconds "$WALL_HANG" >"$out.tmp" || status=$?
     [[ $status -le 1 ]] || { echo "chunk $first: exit $status" >&2; exit "$status"; }
     mv "$out.tmp" "$out"
 done

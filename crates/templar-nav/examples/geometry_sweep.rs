@@ -22,6 +22,68 @@ struct Args {
     threads: usize,
     bound_seconds: f64,
     hang_seconds: f64,
+    wall_hang_seconds: f64,
+}
+
+/// The CPU time (ns) thread `tid` of this process has run, from the scheduler's own account
+/// (`/proc/self/task/TID/schedstat`, first field); `None` where /proc does not have it.
+fn thread_cpu_ns(tid: u64) -> Option<u64> {
+    let text = std::fs::read_to_string(format!("/proc/self/task/{tid}/schedstat")).ok()?;
+    text.split_whitespace().next()?.parse().ok()
+}
+
+/// The calling thread's id (`/proc/thread-self` links to `PID/task/TID`).
+fn current_tid() -> Option<u64> {
+    let link = std::fs::read_link("/proc/thread-self").ok()?;
+    link.file_name()?.to_str()?.parse().ok()
+}
+
+/// What one worker is doing, for the watchdog.
+struct Busy {
+    /// The world it runs, `u64::MAX` when idle.
+    index: AtomicU64,
+    /// When that world started: wall ms since the sweep's clock, and the thread's CPU ns.
+    wall_ms: AtomicU64,
+    cpu_ns: AtomicU64,
+    /// The worker's thread id, `u64::MAX` if unknown.
+    tid: AtomicU64,
+}
+
+impl Default for Busy {
+    fn default() -> Self {
+        Busy {
+            index: AtomicU64::new(u64::MAX),
+            wall_ms: AtomicU64::new(0),
+            cpu_ns: AtomicU64::new(0),
+            tid: AtomicU64::new(u64::MAX),
+        }
+    }
+}
+
+impl Busy {
+    /// Called by the worker as it starts world `index` (the index last, so the watchdog never
+    /// pairs a new world with the previous one's start).
+    fn start(&self, index: u64, wall_ms: u64, cpu_ns: u64) {
+        self.wall_ms.store(wall_ms, Ordering::Relaxed);
+        self.cpu_ns.store(cpu_ns, Ordering::Relaxed);
+        self.index.store(index, Ordering::Release);
+    }
+
+    /// The world running at wall time `now_ms`, with the CPU time (if known) and the wall time
+    /// spent on it so far.
+    fn running(&self, now_ms: u64) -> Option<(u64, Option<u64>, u64)> {
+        let index = self.index.load(Ordering::Acquire);
+        if index == u64::MAX {
+            return None;
+        }
+        let tid = self.tid.load(Ordering::Relaxed);
+        let cpu = (tid != u64::MAX)
+            .then(|| thread_cpu_ns(tid))
+            .flatten()
+            .map(|now| now.saturating_sub(self.cpu_ns.load(Ordering::Relaxed)));
+        let wall = now_ms.saturating_sub(self.wall_ms.load(Ordering::Relaxed));
+        Some((index, cpu, wall))
+    }
 }
 
 fn parse() -> Result<Args, String> {
@@ -33,6 +95,7 @@ fn parse() -> Result<Args, String> {
         threads: 1,
         bound_seconds: 1.0,
         hang_seconds: 60.0,
+        wall_hang_seconds: 3600.0,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -46,6 +109,9 @@ fn parse() -> Result<Args, String> {
             "--threads" => args.threads = value.parse().map_err(|e| bad(&e))?,
             "--bound-seconds" => args.bound_seconds = value.parse().map_err(|e| bad(&e))?,
             "--hang-seconds" => args.hang_seconds = value.parse().map_err(|e| bad(&e))?,
+            "--wall-hang-seconds" => {
+                args.wall_hang_seconds = value.parse().map_err(|e| bad(&e))?
+            }
             _ => return Err(format!("unknown flag {flag}")),
         }
     }
@@ -67,12 +133,7 @@ fn main() {
     let totals = Arc::new(Mutex::new(Totals::default()));
     let next = Arc::new(AtomicU64::new(args.first));
     let end = args.first + args.worlds;
-    // Per worker: the world it runs and when it started (ms since `clock`), u64::MAX when idle.
-    let busy: Arc<Vec<(AtomicU64, AtomicU64)>> = Arc::new(
-        (0..args.threads)
-            .map(|_| (AtomicU64::new(u64::MAX), AtomicU64::new(0)))
-            .collect(),
-    );
+    let busy: Arc<Vec<Busy>> = Arc::new((0..args.threads).map(|_| Busy::default()).collect());
     let workers: Vec<_> = (0..args.threads)
         .map(|w| {
             let (totals, next, busy) = (totals.clone(), next.clone(), busy.clone());
@@ -80,15 +141,15 @@ fn main() {
             // One line per world on stderr, for profiling.
             let verbose = std::env::var_os("SWEEP_VERBOSE").is_some();
             std::thread::spawn(move || {
+                let tid = current_tid();
+                busy[w].tid.store(tid.unwrap_or(u64::MAX), Ordering::Relaxed);
                 loop {
                     let index = next.fetch_add(1, Ordering::Relaxed);
                     if index >= end {
                         break;
                     }
-                    busy[w]
-                        .1
-                        .store(clock.elapsed().as_millis() as u64, Ordering::Relaxed);
-                    busy[w].0.store(index, Ordering::Relaxed);
+                    let cpu = tid.and_then(thread_cpu_ns).unwrap_or(0);
+                    busy[w].start(index, clock.elapsed().as_millis() as u64, cpu);
                     let checks = if index % grid_every == 0 {
                         Checks::Grid
                     } else {
@@ -101,7 +162,7 @@ fn main() {
                             outcome.seconds, outcome.stages, outcome.rejections
                         );
                     }
-                    busy[w].0.store(u64::MAX, Ordering::Relaxed);
+                    busy[w].index.store(u64::MAX, Ordering::Relaxed);
                     totals
                         .lock()
                         .expect("no worker panics")
@@ -110,18 +171,29 @@ fn main() {
             })
         })
         .collect();
-    let hang_ms = (args.hang_seconds * 1000.0) as u64;
+    let hang_ns = (args.hang_seconds * 1e9) as u64;
+    let wall_hang_ms = (args.wall_hang_seconds * 1000.0) as u64;
     while workers.iter().any(|w| !w.is_finished()) {
         std::thread::sleep(Duration::from_millis(200));
         let now = clock.elapsed().as_millis() as u64;
-        for (index, since) in busy.iter() {
-            let index = index.load(Ordering::Relaxed);
-            let since = since.load(Ordering::Relaxed);
-            if index != u64::MAX && now.saturating_sub(since) > hang_ms {
+        for worker in busy.iter() {
+            let Some((index, cpu_ns, wall_ms)) = worker.running(now) else {
+                continue;
+            };
+            // Without a per-thread CPU clock, wall time is all there is.
+            let hung = match cpu_ns {
+                Some(cpu_ns) => cpu_ns > hang_ns || wall_ms > wall_hang_ms,
+                None => wall_ms > hang_ns / 1_000_000,
+            };
+            if hung {
                 let (_, _, seed) = sweep_support::draw_spec(args.seed, index);
                 eprintln!(
-                    "geometry_sweep: world {index} (seed {seed}) still running after {} s: HANG",
-                    args.hang_seconds
+                    "geometry_sweep: world {index} (seed {seed}) still running after {:.1} s of \
+                     CPU time ({:.1} s wall; budgets {} s CPU, {} s wall): HANG",
+                    cpu_ns.unwrap_or(0) as f64 / 1e9,
+                    wall_ms as f64 / 1000.0,
+                    args.hang_seconds,
+                    args.wall_hang_seconds,
                 );
                 std::process::exit(2);
             }
