@@ -3,6 +3,7 @@
 use templar_nav::episode::WorldPlan;
 use templar_nav::eval::{test_world, test_world_seed};
 use templar_nav::experiment::ExperimentSpec;
+use templar_nav::planning::{Guidance, grid, optimal_path, snapshot_mesh};
 use templar_nav::spec::NavSpec;
 use templar_nav::world::{Disc, World, WorldError};
 
@@ -148,4 +149,70 @@ fn impossible_boundary_spec_says_why_in_bounded_draws() {
         "{message}"
     );
     assert!(message.contains("agent radius 0.4"), "{message}");
+}
+
+#[path = "sweep_support/mod.rs"]
+mod sweep_support;
+
+/// Sweep world `index` (sweep seed 2012), its agent radius, `L*` and the grid cell.
+fn sweep_world(index: u64) -> (World, f32, f32, f32) {
+    let (spec, radius, seed) = sweep_support::draw_spec(2012, index);
+    let world = World::generate_unchecked(&spec, radius, seed).expect("sweep world generates");
+    let optimal = optimal_path(&world, radius)
+        .expect("plans")
+        .expect("connected");
+    (world, radius, optimal.length, radius / 4.0)
+}
+
+/// Sweep world 3020: polyanya's search from start to goal returns 4.00 m, from goal to start
+/// 3.15 m (the visibility graph: 3.1457 m; grid A* 3.41 m, so 4.00 was outside the bound).
+/// `optimal_path` sees the two disagree and lets the visibility graph decide.
+#[test]
+fn sweep_world_3020_polyanya_one_way_detour_is_not_returned() {
+    let (world, radius, optimal, cell) = sweep_world(3020);
+    let mesh = snapshot_mesh(&world, radius).unwrap();
+    let forward = mesh.path(world.start, world.goal).unwrap().length;
+    let backward = mesh.path(world.goal, world.start).unwrap().length;
+    assert!(
+        forward > 1.2 * backward,
+        "the defect: {forward} vs {backward}"
+    );
+    assert!(optimal < 3.2, "L* {optimal}");
+    let grid = grid::grid_length(&world, radius, cell).unwrap();
+    let (lower, upper) = grid::bound(optimal, cell);
+    assert!(
+        (lower..=upper).contains(&grid),
+        "grid {grid} vs L* {optimal}"
+    );
+}
+
+/// Sweep worlds 6300 and 8540: the grid A* was 13% longer than `L*` (over the bound) because
+/// its cell centres cannot pass a gap barely wider than the disc. `L*` is right (polyanya both
+/// ways and the visibility graph agree); the grid of a disc one cell thinner passes.
+#[test]
+fn sweep_worlds_6300_and_8540_narrow_gaps_are_within_the_thinner_grid_bound() {
+    for index in [6300, 8540] {
+        let (world, radius, optimal, cell) = sweep_world(index);
+        let visibility = Guidance::snapshot(&world, radius)
+            .unwrap()
+            .path(world.start)
+            .unwrap()
+            .length;
+        assert!(
+            (visibility - optimal).abs() < 1e-3 * optimal,
+            "{index}: {visibility} vs {optimal}"
+        );
+        let (lower, upper) = grid::bound(optimal, cell);
+        let exact = grid::grid_length(&world, radius, cell).unwrap();
+        assert!(
+            exact > upper,
+            "{index}: the exact-radius grid {exact} no longer detours"
+        );
+        assert!(exact >= lower);
+        let thinner = grid::grid_length(&world, grid::thinner(radius, cell), cell).unwrap();
+        assert!(
+            thinner <= upper,
+            "{index}: thinner grid {thinner} > {upper}"
+        );
+    }
 }

@@ -125,11 +125,20 @@ pub fn grid_length(world: &World, agent_radius: f32, cell: f32) -> Option<f32> {
 ///   (`L*` may exceed the true optimum by that factor; the grid walks between free cell
 ///   centres and its snaps at both ends can cut up to a few cells).
 /// - Upper: `L* x` [`OCTILE_RATIO`] `+ 4 cell`: an octile path is at most 8.24% longer than
-///   the any-angle path it follows, plus the snaps.
+///   the any-angle path it follows, plus the snaps. This needs a grid that can follow the
+///   path: in a gap less than about a cell wider than the disc no row of free cell centres
+///   may pass (sweep worlds 6300 and 8540: grid 13% longer, `L*` confirmed by the visibility
+///   graph). The upper side is therefore checked with the grid of a disc one cell
+///   [`thinner`], which passes every gap the disc passes.
 pub fn bound(optimal: f32, cell: f32) -> (f32, f32) {
     let excess = circumscribed_excess(CIRCLE_SIDES);
     (
         optimal * (1.0 - excess) - 4.0 * cell,
         optimal * OCTILE_RATIO + 4.0 * cell,
     )
+}
+
+/// The agent radius of the grid the upper side of [`bound`] is checked with: one cell less.
+pub fn thinner(agent_radius: f32, cell: f32) -> f32 {
+    (agent_radius - cell).max(0.0)
 }

@@ -4,7 +4,7 @@
 use glam::Vec2;
 
 use super::shapes::{ConvexShape, polygon_contains, wall_shapes};
-use super::{PlanError, checked_boundary};
+use super::{Path, PlanError, checked_boundary, obstacle_shapes};
 use crate::scene::World;
 
 /// A visibility-graph vertex: a corner of one of the walls' configuration-space shapes.
@@ -14,8 +14,10 @@ struct Node {
     /// The neighbouring corners on its shape, for the tangency test.
     previous: Vec2,
     next: Vec2,
-    /// Shortest walls-only distance to the goal.
+    /// Shortest distance to the goal.
     distance: f32,
+    /// The next corner on that shortest path (an index into `nodes`); `None`: the goal.
+    toward: Option<usize>,
 }
 
 /// The global planner of the navigation stack: shortest paths to the goal on the static map
@@ -43,13 +45,27 @@ impl Guidance {
     pub fn new(world: &World, agent_radius: f32) -> Result<Self, PlanError> {
         let boundary = checked_boundary(world, agent_radius)?;
         let shapes = wall_shapes(&boundary, agent_radius);
+        Self::build(boundary, shapes, world.goal)
+    }
+
+    /// The same visibility graph on the stationary snapshot (walls and the obstacles frozen at
+    /// t = 0): exact shortest paths on the geometry `L*` is planned on, independent of the
+    /// navmesh and polyanya. Slower than polyanya (all obstacle corners are vertices), so it is
+    /// the arbiter when polyanya contradicts itself ([`super::optimal_path`]), not the default.
+    pub fn snapshot(world: &World, agent_radius: f32) -> Result<Self, PlanError> {
+        let boundary = checked_boundary(world, agent_radius)?;
+        let mut shapes = wall_shapes(&boundary, agent_radius);
+        shapes.extend(obstacle_shapes(&world.obstacles, agent_radius)?);
+        Self::build(boundary, shapes, world.goal)
+    }
+
+    fn build(boundary: Vec<Vec2>, shapes: Vec<ConvexShape>, goal: Vec2) -> Result<Self, PlanError> {
         let (low, high) = boundary
             .iter()
             .fold((Vec2::INFINITY, Vec2::NEG_INFINITY), |(lo, hi), v| {
                 (lo.min(*v), hi.max(*v))
             });
         let margin = 1e-5 * (high - low).max_element().max(1.0);
-        let goal = world.goal;
         if !(goal.is_finite()
             && polygon_contains(&boundary, goal)
             && !shapes.iter().any(|s| s.contains(goal, margin)))
@@ -69,6 +85,7 @@ impl Guidance {
                         previous: shape.vertices[(i + n - 1) % n],
                         next: shape.vertices[(i + 1) % n],
                         distance: f32::INFINITY,
+                        toward: None,
                     });
                 }
             }
@@ -81,8 +98,24 @@ impl Guidance {
             margin,
         };
         guidance.dijkstra();
-        guidance.nodes.retain(|node| node.distance.is_finite());
+        guidance.drop_unreached();
         Ok(guidance)
+    }
+
+    /// Removes the corners that do not reach the goal, keeping `toward` pointing right.
+    fn drop_unreached(&mut self) {
+        let mut index = vec![None; self.nodes.len()];
+        let mut kept = 0;
+        for (i, node) in self.nodes.iter().enumerate() {
+            if node.distance.is_finite() {
+                index[i] = Some(kept);
+                kept += 1;
+            }
+        }
+        self.nodes.retain(|node| node.distance.is_finite());
+        for node in &mut self.nodes {
+            node.toward = node.toward.and_then(|t| index[t]);
+        }
     }
 
     /// Dense Dijkstra from the goal; a corner is relaxed from another only along a segment
@@ -112,6 +145,7 @@ impl Guidance {
                     && self.visible(from.position, to.position)
                 {
                     self.nodes[v].distance = candidate;
+                    self.nodes[v].toward = Some(u);
                 }
             }
         }
@@ -153,13 +187,38 @@ impl Guidance {
     /// and that path's length; `None` if no static path exists (or `position` is outside the
     /// world). At the goal the direction is zero.
     pub fn at(&self, position: Vec2) -> Option<(Vec2, f32)> {
+        let first = self.first_corner(position)?;
+        let next = first.map_or(self.goal, |i| self.nodes[i].position);
+        let leg = next - position;
+        let rest = first.map_or(0.0, |i| self.nodes[i].distance);
+        Some((leg.normalize_or_zero(), leg.length() + rest))
+    }
+
+    /// The shortest path from `from` to the goal (both included) along the graph's corners;
+    /// `None` if there is none.
+    pub fn path(&self, from: Vec2) -> Option<Path> {
+        let mut corner = self.first_corner(from)?;
+        let mut points = vec![from];
+        // `toward` strictly decreases the distance, so this visits each corner at most once.
+        while let Some(i) = corner {
+            points.push(self.nodes[i].position);
+            corner = self.nodes[i].toward;
+        }
+        points.push(self.goal);
+        let length = points.windows(2).map(|w| w[0].distance(w[1])).sum();
+        Some(Path { points, length })
+    }
+
+    /// The first corner of the shortest path from `position` (made free) to the goal (`None`:
+    /// the goal is in sight): the tangent corners ranked by `|p - v| + dist(v)`, the first
+    /// visible.
+    fn first_corner(&self, position: Vec2) -> Option<Option<usize>> {
         if !position.is_finite() {
             return None;
         }
         let point = self.free_point(position)?;
         if self.visible(point, self.goal) {
-            let to_goal = self.goal - position;
-            return Some((to_goal.normalize_or_zero(), to_goal.length()));
+            return Some(None);
         }
         let mut ranked: Vec<(f32, usize)> = self
             .nodes
@@ -172,13 +231,10 @@ impl Guidance {
             .map(|(i, node)| (node.position.distance(point) + node.distance, i))
             .collect();
         ranked.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        ranked.into_iter().find_map(|(_, i)| {
-            let node = &self.nodes[i];
-            self.visible(point, node.position).then(|| {
-                let leg = node.position - position;
-                (leg.normalize_or_zero(), leg.length() + node.distance)
-            })
-        })
+        ranked
+            .into_iter()
+            .find(|&(_, i)| self.visible(point, self.nodes[i].position))
+            .map(|(_, i)| Some(i))
     }
 
     /// The goal the distances are measured to.

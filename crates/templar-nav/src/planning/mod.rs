@@ -206,10 +206,29 @@ pub fn snapshot_mesh(world: &World, agent_radius: f32) -> Result<Mesh, PlanError
 ///
 /// `Ok(None)` means start and goal are not connected. Errors mean the question itself is
 /// invalid (bad geometry, or a start or goal the agent cannot occupy).
+///
+/// Polyanya is asked both ways on the same mesh. Its search sometimes misses the optimum, in
+/// one direction only (world 3020 of the property sweep: 4.00 m start to goal, 3.15 m goal to
+/// start; the behaviour of vleue/polyanya#142): in about 2% of the sweep's worlds the two
+/// lengths differ by more than [`AGREEMENT`]. Then the exact visibility graph on the same
+/// shapes ([`Guidance::snapshot`], independent of the mesh) decides, so a wrong `L*` is never
+/// returned silently.
 pub fn optimal_path(world: &World, agent_radius: f32) -> Result<Option<Path>, PlanError> {
     let mesh = snapshot_mesh(world, agent_radius)?;
-    Ok(mesh_path(&mesh, world.start, world.goal))
+    let forward = mesh_path(&mesh, world.start, world.goal);
+    let backward = mesh_path(&mesh, world.goal, world.start);
+    match (forward, backward) {
+        (Some(f), Some(b)) if (f.length - b.length).abs() <= AGREEMENT * f.length.max(b.length) => {
+            Ok(Some(f))
+        }
+        (None, None) => Ok(None),
+        _ => Ok(Guidance::snapshot(world, agent_radius)?.path(world.start)),
+    }
 }
+
+/// The relative difference between polyanya's two lengths (start to goal, goal to start) above
+/// which [`optimal_path`] asks the visibility graph.
+pub const AGREEMENT: f32 = 1e-4;
 
 /// The shortest path on the walls-only map (no obstacles) with polyanya: the reference the
 /// [`Guidance`] distances are checked against.

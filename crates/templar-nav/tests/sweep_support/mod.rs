@@ -27,6 +27,10 @@ use templar_nav::world::{self, Disc, World, WorldError};
 /// Grid checks are skipped above this many cells (cost); the count checked is reported.
 pub const GRID_CELL_LIMIT: usize = 400_000;
 
+/// How far `L*` may be from the visibility graph's length (both exact on the same shapes;
+/// measured differences up to 3e-4, from the mesh's snapping and the graph's tangency margin).
+pub const VISIBILITY_AGREEMENT: f32 = 1e-3;
+
 /// What one sweep world gave.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Outcome {
@@ -55,7 +59,8 @@ pub struct Outcome {
 /// A grid check that passed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum GridAgreement {
-    /// Both found a path, the grid length within `grid::bound` of `L*`.
+    /// Both found a path: the grid not shorter than `grid::bound` allows, the grid of a
+    /// `grid::thinner` disc not longer.
     Within,
     /// The grid found no path (a gap within a cell of the disc's diameter).
     GridDisconnected,
@@ -155,14 +160,26 @@ fn check_generated(world: &World, agent_radius: f32, grid_check: bool, outcome: 
     let cell = agent_radius / 4.0;
     if grid_check && grid::cell_count(world, cell) <= GRID_CELL_LIMIT {
         let (lower, upper) = grid::bound(path.length, cell);
-        outcome.grid = Some(match grid::grid_length(world, agent_radius, cell) {
-            None => Ok(GridAgreement::GridDisconnected),
-            Some(g) if (lower..=upper).contains(&g) => Ok(GridAgreement::Within),
-            Some(g) => Err(format!(
-                "grid {g} outside [{lower}, {upper}] of L* {}",
-                path.length
-            )),
+        let exact = grid::grid_length(world, agent_radius, cell);
+        let thinner = grid::grid_length(world, grid::thinner(agent_radius, cell), cell);
+        outcome.grid = Some(match (exact, thinner) {
+            (_, Some(t)) if t > upper => {
+                Err(format!("thinner grid {t} > {upper} of L* {}", path.length))
+            }
+            (Some(g), _) if g < lower => Err(format!("grid {g} < {lower} of L* {}", path.length)),
+            (None, _) => Ok(GridAgreement::GridDisconnected),
+            (Some(_), None) => Err(format!("thinner grid disconnected, L* {}", path.length)),
+            _ => Ok(GridAgreement::Within),
         });
+        // The exact visibility graph on the same shapes, independent of navmesh and polyanya.
+        match Guidance::snapshot(world, agent_radius).map(|g| g.path(world.start)) {
+            Ok(Some(v)) if (v.length - path.length).abs() <= VISIBILITY_AGREEMENT * v.length => {}
+            other => outcome.failures.push(format!(
+                "L* {} but the visibility graph gives {:?}",
+                path.length,
+                other.map(|p| p.map(|p| p.length))
+            )),
+        }
     }
     outcome.stages[2] = clock.elapsed().as_secs_f64();
 }
