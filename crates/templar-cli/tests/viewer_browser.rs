@@ -104,18 +104,23 @@ fn no_errors(dom: &str, log: &str) {
     }
 }
 
+/// A real library, small and committed: the fuzzing seed of the library loader (4 training
+/// worlds, 30 GNG nodes; trained by `templar train`, see fuzz/corpus). Training one here took
+/// 8-14 s; loading this one takes milliseconds, and its complex agent identifies landmarks and
+/// chooses capabilities as a full library's does (checked below).
+fn tiny_library() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/library/seed-tiny-library.json")
+}
+
 #[test]
 fn the_viewer_shows_the_trace_in_chromium() {
     let Some(browser) = chromium() else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let library = dir.path().join("library.json");
+    let library = tiny_library();
     let page = dir.path().join("view.html");
     let (library_s, page_s) = (library.to_str().unwrap(), page.to_str().unwrap());
-    templar(&[
-        "train", "--quick", "--quiet", "--seed", "1", "--out", library_s,
-    ]);
     templar(&[
         "view",
         "--quiet",
@@ -153,7 +158,13 @@ fn the_viewer_shows_the_trace_in_chromium() {
         .max(3.min(decisions.len() - 1));
     let d = &decisions[k];
 
-    let (dom, log) = dump_dom(&browser, &page, &format!("t={k}"), 200);
+    // The two page loads are independent: run both browsers at once.
+    let fragment = format!("t={k}");
+    let ((dom, log), (play_dom, play_log)) = std::thread::scope(|scope| {
+        let play = scope.spawn(|| dump_dom(&browser, &page, "play", 1500));
+        let step = dump_dom(&browser, &page, &fragment, 200);
+        (step, play.join().expect("the play run does not panic"))
+    });
     no_errors(&dom, &log);
     let panel = r#"data-agent="complex""#;
     assert_eq!(attribute(&dom, panel, "data-step"), k.to_string());
@@ -186,8 +197,7 @@ fn the_viewer_shows_the_trace_in_chromium() {
     assert_eq!(attribute(&dom, r#"data-agent="dwa""#, "data-landmark"), "");
 
     // Play from step 0 advances time (10 steps per second of virtual time at 1x).
-    let (dom, log) = dump_dom(&browser, &page, "play", 1500);
-    no_errors(&dom, &log);
-    let step: usize = attribute(&dom, "<body", "data-step").parse().unwrap();
+    no_errors(&play_dom, &play_log);
+    let step: usize = attribute(&play_dom, "<body", "data-step").parse().unwrap();
     assert!(step >= 5, "play advanced to step {step} only");
 }
