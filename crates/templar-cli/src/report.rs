@@ -152,6 +152,10 @@ fn viewer_links(dir: &Path) -> Result<String> {
             "Each agent's worst episodes (failures first, then the largest path error)",
             "worst-",
         ),
+        (
+            "A sample episode of each Fig. 5 bin (every bin's episodes: fig5-bins.html)",
+            "bin-",
+        ),
     ] {
         let _ = write!(html, "<h3>{heading}</h3>\n<p>");
         for name in names.iter().filter(|n| n.starts_with(prefix)) {
@@ -229,6 +233,9 @@ pub fn render(summary: &Summary, dir: &Path) -> Result<String> {
             inline_svg(&text),
             escape(&name)
         );
+    }
+    if dir.join("fig5-bins.html").is_file() {
+        html.push_str("<p>Fig. 5's bins link to <a href=\"fig5-bins.html\">the list of their episodes</a>, with their viewers.</p>\n");
     }
     html.push_str(&viewer_links(dir)?);
     if !summary.skipped_worlds.is_empty() {

@@ -149,6 +149,36 @@ fn reproduce_quick_writes_every_artefact_and_summary_key() {
             "{name} not linked"
         );
     }
+    // Fig. 5's bins link to the list of their episodes, one section per non-empty bin, and
+    // every bin reaches at least one viewer that exists.
+    let svg = std::fs::read_to_string(out.join("fig5-histogram.svg")).unwrap();
+    let bins = std::fs::read_to_string(out.join("fig5-bins.html")).unwrap();
+    let link = "href=\"fig5-bins.html#";
+    let anchors: Vec<&str> = svg
+        .match_indices(link)
+        .map(|(i, _)| {
+            let rest = &svg[i + link.len()..];
+            &rest[..rest.find('"').unwrap()]
+        })
+        .collect();
+    assert!(anchors.len() >= 7, "{} bin links", anchors.len());
+    for anchor in &anchors {
+        assert!(
+            bins.contains(&format!("<section id=\"{anchor}\">")),
+            "no section {anchor}"
+        );
+    }
+    let sections: Vec<&str> = bins.split("<section id=").skip(1).collect();
+    assert_eq!(sections.len(), anchors.len());
+    for section in sections {
+        let page = section
+            .split("href=\"viewer/")
+            .nth(1)
+            .unwrap_or_else(|| panic!("a bin without a viewer: {section:.200}"));
+        let page = &page[..page.find('"').unwrap()];
+        assert!(viewers.iter().any(|v| v == page), "{page} not written");
+    }
+    assert!(html.contains("href=\"fig5-bins.html\""));
 
     // A second run refuses to overwrite the library without --force.
     let again = Command::new(env!("CARGO_BIN_EXE_templar"))

@@ -19,7 +19,8 @@ use super::Env;
 use super::contexts::experiment_spec;
 use super::merge::{Shard, ShardManifest, write_manifest};
 use crate::cli::UsageError;
-use crate::figures::histogram::draw_histogram;
+use crate::figures::bins_page::{self, Viewers};
+use crate::figures::histogram::{BINS_PAGE, bin_members, draw_histogram};
 use crate::figures::worlds::{Panel, draw_worlds};
 use crate::figures::{png, svg::Svg};
 use crate::output::{Overwrite, progress, write_atomic};
@@ -145,7 +146,8 @@ pub struct Extras<'a> {
     pub viewers: bool,
 }
 
-/// Writes episodes.jsonl, timings.json, summary.json, Fig. 4, Fig. 5 and report.html into
+/// Writes episodes.jsonl, timings.json, summary.json, Fig. 4, Fig. 5 (its bins linked to
+/// fig5-bins.html, the list of each bin's episodes) and report.html into
 /// `dir`, and returns the summary; with `viewers`, also the episode viewers the report links
 /// (`viewer/`, see [`super::view::write_report_viewers`]).
 pub fn write_outputs(
@@ -195,11 +197,19 @@ pub fn write_outputs(
         write_document(dir, "fig4-worlds", &draw_worlds(&panels, &title))?;
     }
     stage_seconds.insert("figures".into(), clock.elapsed().as_secs_f64());
+    let bins = bin_members(&summary, &evaluation.episodes);
+    let mut viewer_pages = Viewers::new();
     if viewers {
         let clock = Instant::now();
-        super::view::write_report_viewers(dir, spec, agents, evaluation, &fig4_worlds)?;
+        viewer_pages =
+            super::view::write_report_viewers(dir, spec, agents, evaluation, &fig4_worlds, &bins)?;
         stage_seconds.insert("viewers".into(), clock.elapsed().as_secs_f64());
     }
+    write_atomic(
+        &dir.join(BINS_PAGE),
+        bins_page::render(&bins, &viewer_pages).as_bytes(),
+        Overwrite::Allow,
+    )?;
     let summary = Summary {
         stage_seconds,
         ..summary

@@ -15,6 +15,7 @@ use templar_nav::world::World;
 
 use super::episode::controller;
 use super::{Env, obtain_world, world};
+use crate::figures::bins_page::Viewers;
 use crate::output::{Overwrite, write_atomic};
 use crate::viewer::{PageInfo, Replay, page};
 
@@ -170,20 +171,52 @@ pub fn worst_page(agent: &str, rank: usize, index: usize) -> String {
     format!("worst-{agent}-{rank:02}-world-{index:04}.html")
 }
 
-/// Writes `dir/viewer/`: every agent in each of the Fig. 4 worlds `fig4`, and each agent's
-/// [`WORST`] worst episodes on its own. Pages are independent: they are built in parallel.
+/// The file name of the viewer of `agent`'s sample episode of Fig. 5 bin `bin` (test world
+/// `index`).
+pub fn bin_page(agent: &str, bin: usize, index: usize) -> String {
+    format!("bin-{agent}-{bin:02}-world-{index:04}.html")
+}
+
+/// One episode per non-empty Fig. 5 bin of each agent, for a viewer: the bin's median by path
+/// error (ties by world): `(agent, bin, test world)`.
+pub fn bin_samples(bins: &[(&str, Vec<Vec<&EpisodeResult>>)]) -> Vec<(String, usize, usize)> {
+    let mut samples = Vec::new();
+    for (agent, per_bin) in bins {
+        for (bin, members) in per_bin.iter().enumerate() {
+            let mut members = members.clone();
+            members.sort_by(|a, b| {
+                a.path_error
+                    .unwrap_or(0.0)
+                    .total_cmp(&b.path_error.unwrap_or(0.0))
+                    .then(a.world_index.cmp(&b.world_index))
+            });
+            if let Some(e) = members.get(members.len() / 2) {
+                samples.push((agent.to_string(), bin, e.world_index));
+            }
+        }
+    }
+    samples
+}
+
+/// A page to write: file name, title prefix, its agents, the test world.
+type PageJob<'a> = (String, String, Vec<&'a AgentEntry>, usize);
+
+/// Writes `dir/viewer/`: every agent in each of the Fig. 4 worlds `fig4`, each agent's
+/// [`WORST`] worst episodes on its own, and a sample episode of each Fig. 5 bin of `bins` not
+/// already among those. Pages are independent: they are built in parallel. Returns the viewer
+/// of each (agent, test world) written.
 pub fn write_report_viewers(
     dir: &Path,
     spec: &ExperimentSpec,
     agents: &[AgentEntry],
     evaluation: &Evaluation,
     fig4: &[usize],
-) -> Result<()> {
+    bins: &[(&str, Vec<Vec<&EpisodeResult>>)],
+) -> Result<Viewers> {
     let out = dir.join("viewer");
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let runnable: Vec<&AgentEntry> = agents.iter().filter(|a| !a.is_optimal()).collect();
-    // (file name, title prefix, agents, test world) of every page.
-    let mut pages: Vec<(String, String, Vec<&AgentEntry>, usize)> = fig4
+    let mut pages: Vec<PageJob<'_>> = fig4
         .iter()
         .map(|&index| {
             let name = world_page(index);
@@ -208,19 +241,46 @@ pub fn write_report_viewers(
             pages.push((name, title, vec![*entry], e.world_index));
         }
     }
-    pages
+    let covered = |pages: &[PageJob<'_>], agent: &str, index: usize| {
+        pages.iter().any(|(_, _, entries, i)| {
+            *i == index && entries.iter().any(|e| e.display_name == agent)
+        })
+    };
+    for (agent, bin, index) in bin_samples(bins) {
+        let Some(entry) = runnable.iter().find(|e| e.display_name == agent) else {
+            continue;
+        };
+        if covered(&pages, &agent, index) {
+            continue;
+        }
+        let title = format!(
+            "{agent}: Fig. 5 bin {} of {}, test world {index}",
+            bin + 1,
+            crate::figures::histogram::BINS
+        );
+        pages.push((bin_page(&agent, bin, index), title, vec![*entry], index));
+    }
+    let written = pages
         .par_iter()
         .map(|(name, title, entries, index)| {
             let Some((world, episodes)) = traced(spec, entries, *index)? else {
-                return Ok(());
+                return Ok(false);
             };
             let title = format!("{title} (seed {})", world.seed);
             let html = render(spec, &world, &episodes, &title)?;
             write_atomic(&out.join(name), html.as_bytes(), Overwrite::Allow)?;
-            Ok(())
+            Ok(true)
         })
-        .collect::<Result<Vec<()>>>()?;
-    Ok(())
+        .collect::<Result<Vec<bool>>>()?;
+    let mut viewers = Viewers::new();
+    for ((name, _, entries, index), _) in pages.iter().zip(written).filter(|(_, w)| *w) {
+        for entry in entries {
+            viewers
+                .entry((entry.display_name.clone(), *index))
+                .or_insert_with(|| name.clone());
+        }
+    }
+    Ok(viewers)
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! Fig. 5: the histogram of the path-length error `(L - L*) / L*` over successful episodes,
-//! one panel per agent on the same x axis, the median marked.
+//! one panel per agent on the same x axis, the median marked. Each bin can link to the list
+//! of its episodes ([`bin_members`], written as `fig5-bins.html` by `figures::bins_page`).
 
 use templar_nav::eval::{EpisodeResult, OPTIMAL, Summary};
 
@@ -50,18 +51,57 @@ pub fn bin_counts(values: &[f64], max: f64, bins: usize) -> Vec<usize> {
         return counts;
     }
     for &v in values {
-        // A value on a decimal bin edge (0.15 of 0.2 in 4 bins) may land a rounding error
-        // below it; the small nudge puts it in the bin it starts, as a reader expects.
-        let b = (v / max * bins as f64 + 1e-9).floor();
-        let b = if b.is_finite() {
-            b.clamp(0.0, (bins - 1) as f64)
-        } else {
-            (bins - 1) as f64
-        };
-        counts[b as usize] += 1;
+        counts[bin_of(v, max, bins)] += 1;
     }
     counts
 }
+
+/// The bin of `v` (`bins > 0`, `max > 0`), as [`bin_counts`] counts it.
+fn bin_of(v: f64, max: f64, bins: usize) -> usize {
+    // A value on a decimal bin edge (0.15 of 0.2 in 4 bins) may land a rounding error below
+    // it; the small nudge puts it in the bin it starts, as a reader expects.
+    let b = (v / max * bins as f64 + 1e-9).floor();
+    if b.is_finite() {
+        b.clamp(0.0, (bins - 1) as f64) as usize
+    } else {
+        bins - 1
+    }
+}
+
+/// The episodes in each bin of Fig. 5, per agent row (the rows and bins of
+/// [`draw_histogram`]): `(agent, per bin the successful episodes in it, in episode order)`.
+pub fn bin_members<'a>(
+    summary: &'a Summary,
+    episodes: &'a [EpisodeResult],
+) -> Vec<(&'a str, Vec<Vec<&'a EpisodeResult>>)> {
+    let rows: Vec<(String, Vec<f64>)> = path_errors(summary, episodes)
+        .into_iter()
+        .map(|(name, errors)| (name.to_owned(), errors))
+        .collect();
+    let max = x_max(&rows);
+    summary
+        .agent_order
+        .iter()
+        .filter(|name| name.as_str() != OPTIMAL)
+        .map(|name| {
+            let mut bins = vec![Vec::new(); BINS];
+            for e in episodes.iter().filter(|e| &e.agent == name) {
+                if let Some(error) = e.path_error {
+                    bins[bin_of(f64::from(error), max, BINS)].push(e);
+                }
+            }
+            (name.as_str(), bins)
+        })
+        .collect()
+}
+
+/// The anchor of bin `bin` of `agent`'s row on the bins page.
+pub fn bin_anchor(agent: &str, bin: usize) -> String {
+    format!("{agent}-{bin:02}")
+}
+
+/// The page Fig. 5's bins link to (next to the figure and report.html).
+pub const BINS_PAGE: &str = "fig5-bins.html";
 
 /// Draws Fig. 5 for the rows of `summary`.
 pub fn draw_histogram(summary: &Summary, episodes: &[EpisodeResult]) -> Svg {
@@ -79,7 +119,11 @@ pub fn draw_histogram(summary: &Summary, episodes: &[EpisodeResult]) -> Svg {
         .collect();
     let footnote =
         (!summary.agent_order.is_empty()).then_some("* privileged: sees the true obstacle states");
-    draw_error_rows(summary.test_worlds, &rows, footnote)
+    let anchors: Vec<String> = path_errors(summary, episodes)
+        .into_iter()
+        .map(|(name, _)| name.to_owned())
+        .collect();
+    draw_rows(summary.test_worlds, &rows, footnote, Some(&anchors))
 }
 
 /// Draws Fig. 5 from labelled rows of path errors in `test_worlds` worlds, with an optional
@@ -88,6 +132,17 @@ pub fn draw_error_rows(
     test_worlds: usize,
     rows: &[(String, Vec<f64>)],
     footnote: Option<&str>,
+) -> Svg {
+    draw_rows(test_worlds, rows, footnote, None)
+}
+
+/// [`draw_error_rows`], each non-empty bin linked to [`BINS_PAGE`]`#`[`bin_anchor`] of its
+/// row's name in `anchors`, when given.
+fn draw_rows(
+    test_worlds: usize,
+    rows: &[(String, Vec<f64>)],
+    footnote: Option<&str>,
+    anchors: Option<&[String]>,
 ) -> Svg {
     let height = TOP + PANEL * rows.len().max(1) as f32 + BOTTOM;
     let mut svg = Svg::new(WIDTH, height);
@@ -121,7 +176,27 @@ pub fn draw_error_rows(
         let bin_w = plot_w / BINS as f32;
         for (b, &c) in counts.iter().enumerate() {
             let h = (PANEL - 30.0) * c as f32 / peak;
-            svg.rect(LEFT + bin_w * b as f32, base - h, bin_w, h, &bar);
+            let x = LEFT + bin_w * b as f32;
+            match anchors.map(|a| &a[i]) {
+                Some(anchor) if c > 0 => {
+                    let href = format!("{BINS_PAGE}#{}", bin_anchor(anchor, b));
+                    let title = format!("{c} episodes: list and viewers");
+                    svg.link(&href, &title, |svg| {
+                        // The whole column is the target: a one-episode bar is a sliver.
+                        svg.rect(
+                            x,
+                            top + 6.0,
+                            bin_w,
+                            base - top - 6.0,
+                            &Style::fill("white").with_fill_opacity(0.0),
+                        );
+                        svg.rect(x, base - h, bin_w, h, &bar);
+                    });
+                }
+                _ => {
+                    svg.rect(x, base - h, bin_w, h, &bar);
+                }
+            }
         }
         svg.line(
             (LEFT, base),
@@ -192,6 +267,20 @@ pub fn draw_error_rows(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bin_links_point_at_the_bins_page_anchors() {
+        let rows = vec![("a".to_owned(), vec![0.0, 0.01, 0.5])];
+        let svg = draw_rows(3, &rows, None, Some(&["a".to_owned()])).finish();
+        let max = x_max(&rows);
+        for v in [0.0, 0.5] {
+            let href = format!("{BINS_PAGE}#{}", bin_anchor("a", bin_of(v, max, BINS)));
+            assert!(svg.contains(&format!("href=\"{href}\"")), "{href}");
+        }
+        // Two non-empty bins (0.0 and 0.01 share the first), two links.
+        assert_eq!(svg.matches("<a href=").count(), 2);
+        assert!(!draw_error_rows(3, &rows, None).finish().contains("<a "));
+    }
 
     #[test]
     fn bins_clamp_outliers_to_the_ends() {

@@ -1,5 +1,6 @@
 //! Figures as SVG (a small builder) and PNG (resvg with an embedded font).
 
+pub mod bins_page;
 pub mod complex;
 pub mod histogram;
 pub mod landmarks;

@@ -195,6 +195,19 @@ impl Svg {
         self
     }
 
+    /// Whatever `draw` adds, as one link to `href` with the tooltip `title`.
+    pub fn link(&mut self, href: &str, title: &str, draw: impl FnOnce(&mut Self)) -> &mut Self {
+        let _ = writeln!(
+            self.body,
+            r#"<a href="{}"><title>{}</title>"#,
+            escape(href),
+            escape(title)
+        );
+        draw(self);
+        self.body.push_str("</a>\n");
+        self
+    }
+
     /// A circle.
     pub fn circle(&mut self, cx: f32, cy: f32, r: f32, style: &Style) -> &mut Self {
         let _ = writeln!(
