@@ -109,9 +109,7 @@ fn parse() -> Result<Args, String> {
             "--threads" => args.threads = value.parse().map_err(|e| bad(&e))?,
             "--bound-seconds" => args.bound_seconds = value.parse().map_err(|e| bad(&e))?,
             "--hang-seconds" => args.hang_seconds = value.parse().map_err(|e| bad(&e))?,
-            "--wall-hang-seconds" => {
-                args.wall_hang_seconds = value.parse().map_err(|e| bad(&e))?
-            }
+            "--wall-hang-seconds" => args.wall_hang_seconds = value.parse().map_err(|e| bad(&e))?,
             _ => return Err(format!("unknown flag {flag}")),
         }
     }
@@ -142,7 +140,9 @@ fn main() {
             let verbose = std::env::var_os("SWEEP_VERBOSE").is_some();
             std::thread::spawn(move || {
                 let tid = current_tid();
-                busy[w].tid.store(tid.unwrap_or(u64::MAX), Ordering::Relaxed);
+                busy[w]
+                    .tid
+                    .store(tid.unwrap_or(u64::MAX), Ordering::Relaxed);
                 loop {
                     let index = next.fetch_add(1, Ordering::Relaxed);
                     if index >= end {
