@@ -1,7 +1,7 @@
 //! Writing results: atomic file writes and progress bars that stay out of scripts' way.
 
 use std::io::IsTerminal as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -38,6 +38,108 @@ pub fn prepare_dir(dir: &Path) -> Result<()> {
         .with_context(|| format!("cannot write into {}", dir.display()))?;
     templar::library::remove_stale_temporaries(dir);
     Ok(())
+}
+
+/// An output folder replaced whole (`reproduce`): the run writes into a staging folder beside
+/// `target`, and [`StagedDir::commit`] exchanges the two in one `renameat2(RENAME_EXCHANGE)`,
+/// so a kill at any moment leaves at `target` the old folder or the new one, never a mix of
+/// two runs' files. The old folder (then at the staging path) is removed after the exchange; a
+/// staging folder left by a killed run is removed by the next [`StagedDir::begin`].
+///
+/// A folder holding anything but a previous run's outputs (no `summary.json`, not empty) is
+/// not the run's to replace: it is written in place, as every other command writes.
+#[derive(Debug)]
+pub struct StagedDir {
+    target: PathBuf,
+    /// Where the run writes: the staging folder, or `target` itself when written in place.
+    path: PathBuf,
+}
+
+impl StagedDir {
+    /// Prepares `target` ([`prepare_dir`]) and a fresh staging folder beside it.
+    pub fn begin(target: &Path) -> Result<Self> {
+        prepare_dir(target)?;
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .with_context(|| format!("{} has no folder name", target.display()))?;
+        let prefix = format!(".{name}.templar-staging-");
+        remove_stale_stagings(&parent, &prefix);
+        let ours = std::fs::read_dir(target)
+            .with_context(|| format!("cannot list {}", target.display()))?
+            .flatten()
+            .all(|e| e.file_name().to_string_lossy().starts_with('.'))
+            || target.join("summary.json").is_file();
+        if !ours {
+            return Ok(Self {
+                target: target.to_path_buf(),
+                path: target.to_path_buf(),
+            });
+        }
+        let path = parent.join(format!("{prefix}{}", std::process::id()));
+        if path.exists() {
+            std::fs::remove_dir_all(&path)
+                .with_context(|| format!("cannot remove {}", path.display()))?;
+        }
+        std::fs::create_dir(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        Ok(Self {
+            target: target.to_path_buf(),
+            path,
+        })
+    }
+
+    /// The folder to write the outputs into.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Whether the outputs go straight into the target (see the type's doc).
+    pub fn in_place(&self) -> bool {
+        self.path == self.target
+    }
+
+    /// Puts the new folder at the target in one atomic exchange, then removes the old one.
+    pub fn commit(self) -> Result<()> {
+        if self.in_place() {
+            return Ok(());
+        }
+        use rustix::fs::{CWD, RenameFlags, renameat_with};
+        renameat_with(CWD, &self.path, CWD, &self.target, RenameFlags::EXCHANGE).with_context(
+            || {
+                format!(
+                    "cannot swap {} into {}",
+                    self.path.display(),
+                    self.target.display()
+                )
+            },
+        )?;
+        std::fs::remove_dir_all(&self.path)
+            .with_context(|| format!("cannot remove the old {}", self.path.display()))
+    }
+}
+
+/// Removes the staging folders (`prefix` + pid) of processes that are gone.
+fn remove_stale_stagings(parent: &Path, prefix: &str) {
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(prefix))
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
 }
 
 /// [`prepare_dir`] for the directory an output file goes into (its parent, or `.`).
@@ -152,6 +254,80 @@ mod tests {
         let path = dir.path().join("no/such/dir/x.svg");
         let err = write_atomic(&path, b"x", Overwrite::Allow).unwrap_err();
         assert!(format!("{err:#}").contains("no/such/dir"));
+    }
+
+    fn contents(dir: &Path) -> Vec<(String, String)> {
+        let mut files: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                (name, std::fs::read_to_string(e.path()).unwrap())
+            })
+            .collect();
+        files.sort();
+        files
+    }
+
+    #[test]
+    fn a_staged_folder_replaces_the_old_one_whole_or_not_at_all() {
+        let root = tempfile::tempdir().unwrap();
+        let out = root.path().join("run");
+        std::fs::create_dir(&out).unwrap();
+        for (name, text) in [
+            ("summary.json", "old"),
+            ("fig.svg", "old"),
+            ("gone.svg", "old"),
+        ] {
+            std::fs::write(out.join(name), text).unwrap();
+        }
+        let old = contents(&out);
+        // A run that dies before its commit leaves the old folder as it was.
+        let staged = StagedDir::begin(&out).unwrap();
+        assert!(!staged.in_place());
+        std::fs::write(staged.path().join("summary.json"), "new").unwrap();
+        drop(staged);
+        assert_eq!(contents(&out), old);
+        // A run that commits leaves exactly its own files: nothing of the old run remains.
+        let staged = StagedDir::begin(&out).unwrap();
+        for (name, text) in [("summary.json", "new"), ("fig.svg", "new")] {
+            std::fs::write(staged.path().join(name), text).unwrap();
+        }
+        let staging = staged.path().to_path_buf();
+        staged.commit().unwrap();
+        assert_eq!(
+            contents(&out),
+            vec![
+                ("fig.svg".to_owned(), "new".to_owned()),
+                ("summary.json".to_owned(), "new".to_owned())
+            ]
+        );
+        assert!(!staging.exists());
+        assert_eq!(
+            std::fs::read_dir(root.path()).unwrap().count(),
+            1,
+            "only run/ is left"
+        );
+    }
+
+    #[test]
+    fn a_stale_staging_folder_is_removed_and_a_foreign_folder_written_in_place() {
+        let root = tempfile::tempdir().unwrap();
+        let out = root.path().join("mine");
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("notes.txt"), "the user's").unwrap();
+        // pid 4194304 is above Linux's pid_max: no such process.
+        let stale = root.path().join(".mine.templar-staging-4194304");
+        std::fs::create_dir(&stale).unwrap();
+        let staged = StagedDir::begin(&out).unwrap();
+        assert!(!stale.exists());
+        assert!(staged.in_place(), "a folder of other files is not replaced");
+        assert_eq!(staged.path(), out);
+        staged.commit().unwrap();
+        assert_eq!(
+            std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+            "the user's"
+        );
     }
 
     #[test]

@@ -189,3 +189,58 @@ fn reproduce_quick_writes_every_artefact_and_summary_key() {
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
 }
+
+/// The files of `dir` (name, bytes), sorted.
+fn snapshot(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+/// A `reproduce --force` killed mid-run leaves the previous run's folder exactly as it was:
+/// the new run writes into a staging folder beside it, swapped in only at the end (the swap
+/// itself is one atomic exchange, tested in `output.rs`).
+#[test]
+fn a_killed_reproduce_leaves_the_old_folder_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    std::fs::create_dir(&out).unwrap();
+    for name in [
+        "summary.json",
+        "library.json",
+        "report.html",
+        "fig5-histogram.svg",
+    ] {
+        std::fs::write(out.join(name), format!("the old {name}")).unwrap();
+    }
+    let old = snapshot(&out);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_templar"))
+        .args(["reproduce", "--quick", "--quiet", "--force", "--out"])
+        .arg(&out)
+        .spawn()
+        .unwrap();
+    let staging = dir
+        .path()
+        .join(format!(".run.templar-staging-{}", child.id()));
+    let clock = std::time::Instant::now();
+    while !staging.is_dir() && clock.elapsed().as_secs() < 20 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(
+        staging.is_dir(),
+        "the run writes into {}",
+        staging.display()
+    );
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(snapshot(&out), old, "the old folder changed");
+}

@@ -251,16 +251,22 @@ pub fn run(env: &Env, args: &ReproduceArgs) -> Result<()> {
         .build()
         .context("cannot start the worker threads")?;
     match args.domain {
-        Domain::Nav => pool.install(|| pipeline(env, args, &spec)),
+        Domain::Nav => {
+            // Written whole into a staging folder and swapped in at the end: a kill leaves
+            // the old outputs or the new ones, never a mix.
+            let staged = crate::output::StagedDir::begin(&args.out)?;
+            pool.install(|| pipeline(env, args, &spec, staged.path()))?;
+            staged.commit()
+        }
         Domain::Grid => {
             pool.install(|| super::reproduce_grid::pipeline(env, &args.out, args.force))
         }
     }
 }
 
-fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()> {
+/// The nav pipeline, writing into `dir` (the staging folder of `args.out`).
+fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) -> Result<()> {
     let quiet = env.global.quiet || env.global.json;
-    let dir = &args.out;
     let total = Instant::now();
     let mut stages = BTreeMap::new();
     let main = learn(spec, "", quiet, &mut stages, None, None)?;
@@ -274,8 +280,8 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
         contexts: main.perception.contexts.clone(),
     };
     // The result files (contexts and libraries) are written last, after every figure and the
-    // summary: a kill on the way leaves the old ones next to new figures, never a new library
-    // next to old figures. `pending` holds them, checked, until then.
+    // summary (the order matters when the folder is written in place, see `StagedDir`).
+    // `pending` holds them, checked, until then.
     let mut pending: Vec<(PathBuf, Vec<u8>)> =
         vec![(dir.join("contexts.json"), contexts_file.to_bytes()?)];
     let gallery = draw_landmarks(
@@ -346,7 +352,8 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
         capabilities: Some(library.capabilities.len()),
     };
     let library_ref = super::eval::LibraryRef {
-        path: dir.join("library.json"),
+        // Where it will be once the folder is swapped in.
+        path: args.out.join("library.json"),
         checksum: library.checksum(),
     };
     let mut summary = write_outputs(
@@ -376,7 +383,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec) -> Result<()
         for (stage, seconds) in &summary.stage_seconds {
             println!("  {stage:<28} {seconds:8.2}");
         }
-        println!("wrote {}", dir.display());
+        println!("wrote {}", args.out.display());
     }
     Ok(())
 }
