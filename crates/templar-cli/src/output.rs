@@ -63,10 +63,14 @@ impl StagedDir {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .with_context(|| format!("{} has no folder name", target.display()))?;
+        let in_place = Self {
+            target: target.to_path_buf(),
+            path: target.to_path_buf(),
+        };
+        // `.`, `..` or `/` name no folder a sibling could replace.
+        let Some(name) = target.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+            return Ok(in_place);
+        };
         let prefix = format!(".{name}.templar-staging-");
         remove_stale_stagings(&parent, &prefix);
         let ours = std::fs::read_dir(target)
@@ -75,10 +79,7 @@ impl StagedDir {
             .all(|e| e.file_name().to_string_lossy().starts_with('.'))
             || target.join("summary.json").is_file();
         if !ours {
-            return Ok(Self {
-                target: target.to_path_buf(),
-                path: target.to_path_buf(),
-            });
+            return Ok(in_place);
         }
         let path = parent.join(format!("{prefix}{}", std::process::id()));
         if path.exists() {
