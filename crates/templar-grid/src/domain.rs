@@ -127,6 +127,10 @@ impl Domain for Grid {
         Rollout::begin(world, &self.spec.agent, *start, noise_seed)
     }
 
+    fn fine_states(&self, _: &ContextSet, _: usize) -> usize {
+        crate::state::FINE_STATES
+    }
+
     fn judge(
         &self,
         predicates: &[usize],

@@ -2,6 +2,11 @@
 //! ([`templar::agent`]) against the guidance it is given, BFS on the static map, and the
 //! path-length error against the BFS optimum `L*` of the snapshot.
 //!
+//! The capability agent executes a chosen capability as training rolled it out: in the frame
+//! of the landmark it was chosen in, until [`rollout::judge`] ends its episode (predicate held,
+//! collision, `training.step_budget` steps); after a failure it follows the guidance for
+//! [`GUIDED_AFTER_FAILURE`] steps, then chooses again.
+//!
 //! Both agents run in the same worlds with the same obstacle walk and the same slip stream
 //! (the world's seed), so their episodes differ only by their choices.
 
@@ -9,15 +14,19 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use templar::agent::{AgentError, decide};
+use templar::agent::{AgentError, Execution};
+use templar::context::ContextError;
 use templar::library::CapabilityLibrary;
+use templar::train::Outcome;
 use thiserror::Error;
 
 use crate::agent::{MOVES, PREDICATES, Sim, WAIT};
 use crate::map::{Cell, DIRECTIONS};
 use crate::patch::DIM;
 use crate::plan::Snapshot;
+use crate::rollout;
 use crate::spec::GridSpec;
+use crate::state;
 use crate::streams::Population;
 use crate::world::{World, WorldError};
 
@@ -35,6 +44,10 @@ pub enum EvalError {
     /// The library does not fit the grid (a bug or a foreign library).
     #[error(transparent)]
     Agent(#[from] AgentError),
+    /// The fine state of an observation could not be computed (library and contexts
+    /// disagree).
+    #[error(transparent)]
+    Context(#[from] ContextError),
 }
 
 /// The agents of the evaluation.
@@ -90,6 +103,10 @@ impl Episode {
     }
 }
 
+/// Steps the capability agent follows the guidance after a capability's episode ended without
+/// its predicate (so that the same choice is not repeated where it just failed).
+pub const GUIDED_AFTER_FAILURE: usize = 2;
+
 /// BFS distances to the goal on the static map (walls only): the guidance.
 struct Guidance(HashMap<Cell, usize>);
 
@@ -137,24 +154,44 @@ pub fn run_episode(
     let mut sim = Sim::new(world, &spec.agent, world.start, world.seed);
     let mut patch = [0.0; DIM];
     let (mut collisions, mut capability_steps, mut waits) = (0, 0, 0);
+    // The capability in execution and the cell it started from.
+    let mut running: Option<(Execution, Cell)> = None;
+    let mut guided = 0usize;
     while sim.agent() != world.goal && sim.steps() < max_steps {
         let cell = sim.agent();
-        let chosen = match agent {
-            AgentKind::Guided => None,
-            AgentKind::Capability => {
-                sim.observe(&mut patch);
-                decide(library, &patch, &|p| guidance.agreement(cell, p), true)?
-            }
-        };
-        let action = match chosen {
-            Some((_, action)) => {
+        sim.observe(&mut patch);
+        if running.is_none() && agent == AgentKind::Capability && guided == 0 {
+            let agreement = |p| guidance.agreement(cell, p);
+            running = Execution::start(library, &patch, &agreement, true)?.map(|run| (run, cell));
+        }
+        let action = match running.as_mut() {
+            Some((run, _)) => {
                 capability_steps += 1;
-                action
+                let state =
+                    state::fine_state(&library.contexts, run.landmark, run.element, &patch)?;
+                run.act(library, state)?
             }
-            None => guidance.action(cell),
+            None => {
+                guided = guided.saturating_sub(1);
+                guidance.action(cell)
+            }
         };
         waits += usize::from(action == WAIT);
-        collisions += usize::from(sim.step(action).collided());
+        let collided = sim.step(action).collided();
+        collisions += usize::from(collided);
+        // The capability's episode ends as in training (rollout::judge).
+        if let Some((run, from)) = running {
+            let moved = (sim.agent().0 - from.0, sim.agent().1 - from.1);
+            let budget = spec.training.step_budget;
+            let outcome =
+                rollout::judge(&[run.choice.predicate], moved, collided, run.steps, budget);
+            if outcome.is_done() {
+                running = None;
+                if outcome != Outcome::Success {
+                    guided = GUIDED_AFTER_FAILURE;
+                }
+            }
+        }
     }
     Ok(Episode {
         world: index,

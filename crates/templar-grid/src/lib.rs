@@ -32,6 +32,7 @@ pub mod perception;
 pub mod plan;
 pub mod rollout;
 pub mod spec;
+pub mod state;
 pub mod streams;
 pub mod truth;
 pub mod world;

@@ -19,6 +19,7 @@ use crate::agent::{ACTIONS, MOVES, PREDICATES, Sim, predicates_hold};
 use crate::map::{Cell, DIRECTIONS};
 use crate::patch::DIM;
 use crate::spec::AgentSpec;
+use crate::state;
 use crate::streams;
 use crate::world::World;
 
@@ -104,8 +105,8 @@ impl train::Rollout for Rollout<'_> {
         (c.0 - self.start.0, c.1 - self.start.1)
     }
 
-    /// The landmark's fine unit nearest to the current patch (the patch alone: obstacles that
-    /// move show as they are now).
+    /// The fine state of the current patch ([`crate::state`]: the nearest fine unit and the
+    /// blocked neighbours; obstacles that move show as they are now).
     fn fine_state(
         &mut self,
         contexts: &ContextSet,
@@ -114,7 +115,7 @@ impl train::Rollout for Rollout<'_> {
     ) -> Result<usize, ContextError> {
         let mut patch = [0.0; DIM];
         self.sim.observe(&mut patch);
-        contexts.fine_state_in(landmark, element, &patch)
+        state::fine_state(contexts, landmark, element, &patch)
     }
 }
 

@@ -3,9 +3,10 @@
 //! agreement with the guidance, and execute `g^-1` of the chosen policy's action.
 //!
 //! A domain's agent supplies the guidance (a direction from its global planner, BFS in the
-//! grid) as an agreement per world predicate and wraps [`decide`] with what it does when no
-//! capability applies (follow the guidance); navigation's agent adds its own commitments and
-//! masks around the same two steps ([`choose`], [`act`]).
+//! grid) as an agreement per world predicate, starts an [`Execution`] of the chosen capability
+//! and runs it until its domain judges the predicate's episode over, following the guidance
+//! when no capability applies; navigation's agent adds its own commitments and masks around
+//! the same two steps ([`choose`], [`act`]).
 
 use thiserror::Error;
 
@@ -83,14 +84,15 @@ pub fn choose(
     best
 }
 
-/// The world action of `capability`'s policy for `observation` identified as `id`: the greedy
-/// canonical action of its fine state (or the best one among the canonical actions with
-/// `allowed[a]`, when some are not), mapped back by `g^-1`.
+/// The world action of `capability`'s policy in fine state `state` of `id`'s landmark (the
+/// domain's [`crate::train::Rollout::fine_state`] of the observation, as in training): the
+/// greedy canonical action (or the best one among the canonical actions with `allowed[a]`,
+/// when some are not), mapped back by `g^-1`.
 pub fn act(
     library: &CapabilityLibrary,
     id: &Identification,
     capability: usize,
-    observation: &[f32],
+    state: usize,
     allowed: Option<&[bool]>,
 ) -> Result<usize, AgentError> {
     let policy = &library
@@ -98,7 +100,6 @@ pub fn act(
         .get(capability)
         .ok_or(AgentError::NoCapability(capability))?
         .policy;
-    let state = library.contexts.fine_state(id, observation)?;
     if state >= policy.states() {
         return Err(AgentError::State {
             state,
@@ -115,20 +116,64 @@ pub fn act(
         .ok_or(AgentError::Action(canonical))
 }
 
-/// One decision: identify `observation`, [`choose`], [`act`]. `Ok(None)` when no capability
-/// applies (the caller follows its guidance).
-pub fn decide(
-    library: &CapabilityLibrary,
-    observation: &[f32],
-    agreement: &dyn Fn(usize) -> f32,
-    use_delta: bool,
-) -> Result<Option<(Choice, usize)>, AgentError> {
-    let id = library.contexts.identify(observation)?;
-    let Some(choice) = choose(library, &id, agreement, use_delta) else {
-        return Ok(None);
-    };
-    let action = act(library, &id, choice.capability, observation, None)?;
-    Ok(Some((choice, action)))
+/// A capability in execution, as in training: chosen where the agent stood (its landmark and
+/// element fixed from there), its policy read in that frame at every step until the domain
+/// judges its episode over (predicate held, collision, step budget), then a new choice.
+///
+/// Training rolls a policy out from starts of its landmark and reads every later state in the
+/// start's frame; an agent that re-identified and re-chose every step would read the policy
+/// only in start states, where its greedy action may be a detour the rest of the rollout
+/// would complete (BENCHMARKS.md, "Grid domain: the capability agent").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Execution {
+    /// The capability and the world predicate it serves.
+    pub choice: Choice,
+    /// The landmark it was chosen in.
+    pub landmark: usize,
+    /// The group element of that identification (world -> canonical frame).
+    pub element: usize,
+    /// Steps executed so far.
+    pub steps: usize,
+}
+
+impl Execution {
+    /// Identifies `observation` and [`choose`]s a capability; `Ok(None)` when the observation
+    /// is unfamiliar (no context matches: eq. 3) or no capability applies (the caller follows
+    /// its guidance).
+    pub fn start(
+        library: &CapabilityLibrary,
+        observation: &[f32],
+        agreement: &dyn Fn(usize) -> f32,
+        use_delta: bool,
+    ) -> Result<Option<Self>, AgentError> {
+        let id = library.contexts.identify(observation)?;
+        if !id.familiar {
+            return Ok(None);
+        }
+        Ok(
+            choose(library, &id, agreement, use_delta).map(|choice| Self {
+                choice,
+                landmark: id.landmark,
+                element: id.element,
+                steps: 0,
+            }),
+        )
+    }
+
+    /// The world action of the next step in fine state `state` (the domain's fine state of
+    /// the current observation in [`Execution::landmark`] through [`Execution::element`], as
+    /// its rollouts compute it), counted as a step.
+    pub fn act(&mut self, library: &CapabilityLibrary, state: usize) -> Result<usize, AgentError> {
+        let id = Identification {
+            landmark: self.landmark,
+            element: self.element,
+            distance: 0.0,
+            familiar: true,
+        };
+        let action = act(library, &id, self.choice.capability, state, None)?;
+        self.steps += 1;
+        Ok(action)
+    }
 }
 
 #[cfg(test)]
@@ -187,19 +232,36 @@ mod tests {
     fn the_action_is_the_policy_greedy_or_best_allowed() {
         let library = library();
         let id = library.contexts.identify(&[0.0, 1.0]).unwrap();
-        assert_eq!(act(&library, &id, 0, &[0.0, 1.0], None).unwrap(), 4);
+        assert_eq!(act(&library, &id, 0, 1, None).unwrap(), 4);
         let no_wait = [true, true, true, true, false];
+        assert_eq!(act(&library, &id, 0, 1, Some(&no_wait)).unwrap(), 3);
         assert_eq!(
-            act(&library, &id, 0, &[0.0, 1.0], Some(&no_wait)).unwrap(),
-            3
-        );
-        assert_eq!(
-            act(&library, &id, 7, &[0.0, 1.0], None),
+            act(&library, &id, 7, 1, None),
             Err(AgentError::NoCapability(7))
         );
-        let (choice, action) = decide(&library, &[1.0, 0.0], &|_| 1.0, true)
+        assert_eq!(
+            act(&library, &id, 0, 2, None),
+            Err(AgentError::State {
+                state: 2,
+                states: 2
+            })
+        );
+        let mut run = Execution::start(&library, &[1.0, 0.0], &|_| 1.0, true)
             .unwrap()
             .unwrap();
-        assert_eq!((choice.predicate, action), (0, 4));
+        assert_eq!((run.choice.predicate, run.landmark, run.steps), (0, 0, 0));
+        assert_eq!(run.act(&library, 0).unwrap(), 4);
+        assert_eq!(run.act(&library, 1).unwrap(), 4);
+        assert_eq!(run.steps, 2);
+    }
+
+    #[test]
+    fn an_unfamiliar_observation_has_no_capability() {
+        let mut library = library();
+        library.contexts.set_tau(Some(0.5)).unwrap();
+        // Distance 0.3 from the prototype: familiar; 1.0 away: unfamiliar.
+        let start = |o: &[f32]| Execution::start(&library, o, &|_| 1.0, true).unwrap();
+        assert!(start(&[1.0, 0.3]).is_some());
+        assert_eq!(start(&[1.0, 1.0]), None);
     }
 }

@@ -301,13 +301,13 @@ impl CapabilityLibrary {
         }
         let capabilities = self.capabilities.capabilities();
         for (id, c) in capabilities.iter().enumerate() {
-            let Some(landmark) = landmarks.get(c.context) else {
+            if c.context >= landmarks.len() {
                 return Err(format!(
                     "capability {id}: context {} >= {} landmarks",
                     c.context,
                     landmarks.len()
                 ));
-            };
+            }
             if c.predicate >= self.predicates.len() {
                 return Err(format!(
                     "capability {id}: predicate {} >= {} predicates",
@@ -315,14 +315,17 @@ impl CapabilityLibrary {
                     self.predicates.len()
                 ));
             }
-            // A domain may add states to the fine units (motion), never have fewer.
-            let units = landmark.fine.len().max(1);
-            if c.policy.states() < units {
+            // The domain decides a landmark's fine state space (units, units x motion
+            // classes, blocked neighbours): the same for all of the landmark's capabilities.
+            let states = c.policy.states();
+            let first = capabilities
+                .iter()
+                .find(|other| other.context == c.context)
+                .map_or(states, |other| other.policy.states());
+            if states == 0 || states != first {
                 return Err(format!(
-                    "capability {id}: policy has {} states, fewer than landmark {}'s {} fine states",
-                    c.policy.states(),
-                    c.context,
-                    landmark.fine.len()
+                    "capability {id}: policy has {states} fine states, the first capability of landmark {} has {first}",
+                    c.context
                 ));
             }
             if c.policy.actions() != self.actions {
