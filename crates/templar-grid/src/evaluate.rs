@@ -1,13 +1,15 @@
 //! The evaluation (paper section 7, Fig. 5) in fresh test worlds: the capability agent
-//! ([`templar::agent`]) against the guidance it is given, BFS on the static map, and the
-//! path-length error against the BFS optimum `L*` of the snapshot.
+//! ([`templar::agent`]) and the complex agent ([`crate::complex`]) against the guidance they
+//! refine, BFS on the static map, and the path-length error against the BFS optimum `L*` of
+//! the snapshot.
 //!
 //! The capability agent executes a chosen capability as training rolled it out: in the frame
 //! of the landmark it was chosen in, until [`rollout::judge`] ends its episode (predicate held,
 //! collision, `training.step_budget` steps); after a failure it follows the guidance for
-//! [`GUIDED_AFTER_FAILURE`] steps, then chooses again.
+//! [`GUIDED_AFTER_FAILURE`] steps, then chooses again. The complex agent does the same with
+//! its plan's options and its plan in place of the guidance.
 //!
-//! Both agents run in the same worlds with the same obstacle walk and the same slip stream
+//! All agents run in the same worlds with the same obstacle walk and the same slip stream
 //! (the world's seed), so their episodes differ only by their choices.
 
 use std::collections::HashMap;
@@ -15,12 +17,14 @@ use std::collections::HashMap;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use templar::agent::{AgentError, Execution};
+use templar::complex::planner::PlannerError;
 use templar::context::ContextError;
 use templar::library::CapabilityLibrary;
 use templar::train::Outcome;
 use thiserror::Error;
 
 use crate::agent::{MOVES, PREDICATES, Sim, WAIT};
+use crate::complex::{self, ComplexPlan};
 use crate::map::{Cell, DIRECTIONS};
 use crate::patch::DIM;
 use crate::plan::Snapshot;
@@ -48,6 +52,9 @@ pub enum EvalError {
     /// disagree).
     #[error(transparent)]
     Context(#[from] ContextError),
+    /// The complex agent's plan could not be built (a bug: its edges are checked).
+    #[error(transparent)]
+    Plan(#[from] PlannerError),
 }
 
 /// The agents of the evaluation.
@@ -57,18 +64,22 @@ pub enum AgentKind {
     /// Capabilities chosen by `(1 - delta) x` agreement with the guidance; the guidance where
     /// none applies.
     Capability,
+    /// The section 6 planner: options of the complex along a backward plan on the static
+    /// map ([`crate::complex`]).
+    Complex,
     /// The guidance alone: the first move down the static map's BFS distance.
     Guided,
 }
 
 impl AgentKind {
-    /// Both, in report order.
-    pub const ALL: [AgentKind; 2] = [AgentKind::Capability, AgentKind::Guided];
+    /// All, in report order.
+    pub const ALL: [AgentKind; 3] = [AgentKind::Capability, AgentKind::Complex, AgentKind::Guided];
 
     /// Its name in tables.
     pub fn name(self) -> &'static str {
         match self {
             AgentKind::Capability => "capability",
+            AgentKind::Complex => "complex",
             AgentKind::Guided => "guided",
         }
     }
@@ -89,7 +100,8 @@ pub struct Episode {
     pub collisions: usize,
     /// BFS distance from start to goal in the snapshot at t = 0.
     pub optimal: usize,
-    /// Steps a capability chose the action (the rest followed the guidance).
+    /// Steps a capability or simplex chose the action (the rest followed the guidance or the
+    /// plan).
     pub capability_steps: usize,
     /// Steps that waited.
     pub waits: usize,
@@ -151,45 +163,55 @@ pub fn run_episode(
     max_steps: usize,
 ) -> Result<Episode, EvalError> {
     let guidance = Guidance::new(world);
+    let plan = match agent {
+        AgentKind::Complex => Some(ComplexPlan::build(library, world)?),
+        _ => None,
+    };
     let mut sim = Sim::new(world, &spec.agent, world.start, world.seed);
     let mut patch = [0.0; DIM];
     let (mut collisions, mut capability_steps, mut waits) = (0, 0, 0);
-    // The capability in execution and the cell it started from.
+    // The option in execution and the cell it started from.
     let mut running: Option<(Execution, Cell)> = None;
     let mut guided = 0usize;
     while sim.agent() != world.goal && sim.steps() < max_steps {
         let cell = sim.agent();
         sim.observe(&mut patch);
-        if running.is_none() && agent == AgentKind::Capability && guided == 0 {
+        if running.is_none() && guided == 0 {
             let agreement = |p| guidance.agreement(cell, p);
-            running = Execution::start(library, &patch, &agreement, true)?.map(|run| (run, cell));
+            let started = match (agent, &plan) {
+                (AgentKind::Capability, _) => Execution::start(library, &patch, &agreement, true)?,
+                (AgentKind::Complex, Some(plan)) => plan.start(library, cell, &patch)?,
+                _ => None,
+            };
+            running = started.map(|run| (run, cell));
         }
         let action = match running.as_mut() {
             Some((run, _)) => {
                 capability_steps += 1;
                 let state =
                     state::fine_state(&library.contexts, run.landmark, run.element, &patch)?;
-                run.act(library, state)?
+                let allowed = complex::allowed(library, run);
+                run.act(library, state, allowed.as_deref())?
             }
             None => {
                 guided = guided.saturating_sub(1);
-                guidance.action(cell)
+                plan.as_ref()
+                    .map_or_else(|| guidance.action(cell), |plan| plan.action(cell))
             }
         };
         waits += usize::from(action == WAIT);
         let collided = sim.step(action).collided();
         collisions += usize::from(collided);
-        // The capability's episode ends as in training (rollout::judge).
-        if let Some((run, from)) = running {
+        // The option's episode ends as in training (rollout::judge).
+        if let Some((run, from)) = &running {
             let moved = (sim.agent().0 - from.0, sim.agent().1 - from.1);
             let budget = spec.training.step_budget;
-            let outcome =
-                rollout::judge(&[run.choice.predicate], moved, collided, run.steps, budget);
+            let outcome = rollout::judge(&run.predicates(), moved, collided, run.steps, budget);
             if outcome.is_done() {
-                running = None;
                 if outcome != Outcome::Success {
                     guided = GUIDED_AFTER_FAILURE;
                 }
+                running = None;
             }
         }
     }

@@ -22,6 +22,7 @@
 
 pub mod agent;
 pub mod agreement;
+pub mod complex;
 pub mod domain;
 pub mod evaluate;
 pub mod explore;

@@ -116,18 +116,20 @@ pub fn act(
         .ok_or(AgentError::Action(canonical))
 }
 
-/// A capability in execution, as in training: chosen where the agent stood (its landmark and
-/// element fixed from there), its policy read in that frame at every step until the domain
-/// judges its episode over (predicate held, collision, step budget), then a new choice.
+/// An option in execution, as in training: one capability, or the members of a simplex of the
+/// complex executed jointly, chosen where the agent stood (landmark and element fixed from
+/// there), its policies read in that frame at every step until the domain judges the episode
+/// of its world predicates over (predicates held, collision, step budget), then a new choice.
 ///
 /// Training rolls a policy out from starts of its landmark and reads every later state in the
 /// start's frame; an agent that re-identified and re-chose every step would read the policy
 /// only in start states, where its greedy action may be a detour the rest of the rollout
 /// would complete (BENCHMARKS.md, "Grid domain: the capability agent").
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Execution {
-    /// The capability and the world predicate it serves.
-    pub choice: Choice,
+    /// The members (one for a capability), each with its world predicate and its weight in
+    /// the blend.
+    pub members: Vec<Choice>,
     /// The landmark it was chosen in.
     pub landmark: usize,
     /// The group element of that identification (world -> canonical frame).
@@ -150,27 +152,65 @@ impl Execution {
         if !id.familiar {
             return Ok(None);
         }
-        Ok(
-            choose(library, &id, agreement, use_delta).map(|choice| Self {
-                choice,
-                landmark: id.landmark,
-                element: id.element,
-                steps: 0,
-            }),
-        )
+        Ok(choose(library, &id, agreement, use_delta).map(|choice| Self::new(&id, vec![choice])))
+    }
+
+    /// The option of `members` (capabilities serving world predicates in `id`'s landmark).
+    pub fn new(id: &Identification, members: Vec<Choice>) -> Self {
+        Self {
+            members,
+            landmark: id.landmark,
+            element: id.element,
+            steps: 0,
+        }
+    }
+
+    /// The world predicates the option holds together.
+    pub fn predicates(&self) -> Vec<usize> {
+        self.members.iter().map(|m| m.predicate).collect()
     }
 
     /// The world action of the next step in fine state `state` (the domain's fine state of
     /// the current observation in [`Execution::landmark`] through [`Execution::element`], as
-    /// its rollouts compute it), counted as a step.
-    pub fn act(&mut self, library: &CapabilityLibrary, state: usize) -> Result<usize, AgentError> {
+    /// its rollouts compute it), counted as a step: one capability's greedy action, or the
+    /// blend of the members weighted by their scores among the canonical actions `allowed`
+    /// (the domain's conjunction actions, as in joint training rollouts).
+    pub fn act(
+        &mut self,
+        library: &CapabilityLibrary,
+        state: usize,
+        allowed: Option<&[bool]>,
+    ) -> Result<usize, AgentError> {
         let id = Identification {
             landmark: self.landmark,
             element: self.element,
             distance: 0.0,
             familiar: true,
         };
-        let action = act(library, &id, self.choice.capability, state, None)?;
+        let action = match self.members.as_slice() {
+            [only] => act(library, &id, only.capability, state, allowed)?,
+            members => {
+                let mut policies = Vec::with_capacity(members.len());
+                for m in members {
+                    let c = library
+                        .capabilities
+                        .get(m.capability)
+                        .ok_or(AgentError::NoCapability(m.capability))?;
+                    if state >= c.policy.states() {
+                        return Err(AgentError::State {
+                            state,
+                            states: c.policy.states(),
+                        });
+                    }
+                    policies.push((&c.policy, m.score));
+                }
+                let all = vec![true; library.actions];
+                let canonical = blend_among(&policies, state, allowed.unwrap_or(&all))
+                    .ok_or(AgentError::Action(usize::MAX))?;
+                world_action(library.contexts.group(), self.element, canonical)
+                    .ok_or(AgentError::Action(canonical))?
+            }
+        };
         self.steps += 1;
         Ok(action)
     }
@@ -249,10 +289,41 @@ mod tests {
         let mut run = Execution::start(&library, &[1.0, 0.0], &|_| 1.0, true)
             .unwrap()
             .unwrap();
-        assert_eq!((run.choice.predicate, run.landmark, run.steps), (0, 0, 0));
-        assert_eq!(run.act(&library, 0).unwrap(), 4);
-        assert_eq!(run.act(&library, 1).unwrap(), 4);
+        assert_eq!((run.predicates(), run.landmark, run.steps), (vec![0], 0, 0));
+        assert_eq!(run.act(&library, 0, None).unwrap(), 4);
+        assert_eq!(run.act(&library, 1, None).unwrap(), 4);
         assert_eq!(run.steps, 2);
+    }
+
+    #[test]
+    fn a_simplex_executes_the_blend_of_its_members_among_the_allowed_actions() {
+        let mut library = library();
+        // West's policy values only move 2 (West); East's rise with the action index.
+        let mut west = vec![0.0; 10];
+        west[2] = 1.0;
+        west[7] = 1.0;
+        let id = library.contexts.identify(&[1.0, 0.0]).unwrap();
+        let c = library.capabilities.find(0, 2).unwrap();
+        library.capabilities.get_mut(c).unwrap().policy =
+            TabularPolicy::from_table(2, 5, west).unwrap();
+        let member = |predicate, capability, score| Choice {
+            predicate,
+            capability,
+            score,
+        };
+        let mut both = Execution::new(&id, vec![member(0, 0, 1.0), member(2, c, 1.0)]);
+        assert_eq!(both.predicates(), vec![0, 2]);
+        // Normalised sums: East [0, .25, .5, .75, 1] + West [0, 0, 1, 0, 0]: West (1.5).
+        assert_eq!(both.act(&library, 0, None).unwrap(), 2);
+        // Without West among the allowed actions, the best of the rest: wait (1.0).
+        let no_west = [true, true, false, true, true];
+        assert_eq!(both.act(&library, 0, Some(&no_west)).unwrap(), 4);
+        assert_eq!(both.steps, 2);
+        let mut missing = Execution::new(&id, vec![member(0, 0, 1.0), member(1, 9, 1.0)]);
+        assert_eq!(
+            missing.act(&library, 0, None),
+            Err(AgentError::NoCapability(9))
+        );
     }
 
     #[test]
