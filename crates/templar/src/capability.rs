@@ -134,15 +134,6 @@ pub enum CapabilityError {
     },
 }
 
-/// The outcome of [`CapabilitySet::admit`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Admission {
-    /// Stored as capability with this index.
-    Capability(usize),
-    /// Below the feasibility bound; stored in the infeasible list.
-    Infeasible,
-}
-
 /// The library's capability table, with the per-context index eq. 3 needs.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(from = "RawSet", into = "RawSet")]
@@ -208,26 +199,6 @@ impl CapabilitySet {
             });
         }
         Ok(self.push_indexed(capability))
-    }
-
-    /// Stores `capability` if `success` (its measured success) passes `rule`, else records the
-    /// pair as infeasible.
-    pub fn admit(
-        &mut self,
-        capability: Capability,
-        success: Robustness,
-        rule: &Feasibility,
-    ) -> Result<Admission, CapabilityError> {
-        if rule.is_feasible(&success) {
-            self.insert(capability).map(Admission::Capability)
-        } else {
-            self.mark_infeasible(Infeasible {
-                context: capability.context,
-                predicate: capability.predicate,
-                success,
-            });
-            Ok(Admission::Infeasible)
-        }
     }
 
     /// Records an infeasible (context, predicate) pair.
@@ -357,19 +328,11 @@ mod tests {
     }
 
     #[test]
-    fn admission_applies_the_feasibility_bound() {
-        let mut set = CapabilitySet::default();
+    fn feasibility_is_the_learned_success_against_the_bound() {
         let rule = Feasibility { min_success: 0.5 };
-        let ok = set
-            .admit(capability(0, 0, 6), Robustness::new(6, 10), &rule)
-            .unwrap();
-        let no = set
-            .admit(capability(0, 1, 4), Robustness::new(4, 10), &rule)
-            .unwrap();
-        assert_eq!(ok, Admission::Capability(0));
-        assert_eq!(no, Admission::Infeasible);
-        assert_eq!(set.len(), 1);
-        assert_eq!(set.infeasible()[0].predicate, 1);
+        assert!(rule.is_feasible(&Robustness::new(6, 10)));
+        assert!(rule.is_feasible(&Robustness::new(5, 10)));
+        assert!(!rule.is_feasible(&Robustness::new(4, 10)));
         assert!(!rule.is_feasible(&Robustness::default()));
     }
 
