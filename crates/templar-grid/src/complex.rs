@@ -5,8 +5,10 @@
 //! (walls only) and identified (eq. 2). **Edges** go to the four neighbours: along world
 //! predicate `p`, when the predicted context serves `p` with capability `c`, the success is
 //! the option success of the core ([`OptionModel::capability_success`], `(1 - delta_c)` times
-//! the [`TransitionWeighting::Available`] factor); a move no capability serves (or from an
-//! unfamiliar patch) gets [`UNSERVED_SUCCESS`], so the graph stays connected. The core's
+//! the [`TransitionWeighting::Available`] factor), at least [`UNSERVED_SUCCESS`], which a move
+//! no capability serves (or from an unfamiliar patch) gets: the agent can always make the move
+//! by the plan alone, and the graph stays connected (a capability no robustness world showed
+//! has delta 1). The core's
 //! backward planner ([`Planner`]) with failure weight [`FAILURE_WEIGHT`] gives every cell its
 //! cost-to-go: cells plus `w` times the negative log-probability that every option succeeds.
 //!
@@ -88,7 +90,8 @@ impl ComplexPlan {
                         let capability = library.capabilities.serving(&id, p, group)?;
                         Some(model.capability_success(capability, id.landmark, next))
                     })
-                    .unwrap_or(UNSERVED_SUCCESS);
+                    // The agent can always make the move by the plan alone.
+                    .map_or(UNSERVED_SUCCESS, |s| s.max(UNSERVED_SUCCESS));
                 edge[from][p] = Some(edges.len());
                 edges.push(Edge {
                     from,
