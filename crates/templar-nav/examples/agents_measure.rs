@@ -11,8 +11,9 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use templar_nav::agents::capability::{CapabilityAgent, CapabilityParams};
-use templar_nav::agents::complex::{ComplexAgent, ComplexParams, TransitionWeighting};
+use templar_nav::agents::complex::{ComplexAgent, ComplexParams, Execution, TransitionWeighting};
 use templar_nav::agents::registry;
+use templar_nav::agents::shield::{Shield, ShieldParams};
 use templar_nav::episode::{
     Controller, EpisodeOptions, EpisodeRecord, WorldPlan, run_episode_with,
 };
@@ -134,6 +135,20 @@ fn main() {
         library.complex.f_vector()
     );
     let worlds: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(100);
+    // KIND=validation (from `streams::VALIDATION_INDEX`) or KIND=train (from 1,000,000, the
+    // complex agent's tuning in BENCHMARKS.md): training-population worlds far beyond what
+    // training draws, from index OFFSET if given; the default is the test worlds from 0.
+    let (kind, offset) = match std::env::var("KIND").as_deref() {
+        Ok("validation") => (WorldKind::Training, streams::VALIDATION_INDEX),
+        Ok("train") => (WorldKind::Training, 1_000_000),
+        Ok("robustness") => (WorldKind::Robustness, 1_000_000),
+        _ => (WorldKind::Test, 0),
+    };
+    let offset = std::env::var("OFFSET")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(offset);
+    eprintln!("worlds {worlds} of {kind:?} from index {offset}");
     let library = Arc::new(library);
     let mut nav = spec.nav();
     if std::env::var("NOOBS").is_ok() {
@@ -174,53 +189,30 @@ fn main() {
                 .unwrap(),
             ),
             3 => registry::build("dwa", &spec, None).expect("dwa"),
-            5 => registry::build("capability+shield", &spec, Some(&library)).expect("shield"),
-            6 => registry::build("complex+shield", &spec, Some(&library)).expect("shield"),
+            5 => Box::new(
+                Shield::with_params(
+                    Box::new(
+                        CapabilityAgent::new(library.clone(), &spec, capability_params).unwrap(),
+                    ),
+                    &spec.nav(),
+                    shield_params(),
+                )
+                .expect("shield"),
+            ),
+            6 => Box::new(
+                Shield::with_params(
+                    Box::new(
+                        ComplexAgent::new(library.clone(), &spec, complex_params(&spec)).unwrap(),
+                    ),
+                    &spec.nav(),
+                    shield_params(),
+                )
+                .expect("shield"),
+            ),
             4 => registry::build("potential-field", &spec, None).expect("potential-field"),
-            _ => Box::new({
-                let mut params = ComplexParams::from_spec(&spec);
-                // TRANS=off|available|predicted: the transition weighting of edge success.
-                match std::env::var("TRANS").as_deref() {
-                    Ok("off") => params.transitions = TransitionWeighting::Off,
-                    Ok("available") => params.transitions = TransitionWeighting::Available,
-                    Ok("predicted") => params.transitions = TransitionWeighting::Predicted,
-                    _ => {}
-                }
-                if std::env::var("NOCONE").is_ok() {
-                    params.cone_degrees = None;
-                }
-                if let Some(cone) = std::env::var("CONE").ok().and_then(|v| v.parse().ok()) {
-                    params.cone_degrees = Some(cone);
-                }
-                if let Some(m) = std::env::var("MARGIN").ok().and_then(|v| v.parse().ok()) {
-                    params.closing_margin_steps = m;
-                }
-                if let Some(c) = std::env::var("CLEAR").ok().and_then(|v| v.parse().ok()) {
-                    params.clearance = Some(c);
-                }
-                if std::env::var("NOCLEAR").is_ok() {
-                    params.clearance = None;
-                }
-                if let Some(d) = std::env::var("DODGE").ok().and_then(|v| v.parse().ok()) {
-                    params.dodge_margin = Some(d);
-                }
-                if std::env::var("NODODGE").is_ok() {
-                    params.dodge_margin = None;
-                }
-                if std::env::var("DODGE_ANY").is_ok() {
-                    params.dodge_closing_only = false;
-                }
-                if std::env::var("RETREAT").is_ok() {
-                    params.dodge_retreat = true;
-                }
-                if let Some(s) = std::env::var("RETREAT_SPEED")
-                    .ok()
-                    .and_then(|v| v.parse().ok())
-                {
-                    params.retreat_speed = s;
-                }
-                ComplexAgent::new(library.clone(), &spec, params).unwrap()
-            }),
+            _ => {
+                Box::new(ComplexAgent::new(library.clone(), &spec, complex_params(&spec)).unwrap())
+            }
         }
     };
     // TRACE=i (with AGENTS=one agent) prints every step of world i: position, action, nearest
@@ -239,7 +231,7 @@ fn main() {
         .iter()
         .position(|l| std::env::var("AGENTS").is_ok_and(|a| a == *l))
         .unwrap_or(0);
-        let seed = streams::world_seed(spec.seed, WorldKind::Test, i);
+        let seed = streams::world_seed(spec.seed, kind, offset + i);
         let world = World::generate(&nav, seed).expect("world");
         let plan = WorldPlan::new(&nav, &world).expect("plan");
         println!(
@@ -251,27 +243,11 @@ fn main() {
         println!("success {} steps {}", record.success, record.steps);
         return;
     }
+    // DIAG=1: the complex agent's collision steps split by what it was doing (see `diagnose`).
     if std::env::var("DIAG").is_ok() {
-        for i in 0..15u64 {
-            let seed = streams::world_seed(spec.seed, WorldKind::Test, i);
-            let world = World::generate(&nav, seed).expect("world");
-            let plan = WorldPlan::new(&nav, &world).expect("plan");
-            let mut agent =
-                ComplexAgent::new(library.clone(), &spec, ComplexParams::from_spec(&spec)).unwrap();
-            let record =
-                run_episode_with(&plan, &nav, &world, &mut agent, &EpisodeOptions::default());
-            let mut cap =
-                CapabilityAgent::new(library.clone(), &spec, CapabilityParams::default()).unwrap();
-            let other = run_episode_with(&plan, &nav, &world, &mut cap, &EpisodeOptions::default());
-            println!(
-                "world {i} steps {} err {:?} cap_err {:?} {:?} cap {:?}",
-                record.steps,
-                record.path_error,
-                other.path_error,
-                agent.counters(),
-                cap.counters()
-            );
-        }
+        let params = complex_params(&spec);
+        diagnose(&library, &spec, &nav, params, kind, offset, worlds);
+        return;
     }
     let labels = [
         "capability",
@@ -292,16 +268,10 @@ fn main() {
     };
     // FAILS=1 records trajectories and prints every failed episode (world index, where it ended).
     let fails = std::env::var("FAILS").is_ok();
-    // KIND=validation: training-population worlds beyond those training uses, for tuning.
-    let (kind, base) = match std::env::var("KIND").as_deref() {
-        Ok("validation") => (WorldKind::Training, streams::VALIDATION_INDEX),
-        _ => (WorldKind::Test, 0),
-    };
-    eprintln!("worlds: {worlds} of {kind:?} from index {base}");
     let results: Vec<Vec<(EpisodeRecord, f64)>> = (0..worlds)
         .into_par_iter()
         .map(|i| {
-            let seed = streams::world_seed(spec.seed, kind, base + i as u64);
+            let seed = streams::world_seed(spec.seed, kind, offset + i as u64);
             let world = World::generate(&nav, seed).expect("world");
             let plan = WorldPlan::new(&nav, &world).expect("plan");
             (0..labels.len())
@@ -365,15 +335,236 @@ fn main() {
         let seconds: f64 = records.iter().map(|r| r.1).sum();
         let unfamiliar: u64 = records.iter().map(|r| r.0.stats.unfamiliar_steps).sum();
         let collisions: u64 = records.iter().map(|r| r.0.collisions).sum();
+        let per_episode = |f: &dyn Fn(&EpisodeRecord) -> u64| {
+            records.iter().map(|r| f(&r.0)).sum::<u64>() as f64 / n
+        };
         println!(
-            "{label:22} success {:.3} median_error {:.4} collision_free {:.3} collision_steps {} steps {} decision_time_per_step {:.2} us unfamiliar {:.3}",
+            "{label:22} success {:.3} median_error {:.4} collision_free {:.3} collision_steps {} (wall/own/struck per ep {:.2}/{:.2}/{:.2}) steps {} decision_time_per_step {:.2} us unfamiliar {:.3}",
             success,
             median,
             free,
             collisions,
+            per_episode(&|r| r.wall_steps),
+            per_episode(&|r| r.obstacle_steps),
+            per_episode(&|r| r.struck_steps),
             steps,
             1e6 * seconds / steps.max(1) as f64,
             unfamiliar as f64 / steps.max(1) as f64
         );
     }
+}
+
+/// The complex agent's parameters: the spec's, changed by the environment's knobs.
+fn complex_params(spec: &ExperimentSpec) -> ComplexParams {
+    let mut params = ComplexParams::from_spec(spec);
+    // TRANS=off|available|predicted: the transition weighting of edge success.
+    match std::env::var("TRANS").as_deref() {
+        Ok("off") => params.transitions = TransitionWeighting::Off,
+        Ok("available") => params.transitions = TransitionWeighting::Available,
+        Ok("predicted") => params.transitions = TransitionWeighting::Predicted,
+        _ => {}
+    }
+    if std::env::var("NOCONE").is_ok() {
+        params.cone_degrees = None;
+    }
+    if let Some(cone) = std::env::var("CONE").ok().and_then(|v| v.parse().ok()) {
+        params.cone_degrees = Some(cone);
+    }
+    if let Some(m) = std::env::var("MARGIN").ok().and_then(|v| v.parse().ok()) {
+        params.closing_margin_steps = m;
+    }
+    if let Some(c) = std::env::var("CLEAR").ok().and_then(|v| v.parse().ok()) {
+        params.clearance = Some(c);
+    }
+    if std::env::var("NOCLEAR").is_ok() {
+        params.clearance = None;
+    }
+    if let Some(d) = std::env::var("DODGE").ok().and_then(|v| v.parse().ok()) {
+        params.dodge_margin = Some(d);
+    }
+    if std::env::var("NODODGE").is_ok() {
+        params.dodge_margin = None;
+    }
+    if std::env::var("DODGE_ANY").is_ok() {
+        params.dodge_closing_only = false;
+    }
+    if std::env::var("RETREAT").is_ok() {
+        params.dodge_retreat = true;
+    }
+    if let Some(s) = std::env::var("RETREAT_SPEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        params.retreat_speed = s;
+    }
+    params
+}
+
+/// The complex agent recording what each step did.
+struct Diagnosed {
+    agent: ComplexAgent,
+    steps: Vec<Execution>,
+}
+
+impl Controller for Diagnosed {
+    fn name(&self) -> &str {
+        self.agent.name()
+    }
+    fn reset(&mut self, world: &World, seed: u64) {
+        self.agent.reset(world, seed);
+        self.steps.clear();
+    }
+    fn act(
+        &mut self,
+        percept: &templar_nav::episode::Percept<'_>,
+        privileged: Option<&templar_nav::episode::Privileged<'_>>,
+    ) -> templar_nav::episode::Action {
+        let action = self.agent.act(percept, privileged);
+        self.steps.push(self.agent.execution());
+        action
+    }
+    fn explain(&self) -> Option<templar_nav::trace::Decision> {
+        self.agent.explain()
+    }
+}
+
+/// Splits the complex agent's collision steps by cause and by what it was doing: the mode of
+/// its decision, dodging, detouring, only waiting admissible; the gap to the nearest obstacle
+/// when it decided; whether the contact continues one (a run of contact steps); and whether
+/// one of the 17 actions, noise-free, would have been collision-free that step (judged by the
+/// episode's own rule against the obstacles' true next positions).
+fn diagnose(
+    library: &Arc<CapabilityLibrary>,
+    spec: &ExperimentSpec,
+    nav: &templar_nav::spec::NavSpec,
+    params: ComplexParams,
+    kind: WorldKind,
+    offset: u64,
+    worlds: usize,
+) {
+    use std::collections::BTreeMap;
+    use templar_nav::actions::{ACTIONS, command};
+    use templar_nav::dynamics;
+    use templar_nav::trace::Collision;
+
+    let tallies: Vec<BTreeMap<String, u64>> = (0..worlds)
+        .into_par_iter()
+        .map(|i| {
+            let mut tally = BTreeMap::new();
+            let mut add = |key: String| *tally.entry(key).or_insert(0u64) += 1;
+            let seed = streams::world_seed(spec.seed, kind, offset + i as u64);
+            let world = World::generate(nav, seed).expect("world");
+            let plan = WorldPlan::new(nav, &world).expect("plan");
+            let mut agent = Diagnosed {
+                agent: ComplexAgent::new(library.clone(), spec, params).unwrap(),
+                steps: Vec::new(),
+            };
+            let options = EpisodeOptions {
+                record_trace: true,
+                ..EpisodeOptions::default()
+            };
+            let record = run_episode_with(&plan, nav, &world, &mut agent, &options);
+            let trace = record.trace.expect("trace");
+            let radius = nav.agent.radius;
+            let discs = |centres: &[glam::Vec2]| -> Vec<templar_nav::world::Disc> {
+                centres
+                    .iter()
+                    .zip(&world.obstacles)
+                    .map(|(&center, d)| templar_nav::world::Disc {
+                        center,
+                        radius: d.radius,
+                    })
+                    .collect()
+            };
+            add("steps".into());
+            let mut previous_contact = false;
+            for (t, step) in trace.steps.iter().enumerate() {
+                let Some(collision) = step.collision else {
+                    previous_contact = false;
+                    continue;
+                };
+                let cause = match collision {
+                    Collision::Wall => "wall",
+                    Collision::OwnMove => "own",
+                    Collision::Struck => "struck",
+                };
+                let mode = step
+                    .decision
+                    .as_ref()
+                    .map_or("none".to_string(), |d| format!("{:?}", d.mode));
+                let execution = agent.steps.get(t).copied().unwrap_or_default();
+                let doing = if execution.detour {
+                    format!("{mode}+detour")
+                } else if execution.dodging {
+                    format!("{mode}+dodge")
+                } else if execution.waiting_only {
+                    format!("{mode}+wait-only")
+                } else {
+                    mode
+                };
+                let now = discs(&step.obstacles);
+                let gap = dynamics::clearance(step.position, radius, &[], &now);
+                let gap = if gap < 0.0 {
+                    "<0"
+                } else if gap < 0.1 {
+                    "<0.1"
+                } else if gap < 0.3 {
+                    "<0.3"
+                } else {
+                    ">=0.3"
+                };
+                let after = trace
+                    .steps
+                    .get(t + 1)
+                    .map_or(&trace.end_obstacles, |s| &s.obstacles);
+                let next = discs(after);
+                let escape = (0..ACTIONS).any(|a| {
+                    let c = command(a);
+                    let target = step.position
+                        + glam::Vec2::from_angle(c.heading) * c.speed * nav.agent.step_length;
+                    !dynamics::resolve(step.position, target, radius, &world.boundary, &next)
+                        .collision
+                });
+                let run = if previous_contact { "continued" } else { "new" };
+                previous_contact = true;
+                add(format!("cause {cause}"));
+                add(format!("doing {doing} {cause}"));
+                add(format!("gap {gap} {cause}"));
+                add(format!("contact {run} {cause}"));
+                add(format!("escape {escape} {cause}"));
+                add(format!(
+                    "chosen {:?} {cause}",
+                    trace.steps[t].action.speed > 0.0
+                ));
+            }
+            tally
+        })
+        .collect();
+    let mut total: BTreeMap<String, u64> = BTreeMap::new();
+    for tally in tallies {
+        for (k, v) in tally {
+            *total.entry(k).or_insert(0) += v;
+        }
+    }
+    for (k, v) in total {
+        println!("{k:40} {v:8} {:.3}/ep", v as f64 / worlds as f64);
+    }
+}
+
+/// The shield's parameters, changed by SHIELD_HORIZON (steps), SHIELD_MARGIN (radii),
+/// SHIELD_SPREAD and SHIELD_DISC (metres).
+fn shield_params() -> ShieldParams {
+    let knob = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<f32>().ok());
+    let mut params = ShieldParams::default();
+    if let Some(h) = knob("SHIELD_HORIZON") {
+        params.orca.time_horizon = h;
+    }
+    if let Some(m) = knob("SHIELD_MARGIN") {
+        params.orca.safety_margin = m;
+    }
+    if let Some(s) = knob("SHIELD_SPREAD") {
+        params.orca.spread = s;
+    }
+    params.disc_radius = knob("SHIELD_DISC").or(params.disc_radius);
+    params
 }

@@ -29,6 +29,25 @@ const SAME_OBSTACLE: f32 = 0.35;
 /// Scan jitter (metres) allowed on top of an obstacle's step when matching tracks.
 const TRACK_SLACK: f32 = 0.1;
 
+/// The shield's tunables.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShieldParams {
+    /// The velocity obstacle's options (the tuned orca* defaults unless swept).
+    pub orca: OrcaParams,
+    /// Radius (metres) of a seen obstacle's disc behind its nearest hit; `None`: the world's
+    /// largest obstacle radius (a scan cannot tell the size).
+    pub disc_radius: Option<f32>,
+}
+
+impl Default for ShieldParams {
+    fn default() -> Self {
+        Self {
+            orca: OrcaParams::default(),
+            disc_radius: None,
+        }
+    }
+}
+
 /// A learned agent behind the shield (see the module docs).
 pub struct Shield {
     inner: Box<dyn Controller + Send>,
@@ -49,14 +68,25 @@ pub struct Shield {
 impl Shield {
     /// `inner` behind the shield, for the agent and sensors of `spec`; named `<inner>+shield`.
     pub fn new(inner: Box<dyn Controller + Send>, spec: &NavSpec) -> Result<Self, OrcaParamsError> {
+        Self::with_params(inner, spec, ShieldParams::default())
+    }
+
+    /// [`Shield::new`] with `params`.
+    pub fn with_params(
+        inner: Box<dyn Controller + Send>,
+        spec: &NavSpec,
+        params: ShieldParams,
+    ) -> Result<Self, OrcaParamsError> {
         Ok(Self {
             name: format!("{}+shield", inner.name()),
             inner,
-            orca: Orca::new(spec, OrcaParams::default())?,
+            orca: Orca::new(spec, params.orca)?,
             rays: spec.sensors.rays,
             max_range: spec.sensors.max_range,
             step_length: spec.agent.step_length,
-            radius: spec.world.obstacle_radius_max,
+            radius: (params.disc_radius)
+                .unwrap_or(spec.world.obstacle_radius_max)
+                .max(0.0),
             obstacle_speed: spec.world.obstacle_speed_ratio * spec.agent.step_length,
             sensor: None,
             walls: Vec::new(),
@@ -232,5 +262,80 @@ mod tests {
         for k in 1..=3 {
             assert!(gap(velocity, k as f32) > 0.0, "step {k}: {action:?}");
         }
+    }
+
+    /// A 12 m x 1.6 m corridor along x whose one disc (radius 0.3) walks straight West (no
+    /// turns) down its middle, head-on at an agent walking East from (1, 0.8) to (11, 0.8):
+    /// the world seed is the first whose disc's seeded heading is within 2 degrees of West.
+    fn head_on_corridor(spec: &NavSpec) -> World {
+        let corridor = |seed: u64| World {
+            seed,
+            boundary: vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(12.0, 0.0),
+                Vec2::new(12.0, 1.6),
+                Vec2::new(0.0, 1.6),
+            ],
+            obstacles: vec![Disc {
+                center: Vec2::new(9.0, 0.8),
+                radius: 0.3,
+            }],
+            start: Vec2::new(1.0, 0.8),
+            goal: Vec2::new(11.0, 0.8),
+        };
+        let west = (0..10_000)
+            .find(|&seed| {
+                let v = crate::obstacles::ObstacleSim::new(&corridor(seed), spec).velocities()[0];
+                v.normalize().dot(-Vec2::X) > 2f32.to_radians().cos()
+            })
+            .expect("a seed heading West");
+        corridor(west)
+    }
+
+    #[test]
+    fn a_full_episode_of_complex_with_the_shield_gets_out_of_a_head_on_obstacles_way() {
+        use std::sync::Arc;
+
+        use crate::agents::registry;
+        use crate::episode::{EpisodeOptions, run_episode};
+        use crate::experiment::ExperimentSpec;
+
+        let mut experiment = ExperimentSpec::default();
+        experiment.world.obstacle_turn_sigma = 0.0;
+        let spec = experiment.nav();
+        let world = head_on_corridor(&spec);
+        let options = EpisodeOptions {
+            record_trajectory: true,
+            record_obstacles: true,
+            ..EpisodeOptions::default()
+        };
+        // The straight walk (and the complex agent alone: no capability applies in this
+        // library, so it walks the guidance, the same straight line) meets the disc.
+        let straight = run_episode(&spec, &world, &mut East, &options).unwrap();
+        assert!(
+            straight.collisions > 0,
+            "the straight walk must meet the disc"
+        );
+        let library = Arc::new(crate::agents::complex::open_space_library(&experiment));
+        let mut alone = registry::build("complex", &experiment, Some(&library)).unwrap();
+        let unshielded = run_episode(&spec, &world, alone.as_mut(), &options).unwrap();
+        assert!(
+            unshielded.collisions > 0,
+            "unshielded, the agent walks into the disc"
+        );
+        let mut agent = registry::build("complex+shield", &experiment, Some(&library)).unwrap();
+        assert_eq!(agent.name(), "complex+shield");
+        let record = run_episode(&spec, &world, agent.as_mut(), &options).unwrap();
+        assert!(record.success, "{record:?}");
+        assert_eq!(record.collisions, 0, "{record:?}");
+        assert!(record.min_clearance > 0.0);
+        // It met the disc (the disc ends West of where the agent passed it) and stepped aside.
+        let path = record.trajectory.unwrap();
+        let disc = &record.obstacle_traces.unwrap()[0];
+        let passed = path.iter().zip(disc).any(|(a, d)| a.x > d.x);
+        assert!(passed, "the agent and the disc crossed");
+        let aside = path.iter().map(|p| (p.y - 0.8).abs()).fold(0.0, f32::max);
+        assert!(aside > 0.15, "largest sidestep {aside}");
+        assert!(record.path_error.unwrap() < 0.25, "{:?}", record.path_error);
     }
 }

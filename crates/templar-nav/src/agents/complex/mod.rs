@@ -170,6 +170,18 @@ impl Default for ComplexParams {
     }
 }
 
+/// What the last step of the complex agent did beyond the mode of its [`Decision`] (for the
+/// collision diagnosis in `examples/agents_measure.rs`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Execution {
+    /// The dodge replaced the admissible headings (an obstacle within the danger distance).
+    pub dodging: bool,
+    /// The agent followed the plan's direction after a blocked replan.
+    pub detour: bool,
+    /// The admissible headings left only waiting.
+    pub waiting_only: bool,
+}
+
 /// The complex agent (see the module docs).
 pub struct ComplexAgent {
     library: Arc<CapabilityLibrary>,
@@ -184,6 +196,7 @@ pub struct ComplexAgent {
     motion: MotionTracker,
     still: usize,
     detour: usize,
+    execution: Execution,
     stats: ControllerStats,
     counters: AgentCounters,
     memo: DecisionMemo,
@@ -210,6 +223,7 @@ impl ComplexAgent {
             motion: MotionTracker::default(),
             still: 0,
             detour: 0,
+            execution: Execution::default(),
             stats: ControllerStats::default(),
             counters: AgentCounters::default(),
             memo: DecisionMemo::default(),
@@ -224,6 +238,11 @@ impl ComplexAgent {
     /// The counters of the current episode.
     pub fn counters(&self) -> AgentCounters {
         self.counters
+    }
+
+    /// What the last step did (see [`Execution`]).
+    pub fn execution(&self) -> Execution {
+        self.execution
     }
 
     fn track_blocking(&mut self, position: Vec2) {
@@ -271,6 +290,7 @@ impl ComplexAgent {
         };
         if self.detour > 0 {
             self.detour -= 1;
+            self.execution.detour = true;
             return planned;
         }
         // The route agrees with the static shortest path: its exact first leg.
@@ -312,6 +332,7 @@ impl Controller for ComplexAgent {
 
     fn act(&mut self, percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
         self.memo.start(self.counters);
+        self.execution = Execution::default();
         self.estimate_closing(percept);
         self.track_blocking(percept.position);
         if let Some(sensor) = self.map_sensor.as_ref() {
@@ -386,7 +407,9 @@ impl Controller for ComplexAgent {
         let mut retreat = false;
         if let Some(clearances) = self.dodge_clearances(percept) {
             (allowed, retreat) = self.dodge(&clearances, &allowed, group, id.element, desired);
+            self.execution.dodging = true;
         }
+        self.execution.waiting_only = allowed.iter().enumerate().all(|(a, &ok)| ok == (a == WAIT));
         // `allowed` has an entry per action, so the blend has a best one.
         let canonical = blend_among(&members, state, &allowed).unwrap_or(WAIT);
         let mut action = command(&library, &id, canonical);
@@ -403,4 +426,25 @@ impl Controller for ComplexAgent {
     fn explain(&self) -> Option<Decision> {
         Some(self.memo.decision(&self.library, self.counters))
     }
+}
+
+/// A library of one open-space landmark and no capabilities, for tests: in any context the
+/// agent identifies that landmark, nothing serves a predicate, and it heads along the guidance.
+#[cfg(test)]
+pub(crate) fn open_space_library(spec: &ExperimentSpec) -> CapabilityLibrary {
+    use templar::context::{ContextSet, RawLandmark};
+
+    let rays = spec.sensors.rays;
+    let raw = RawLandmark {
+        prototype: vec![1.0; rays],
+        fine: vec![vec![1.0; rays]],
+        units: vec![0],
+        samples: 1,
+    };
+    let ring = crate::ring::square_ring(rays).expect("a ring of the default rays");
+    let contexts = ContextSet::build(vec![raw], ring, 0.0).expect("one landmark");
+    let names = ["East", "North", "West", "South"]
+        .map(String::from)
+        .to_vec();
+    CapabilityLibrary::new(serde_json::Value::Null, contexts, names)
 }

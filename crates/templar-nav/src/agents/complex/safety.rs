@@ -366,29 +366,14 @@ impl ComplexAgent {
 mod tests {
     use std::sync::Arc;
 
-    use templar::context::{ContextSet, RawLandmark};
-    use templar::library::CapabilityLibrary;
-
     use super::*;
-    use crate::agents::complex::ComplexParams;
+    use crate::agents::complex::{ComplexParams, open_space_library};
     use crate::experiment::ExperimentSpec;
-    use crate::ring::square_ring;
 
     /// A complex agent of an open-space library (no simulator, no world).
     fn agent() -> (ComplexAgent, ExperimentSpec) {
         let spec = ExperimentSpec::default();
-        let rays = spec.sensors.rays;
-        let raw = RawLandmark {
-            prototype: vec![1.0; rays],
-            fine: vec![vec![1.0; rays]],
-            units: vec![0],
-            samples: 1,
-        };
-        let contexts = ContextSet::build(vec![raw], square_ring(rays).unwrap(), 0.0).unwrap();
-        let names = ["East", "North", "West", "South"]
-            .map(String::from)
-            .to_vec();
-        let library = CapabilityLibrary::new(serde_json::Value::Null, contexts, names);
+        let library = open_space_library(&spec);
         let agent = ComplexAgent::new(Arc::new(library), &spec, ComplexParams::default()).unwrap();
         (agent, spec)
     }
