@@ -478,6 +478,7 @@ fn diagnose(
             };
             add("steps".into());
             let mut previous_contact = false;
+            let mut first_seen = false;
             for (t, step) in trace.steps.iter().enumerate() {
                 let Some(collision) = step.collision else {
                     previous_contact = false;
@@ -527,15 +528,29 @@ fn diagnose(
                 });
                 let run = if previous_contact { "continued" } else { "new" };
                 previous_contact = true;
-                add(format!("cause {cause}"));
-                add(format!("doing {doing} {cause}"));
-                add(format!("gap {gap} {cause}"));
-                add(format!("contact {run} {cause}"));
-                add(format!("escape {escape} {cause}"));
-                add(format!(
-                    "chosen {:?} {cause}",
-                    trace.steps[t].action.speed > 0.0
-                ));
+                let moving = if step.action.speed > 0.0 {
+                    "moving"
+                } else {
+                    "waiting"
+                };
+                add(format!("all {cause}"));
+                add(format!("all {run} {cause}"));
+                add(format!("all {cause} {moving}"));
+                if run == "new" {
+                    // What starts a contact decides the collision-free rate.
+                    add(format!("new {cause}"));
+                    add(format!("new {cause} doing {doing}"));
+                    add(format!("new {cause} gap {gap}"));
+                    add(format!("new {cause} escape {escape}"));
+                    add(format!("new {cause} {moving}"));
+                }
+                if !first_seen {
+                    first_seen = true;
+                    add(format!("first {cause} doing {doing}"));
+                    if std::env::var("DIAG_PRINT").is_ok() {
+                        println!("first contact world {i} step {t} {cause} {doing} {moving}");
+                    }
+                }
             }
             tally
         })

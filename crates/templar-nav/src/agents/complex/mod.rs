@@ -137,6 +137,14 @@ pub struct ComplexParams {
     pub dodge_retreat: bool,
     /// Fraction of a full step a retreat moves (a shorter retreat adds less path length).
     pub retreat_speed: f32,
+    /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
+    /// headings stay at the strictest safety level (so that only waiting may be left, letting
+    /// the obstacle pass); otherwise they relax as they do beside walls.
+    pub wait_for_obstacles: bool,
+    /// Whether the final capability (straight at the goal, blind to obstacles) yields to the
+    /// capabilities while the motion class reports a danger, so that their policies at the
+    /// danger state act (as the capability agent's option of the same name).
+    pub learned_in_danger: bool,
 }
 
 impl ComplexParams {
@@ -166,6 +174,8 @@ impl Default for ComplexParams {
             dodge_closing_only: true,
             dodge_retreat: false,
             retreat_speed: 1.0,
+            wait_for_obstacles: true,
+            learned_in_danger: false,
         }
     }
 }
@@ -347,8 +357,10 @@ impl Controller for ComplexAgent {
             );
         }
         let spec = &self.spec;
-        if let Some(action) =
-            final_capability(percept, spec.sensors.max_range, spec.agent.step_length)
+        let in_danger = self.params.learned_in_danger && self.motion.danger().is_some();
+        if !in_danger
+            && let Some(action) =
+                final_capability(percept, spec.sensors.max_range, spec.agent.step_length)
         {
             self.counters.final_steps += 1;
             return action;

@@ -193,7 +193,10 @@ impl ComplexAgent {
                     .get(j)
                     .is_none_or(|&m| (m - ranges[j]) * max_range > CLOSING_NOISE)
         });
-        let levels = if obstacle_seen && self.still < self.params.blocked_steps {
+        let levels = if self.params.wait_for_obstacles
+            && obstacle_seen
+            && self.still < self.params.blocked_steps
+        {
             1
         } else {
             SAFETY_LEVELS
