@@ -195,24 +195,34 @@ fn main() {
                         CapabilityAgent::new(library.clone(), &spec, capability_params).unwrap(),
                     ),
                     &spec.nav(),
-                    shield_params(),
+                    shield_params(ShieldParams::default()),
                 )
                 .expect("shield"),
             ),
             6 => Box::new(
                 Shield::with_params(
                     Box::new(
-                        ComplexAgent::new(library.clone(), &spec, complex_params(&spec)).unwrap(),
+                        ComplexAgent::new(
+                            library.clone(),
+                            &spec,
+                            complex_params(ComplexParams::shielded(&spec)),
+                        )
+                        .unwrap(),
                     ),
                     &spec.nav(),
-                    shield_params(),
+                    shield_params(ShieldParams::behind_complex()),
                 )
                 .expect("shield"),
             ),
             4 => registry::build("potential-field", &spec, None).expect("potential-field"),
-            _ => {
-                Box::new(ComplexAgent::new(library.clone(), &spec, complex_params(&spec)).unwrap())
-            }
+            _ => Box::new(
+                ComplexAgent::new(
+                    library.clone(),
+                    &spec,
+                    complex_params(ComplexParams::from_spec(&spec)),
+                )
+                .unwrap(),
+            ),
         }
     };
     // TRACE=i (with AGENTS=one agent) prints every step of world i: position, action, nearest
@@ -245,7 +255,7 @@ fn main() {
     }
     // DIAG=1: the complex agent's collision steps split by what it was doing (see `diagnose`).
     if std::env::var("DIAG").is_ok() {
-        let params = complex_params(&spec);
+        let params = complex_params(ComplexParams::from_spec(&spec));
         diagnose(&library, &spec, &nav, params, kind, offset, worlds);
         return;
     }
@@ -354,9 +364,8 @@ fn main() {
     }
 }
 
-/// The complex agent's parameters: the spec's, changed by the environment's knobs.
-fn complex_params(spec: &ExperimentSpec) -> ComplexParams {
-    let mut params = ComplexParams::from_spec(spec);
+/// The complex agent's parameters: `params`, changed by the environment's knobs.
+fn complex_params(mut params: ComplexParams) -> ComplexParams {
     // TRANS=off|available|predicted: the transition weighting of edge success.
     match std::env::var("TRANS").as_deref() {
         Ok("off") => params.transitions = TransitionWeighting::Off,
@@ -387,6 +396,19 @@ fn complex_params(spec: &ExperimentSpec) -> ComplexParams {
     }
     if std::env::var("DODGE_ANY").is_ok() {
         params.dodge_closing_only = false;
+    }
+    // NOWAIT, CORNERED, LEARNED_IN_DANGER, BLOCKED=steps: the options of the same names.
+    if std::env::var("NOWAIT").is_ok() {
+        params.wait_for_obstacles = false;
+    }
+    if std::env::var("CORNERED").is_ok() {
+        params.unfiltered_when_cornered = true;
+    }
+    if std::env::var("LEARNED_IN_DANGER").is_ok() {
+        params.learned_in_danger = true;
+    }
+    if let Some(b) = std::env::var("BLOCKED").ok().and_then(|v| v.parse().ok()) {
+        params.blocked_steps = b;
     }
     if std::env::var("RETREAT").is_ok() {
         params.dodge_retreat = true;
@@ -566,11 +588,10 @@ fn diagnose(
     }
 }
 
-/// The shield's parameters, changed by SHIELD_HORIZON (steps), SHIELD_MARGIN (radii),
+/// The shield's parameters `params`, changed by SHIELD_HORIZON (steps), SHIELD_MARGIN (radii),
 /// SHIELD_SPREAD and SHIELD_DISC (metres).
-fn shield_params() -> ShieldParams {
+fn shield_params(mut params: ShieldParams) -> ShieldParams {
     let knob = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<f32>().ok());
-    let mut params = ShieldParams::default();
     if let Some(h) = knob("SHIELD_HORIZON") {
         params.orca.time_horizon = h;
     }

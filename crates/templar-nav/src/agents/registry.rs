@@ -18,7 +18,7 @@ use crate::agents::potential_field::{
     PotentialField, PotentialFieldParams, PotentialFieldParamsError,
 };
 use crate::agents::replan::Replan;
-use crate::agents::shield::Shield;
+use crate::agents::shield::{Shield, ShieldParams};
 use crate::episode::Controller;
 use crate::experiment::ExperimentSpec;
 use crate::lifelong::LifelongTrainer;
@@ -116,8 +116,19 @@ pub fn build_with_lifelong(
     if let Some(inner) = name.strip_suffix("+shield")
         && matches!(inner, "capability" | "complex")
     {
-        let agent = build_with_lifelong(inner, spec, library, lifelong)?;
-        return Ok(Box::new(Shield::new(agent, &nav)?));
+        // The complex agent without its own rule filters and a tighter shield (see
+        // `ComplexParams::shielded`, `ShieldParams::behind_complex`).
+        let (agent, params) = match (inner, library) {
+            ("complex", Some(library)) => (
+                complex_agent(name, library, spec, ComplexParams::shielded(spec))?,
+                ShieldParams::behind_complex(),
+            ),
+            _ => (
+                build_with_lifelong(inner, spec, library, lifelong)?,
+                ShieldParams::default(),
+            ),
+        };
+        return Ok(Box::new(Shield::with_params(agent, &nav, params)?));
     }
     match name {
         "oracle" => Ok(Box::new(Oracle::new(&nav, OracleParams::default())?)),
@@ -137,12 +148,7 @@ pub fn build_with_lifelong(
                 ..CapabilityParams::default()
             };
             match name {
-                "complex" => ComplexAgent::new(Arc::clone(library), spec, ComplexParams::default())
-                    .map(|a| Box::new(a) as Box<dyn Controller + Send>)
-                    .map_err(|source| RegistryError::Library {
-                        name: name.into(),
-                        source,
-                    }),
+                "complex" => complex_agent(name, library, spec, ComplexParams::from_spec(spec)),
                 _ => CapabilityAgent::new(Arc::clone(library), spec, params)
                     .map(|a| match lifelong {
                         Some(trainer) => a.with_lifelong(trainer.learner()),
@@ -157,6 +163,21 @@ pub fn build_with_lifelong(
         }
         _ => Err(RegistryError::Unknown { name: name.into() }),
     }
+}
+
+/// The complex agent named `name` (for errors) with `params`.
+fn complex_agent(
+    name: &str,
+    library: &Arc<CapabilityLibrary>,
+    spec: &ExperimentSpec,
+    params: ComplexParams,
+) -> Result<Box<dyn Controller + Send>, RegistryError> {
+    ComplexAgent::new(Arc::clone(library), spec, params)
+        .map(|a| Box::new(a) as Box<dyn Controller + Send>)
+        .map_err(|source| RegistryError::Library {
+            name: name.into(),
+            source,
+        })
 }
 
 #[cfg(test)]

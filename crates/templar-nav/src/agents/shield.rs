@@ -8,8 +8,9 @@
 //!    obstacle, a disc of the largest obstacle radius behind the nearest hit;
 //! 2. tracks each disc to the nearest one of the previous step (within what an obstacle and the
 //!    scan's jitter can move), giving its velocity (zero when new);
-//! 3. executes the velocity nearest the agent's chosen one that ORCA ([`Orca::avoid`], the
-//!    tuned defaults) finds free of those tracks and the walls.
+//! 3. executes the velocity nearest the agent's chosen one that ORCA ([`Orca::avoid`], orca*'s
+//!    tuned defaults, or [`ShieldParams::behind_complex`]) finds free of those tracks and the
+//!    walls.
 //!
 //! With nothing seen the agent's action is executed unchanged. The learned agent keeps its own
 //! name with `+shield`, so its unshielded result stays visible beside it.
@@ -43,6 +44,22 @@ impl Default for ShieldParams {
     fn default() -> Self {
         Self {
             orca: OrcaParams::default(),
+            disc_radius: None,
+        }
+    }
+}
+
+impl ShieldParams {
+    /// Behind the complex agent (`complex+shield`): half orca*'s safety margin (0.25 radii).
+    /// Chosen on 200 training worlds (paper-default library; sweep in BENCHMARKS.md): 86.5%
+    /// collision-free, success 100%, median path error 9.7%, against 86.0% / 99.5% / 13.2% with
+    /// orca*'s 0.5. Behind the capability agent the default stays (0.25 there: 86.0% -> 81.0%).
+    pub fn behind_complex() -> Self {
+        Self {
+            orca: OrcaParams {
+                safety_margin: 0.25,
+                ..OrcaParams::default()
+            },
             disc_radius: None,
         }
     }

@@ -76,7 +76,7 @@ pub use places::{MAX_CELLS_PER_SIDE, Place, PlaceModel, direction_predicates, di
 pub use safety::{CLOSING_BRIDGE_STEPS, CLOSING_NOISE, SAFETY_LEVELS, SIDE_MARGIN};
 pub use templar::complex::{TRANSITION_LAPLACE, TransitionWeighting};
 
-use crate::actions::WAIT;
+use crate::actions::{ACTIONS, WAIT};
 use crate::agents::capability::{
     AgentCounters, AgentError, blend_among, check_library, command, final_capability,
     heading_action,
@@ -137,14 +137,17 @@ pub struct ComplexParams {
     pub dodge_retreat: bool,
     /// Fraction of a full step a retreat moves (a shorter retreat adds less path length).
     pub retreat_speed: f32,
-    /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
-    /// headings stay at the strictest safety level (so that only waiting may be left, letting
-    /// the obstacle pass); otherwise they relax as they do beside walls.
-    pub wait_for_obstacles: bool,
     /// Whether the final capability (straight at the goal, blind to obstacles) yields to the
     /// capabilities while the motion class reports a danger, so that their policies at the
     /// danger state act (as the capability agent's option of the same name).
     pub learned_in_danger: bool,
+    /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
+    /// headings stay at the strictest safety level (so that only waiting may be left, letting
+    /// the obstacle pass); otherwise they relax as they do beside walls.
+    pub wait_for_obstacles: bool,
+    /// Whether, when the admissible headings (and the dodge) leave only waiting, the blend
+    /// chooses among every action instead: the learned policy decides, not the rule.
+    pub unfiltered_when_cornered: bool,
 }
 
 impl ComplexParams {
@@ -153,6 +156,19 @@ impl ComplexParams {
         Self {
             failure_weight: spec.complex.failure_weight,
             ..Self::default()
+        }
+    }
+
+    /// The agent behind the shield (`complex+shield`): [`Self::from_spec`] without its own
+    /// clearance filter and dodge, which fight the shield's velocity obstacle (it waits or
+    /// turns away where the shield would pass). On 200 training worlds (paper-default library)
+    /// they cost median path error 23.9% vs 13.2% at the same 86.0% collision-free
+    /// (BENCHMARKS.md).
+    pub fn shielded(spec: &ExperimentSpec) -> Self {
+        Self {
+            clearance: None,
+            dodge_margin: None,
+            ..Self::from_spec(spec)
         }
     }
 }
@@ -174,8 +190,9 @@ impl Default for ComplexParams {
             dodge_closing_only: true,
             dodge_retreat: false,
             retreat_speed: 1.0,
-            wait_for_obstacles: true,
             learned_in_danger: false,
+            wait_for_obstacles: true,
+            unfiltered_when_cornered: false,
         }
     }
 }
@@ -422,6 +439,10 @@ impl Controller for ComplexAgent {
             self.execution.dodging = true;
         }
         self.execution.waiting_only = allowed.iter().enumerate().all(|(a, &ok)| ok == (a == WAIT));
+        if self.execution.waiting_only && self.params.unfiltered_when_cornered {
+            // Cornered: the rules leave only waiting; the policies' danger state decides.
+            allowed = [true; ACTIONS];
+        }
         // `allowed` has an entry per action, so the blend has a best one.
         let canonical = blend_among(&members, state, &allowed).unwrap_or(WAIT);
         let mut action = command(&library, &id, canonical);
