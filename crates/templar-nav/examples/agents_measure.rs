@@ -397,9 +397,12 @@ fn complex_params(mut params: ComplexParams) -> ComplexParams {
     if std::env::var("DODGE_ANY").is_ok() {
         params.dodge_closing_only = false;
     }
-    // NOWAIT, CORNERED, LEARNED_IN_DANGER, BLOCKED=steps: the options of the same names.
+    // NOWAIT, WAIT, CORNERED, LEARNED_IN_DANGER, BLOCKED=steps: the options of the same names.
     if std::env::var("NOWAIT").is_ok() {
         params.wait_for_obstacles = false;
+    }
+    if std::env::var("WAIT").is_ok() {
+        params.wait_for_obstacles = true;
     }
     if std::env::var("CORNERED").is_ok() {
         params.unfiltered_when_cornered = true;

@@ -143,10 +143,16 @@ pub struct ComplexParams {
     pub learned_in_danger: bool,
     /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
     /// headings stay at the strictest safety level (so that only waiting may be left, letting
-    /// the obstacle pass); otherwise they relax as they do beside walls.
+    /// the obstacle pass); otherwise they relax as they do beside walls. Off by default: the
+    /// waiting agent is struck by what it waits for (200 training worlds, paper-default
+    /// library: on, 28.5% collision-free, 9.15 struck steps per episode, median error 2.8%;
+    /// off, 31.0%, 2.65, 3.6%).
     pub wait_for_obstacles: bool,
+
     /// Whether, when the admissible headings (and the dodge) leave only waiting, the blend
-    /// chooses among every action instead: the learned policy decides, not the rule.
+    /// chooses among every action instead: the learned policy decides, not the rule. Off: on
+    /// the training worlds it raises collision-free episodes (28.5% -> 43.5%, with waiting
+    /// kept) but the median path error to 15%.
     pub unfiltered_when_cornered: bool,
 }
 
@@ -191,7 +197,7 @@ impl Default for ComplexParams {
             dodge_retreat: false,
             retreat_speed: 1.0,
             learned_in_danger: false,
-            wait_for_obstacles: true,
+            wait_for_obstacles: false,
             unfiltered_when_cornered: false,
         }
     }

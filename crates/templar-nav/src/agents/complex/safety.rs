@@ -183,8 +183,8 @@ impl ComplexAgent {
     ) -> [bool; ACTIONS] {
         // Safety levels, strictest first; the first with any safe heading is used, so a narrow
         // passage or a wall already nearer than the margins never leaves only waiting.
-        // Near a moving obstacle waiting is kept (it lets the obstacle pass, and costs no path
-        // length) until the agent counts as blocked.
+        // With `wait_for_obstacles`, near a moving obstacle waiting is kept (to let it pass, at
+        // no path length) until the agent counts as blocked.
         let max_range = self.spec.sensors.max_range;
         let obstacle_seen = (0..ranges.len()).any(|j| {
             ranges[j] < 1.0
