@@ -30,23 +30,14 @@ const SAME_OBSTACLE: f32 = 0.35;
 /// Scan jitter (metres) allowed on top of an obstacle's step when matching tracks.
 const TRACK_SLACK: f32 = 0.1;
 
-/// The shield's tunables.
-#[derive(Debug, Clone, PartialEq)]
+/// The shield's tunables; the default is orca*'s tuned options and the largest obstacle radius.
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct ShieldParams {
     /// The velocity obstacle's options (the tuned orca* defaults unless swept).
     pub orca: OrcaParams,
     /// Radius (metres) of a seen obstacle's disc behind its nearest hit; `None`: the world's
     /// largest obstacle radius (a scan cannot tell the size).
     pub disc_radius: Option<f32>,
-}
-
-impl Default for ShieldParams {
-    fn default() -> Self {
-        Self {
-            orca: OrcaParams::default(),
-            disc_radius: None,
-        }
-    }
 }
 
 impl ShieldParams {
