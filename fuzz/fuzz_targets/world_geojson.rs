@@ -6,6 +6,6 @@ use libfuzzer_sys::fuzz_target;
 fuzz_target!(|data: &[u8]| {
     if let Ok(text) = std::str::from_utf8(data) {
         let spec = templar_nav::spec::NavSpec::default();
-        let _ = templar_cli::world_file::from_str(std::path::Path::new("fuzz.geojson"), text, &spec);
+        let _ = templar_nav::geojson::read::from_str(std::path::Path::new("fuzz.geojson"), text, &spec);
     }
 });

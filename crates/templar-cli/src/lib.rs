@@ -18,12 +18,11 @@ pub mod library_file;
 pub mod output;
 pub mod report;
 pub mod viewer;
-pub mod world_file;
 
 use cli::{Cli, Command, UsageError};
 use commands::Env;
 use config::ConfigError;
-use world_file::WorldFileError;
+use templar_nav::geojson::read::WorldFileError;
 
 /// Parses the command line, loads the configuration and runs the subcommand.
 pub fn run() -> anyhow::Result<ExitCode> {

@@ -84,7 +84,7 @@ pub fn load(path: &Path) -> Result<CapabilityLibrary> {
 pub fn spec_mismatch(trained: &ExperimentSpec, run: &ExperimentSpec) -> Vec<String> {
     let a = serde_json::to_value(trained).unwrap_or_default();
     let b = serde_json::to_value(run).unwrap_or_default();
-    crate::config::differing_fields(&a, &b, "")
+    templar_nav::spec::differing_fields(&a, &b, "")
         .into_iter()
         .filter(|f| f != "seed" && !f.starts_with("eval."))
         .collect()

@@ -74,7 +74,7 @@ fn world_geojson_corpus() {
     let spec = NavSpec::default();
     replay("world_geojson", |bytes| {
         let text = std::str::from_utf8(bytes).map_err(|e| format!("fuzz.geojson: {e}"))?;
-        templar_cli::world_file::from_str(Path::new("fuzz.geojson"), text, &spec)
+        templar_nav::geojson::read::from_str(Path::new("fuzz.geojson"), text, &spec)
             .map_err(|e| format!("{:#}", anyhow::Error::from(e)))
     });
 }

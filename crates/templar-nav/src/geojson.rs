@@ -4,7 +4,10 @@
 //! RFC asks of exterior rings), each obstacle at t = 0 as a `Point` with properties
 //! `{kind: "obstacle", radius}`, the start and the goal as `Point`s (`kind` "start" / "goal", with
 //! the agent radius and the goal radius), and collection properties with the seed and the spec.
-//! Coordinates are the world's metres, not longitude/latitude.
+//! Coordinates are the world's metres, not longitude/latitude. [`read`] takes such a document
+//! (or one drawn by hand) back to a world.
+
+pub mod read;
 
 use serde_json::{Value, json};
 

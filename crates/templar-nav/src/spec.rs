@@ -334,6 +334,35 @@ impl NavSpec {
     }
 }
 
+/// Dotted paths of the leaves where two serialised specs `a` and `b` differ (`agent.radius`),
+/// sorted; `prefix` is the path of `a` and `b` themselves ("" at the top).
+pub fn differing_fields(a: &serde_json::Value, b: &serde_json::Value, prefix: &str) -> Vec<String> {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter()
+                .flat_map(|k| {
+                    let path = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    differing_fields(
+                        x.get(k).unwrap_or(&Value::Null),
+                        y.get(k).unwrap_or(&Value::Null),
+                        &path,
+                    )
+                })
+                .collect()
+        }
+        _ if a == b => Vec::new(),
+        _ => vec![prefix.to_owned()],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,8 +5,8 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use templar_cli::world_file::{self, WorldFileError};
 use templar_nav::episode::WorldPlan;
+use templar_nav::geojson::read::{self as world_file, WorldFileError};
 use templar_nav::spec::NavSpec;
 use templar_nav::world::World;
 

@@ -8,7 +8,7 @@ use crate::cli::GlobalArgs;
 use crate::config::ValidSpec;
 use crate::figures::{png, svg::Svg};
 use crate::output::{Overwrite, write_atomic};
-use crate::world_file;
+use templar_nav::geojson::read as world_file;
 use templar_nav::world::World;
 
 pub mod contexts;

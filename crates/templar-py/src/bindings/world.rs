@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
-use templar_cli::world_file;
+use templar_nav::geojson::read as world_file;
 use templar_nav::spec::NavSpec;
 
 use super::{error, from_json, to_json};

@@ -10,10 +10,10 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::spec::{NavSpec, differing_fields};
+use crate::world::{Disc, World, WorldError};
 use glam::Vec2;
 use serde_json::Value;
-use templar_nav::spec::NavSpec;
-use templar_nav::world::{Disc, World, WorldError};
 
 /// Why a world file was rejected: a usage error (exit code 2), always naming the file.
 #[derive(Debug, thiserror::Error)]
@@ -143,7 +143,7 @@ fn embedded_spec(
     embedded
         .validate()
         .map_err(|e| field_error(path, "properties.spec", &e.to_string()))?;
-    let differing = crate::config::differing_fields(
+    let differing = differing_fields(
         &serde_json::to_value(&embedded).unwrap_or(Value::Null),
         &serde_json::to_value(spec).unwrap_or(Value::Null),
         "",
@@ -364,7 +364,7 @@ mod tests {
     }
 
     fn text(world: &World) -> String {
-        templar_nav::geojson::world_to_geojson(world, &NavSpec::default()).to_string()
+        super::super::world_to_geojson(world, &NavSpec::default()).to_string()
     }
 
     #[test]
