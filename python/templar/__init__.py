@@ -5,6 +5,8 @@
   steps N worlds in Rust.
 * The pipeline: ``explore`` -> ``fit_contexts`` -> ``train`` -> ``evaluate``, with ``Library``
   (the CLI's ``library.json``) and the agents of ``templar.agents``.
+* ``sweep``: train and evaluate over many training seeds (a process pool or Ray), resumable,
+  with statistics across seeds (``templar.sweeps``, ``templar.stats``).
 * Specs are dicts of the TOML file's schema (or ``templar.Spec``); bad fields raise
   ``templar.errors.SpecError`` naming the field.
 """
@@ -13,10 +15,11 @@ from __future__ import annotations
 
 import gymnasium
 
-from . import agents, errors, vector
+from . import agents, errors, stats, sweeps, vector
 from ._core import Contexts, Library, Spec, World, __version__, episode_world_seed
 from .env import NavigationEnv
 from .pipeline import evaluate, explore, fit_contexts, train
+from .sweeps import sweep
 
 __all__ = [
     "Contexts",
@@ -31,6 +34,9 @@ __all__ = [
     "evaluate",
     "explore",
     "fit_contexts",
+    "stats",
+    "sweep",
+    "sweeps",
     "train",
     "vector",
 ]
