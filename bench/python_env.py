@@ -4,7 +4,10 @@
 
 1. One ``NavigationEnv.step`` from Python against the same step inside Rust
    (``templar._core.rust_step_seconds``): the overhead of the Python crossing (target <= 10 us).
-2. ``NavigationVectorEnv`` with 64 worlds: steps per second (target >= 200k on 2 cores).
+2. ``NavigationVectorEnv`` with 64 worlds: steps per second (target >= 200k on 2 cores), in
+   fresh seeded worlds (a new world generated and planned at every autoreset) and, to tell
+   the dispatch from the worlds' cost, with all 64 in world WORLD (the Rust step's world, its
+   plan reused at each autoreset as in (1)).
 3. The native vector env against ``gymnasium.vector.SyncVectorEnv`` over 64 single envs, as a
    ratio of steps per second.
 
@@ -47,11 +50,11 @@ def single_step_seconds(env: Any, steps: int) -> float:
     return time.perf_counter() - start
 
 
-def vector_steps_per_second(vector: Any, steps: int, seed: int = 0) -> float:
+def vector_steps_per_second(vector: Any, steps: int, seed: int = 0, options: Any = None) -> float:
     """World-steps per second of `steps` vector steps with seeded random actions."""
     n = vector.num_envs
     actions = np.random.default_rng(seed).integers(17, size=(steps, n))
-    vector.reset(seed=seed)
+    vector.reset(seed=seed, options=options)
     start = time.perf_counter()
     for row in actions:
         vector.step(row)
@@ -75,6 +78,8 @@ def main() -> None:
 
     native = NavigationVectorEnv(args.worlds)
     native_rate = max(vector_steps_per_second(native, vector_steps) for _ in range(args.repeats))
+    one_world = {"world": WORLD}
+    world_rate = max(vector_steps_per_second(native, vector_steps, 0, one_world) for _ in range(args.repeats))
     sync = gymnasium.vector.SyncVectorEnv([lambda: NavigationEnv() for _ in range(args.worlds)])
     sync_rate = max(vector_steps_per_second(sync, sync_steps) for _ in range(args.repeats))
 
@@ -88,6 +93,9 @@ def main() -> None:
         "gymnasium_make_overhead_us": (wrapped - rust) * 1e6,
         "vector_worlds": args.worlds,
         "vector_steps_per_s": native_rate,
+        "vector_one_world_steps_per_s": world_rate,
+        # Under RAYON_NUM_THREADS=1, this against rust_step_us is the dispatch's cost per world.
+        "vector_one_world_us_per_world_step": 1e6 / world_rate,
         "sync_vector_steps_per_s": sync_rate,
         "native_over_sync": native_rate / sync_rate,
     }

@@ -5,7 +5,7 @@ resumes; failed tasks retried, then reported; statistics across seeds at the end
     result = templar.sweep({"quick": templar.Spec().quick()}, seeds=range(5), out="runs/sweep")
     result.stats["quick"]["capability"]["success_rate"].ci95
 
-or from the shell, ``python -m templar.sweeps --quick --seeds 0 1 2 3 4 --out runs/sweep``.
+or from the shell, ``python -m templar sweep --quick --seeds 0 1 2 3 4 --out runs/sweep``.
 
 The sweep folder holds, per spec name: one folder per seed (``seed-<S>-<key>/``: library.json,
 episodes.jsonl, summary.json, the last written so its presence marks a finished task), the
@@ -338,9 +338,9 @@ def _write_outputs(result: SweepResult, tasks: list[Task]) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m templar.sweeps``: the sweep of one spec (the paper's, ``--quick``, or a TOML
+    """``python -m templar sweep``: the sweep of one spec (the paper's, ``--quick``, or a TOML
     file) over ``--seeds``; prints the table; exit code 1 when a task failed."""
-    parser = argparse.ArgumentParser(prog="python -m templar.sweeps", description=main.__doc__)
+    parser = argparse.ArgumentParser(prog="python -m templar sweep", description=main.__doc__)
     parser.add_argument("--seeds", type=int, nargs="+", required=True, help="training seeds")
     parser.add_argument("--out", required=True, help="the sweep folder (a rerun resumes it)")
     parser.add_argument("--config", help="a spec TOML file (default: the paper's spec)")
@@ -370,6 +370,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"FAILED {failure.name} seed {failure.seed}: {failure.error.splitlines()[-1]}")
     return 1 if result.failures else 0
 
-
-if __name__ == "__main__":
-    raise SystemExit(main())
