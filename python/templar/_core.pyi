@@ -148,6 +148,8 @@ class VectorCore:
         self, actions: npt.NDArray[np.float32]
     ) -> tuple[_Float32Array, _Float32Array, npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict[str, Any]]:
         """One step of (heading, speed) actions."""
+    def render(self, size: int = 400) -> npt.NDArray[np.uint8]:
+        """Every world's frame, ``N x size x size x 3``."""
 
 @final
 class Contexts:

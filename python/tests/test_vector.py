@@ -83,3 +83,38 @@ def test_async_vector_env_runs_the_single_envs_in_processes() -> None:
             assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
     finally:
         async_env.close()
+
+
+
+def test_dict_observations_masks_and_frames_equal_the_single_envs() -> None:
+    n, seed = 3, 4
+    kwargs = dict(observation="dict", max_steps=5, render_mode="rgb_array", render_size=64)
+    vector = NavigationVectorEnv(n, **kwargs)  # type: ignore[arg-type]
+    singles = [NavigationEnv(**kwargs) for _ in range(n)]  # type: ignore[arg-type]
+    assert vector.single_observation_space == singles[0].observation_space
+    obs, infos = vector.reset(seed=seed)
+    expected = [env.reset(seed=seed + i)[0] for i, env in enumerate(singles)]
+    rng = np.random.default_rng(1)
+    done = [False] * n
+    resets = 0
+    for step in range(12):
+        assert obs in vector.observation_space
+        for i, o in enumerate(expected):
+            for key in ("ranges", "goal_direction", "goal_distance"):
+                assert np.array_equal(obs[key][i], o[key]), (step, i, key)
+        for key in ("world_seed", "path_length", "position", "guidance"):
+            assert infos[f"_{key}"].dtype == np.bool_ and infos[f"_{key}"].all()
+        frames = vector.render()
+        assert frames is not None and len(frames) == n
+        for frame, env in zip(frames, singles):
+            assert np.array_equal(frame, np.asarray(env.render()))
+        actions = rng.integers(17, size=n)
+        obs, _, terminated, truncated, infos = vector.step(actions)
+        for i, env in enumerate(singles):
+            if done[i]:  # NEXT_STEP: this step resets world i
+                expected[i], _ = env.reset()
+                resets += 1
+            else:
+                expected[i], _, _, _, _ = env.step(int(actions[i]))
+            done[i] = bool(terminated[i] or truncated[i])
+    assert resets >= n, "every world was autoreset (max_steps=5)"

@@ -4,7 +4,7 @@
 //! Autoreset is gymnasium's NEXT_STEP: the step after a world's episode ended resets that world
 //! (its action is ignored) and returns its first observation with reward 0 and both flags false.
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyArray4, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
@@ -15,6 +15,7 @@ use super::spec::Spec;
 use super::{driver_from, error, world_error, world_source};
 use crate::driver::{Driver, StepError, discrete_action, episode_world_seed};
 use crate::episode::Transition;
+use crate::render::{Scene, frame};
 use crate::worlds::{WorldSource, WorldSourceError};
 
 /// One sub-environment: its driver and where its next world comes from.
@@ -160,6 +161,25 @@ impl VectorCore {
                 column(&|e| e.optimal_length().map_or(f64::NAN, f64::from)),
             ),
         )?;
+        let points = |f: &dyn Fn(&crate::episode::Episode) -> glam::Vec2| -> PyResult<_> {
+            let flat: Vec<f32> = self
+                .slots
+                .iter()
+                .flat_map(|s| {
+                    s.driver
+                        .episode()
+                        .map_or([f32::NAN; 2], |e| f(e).to_array())
+                })
+                .collect();
+            PyArray1::from_vec(py, flat).reshape([self.slots.len(), 2])
+        };
+        d.set_item("position", points(&|e| e.position())?)?;
+        d.set_item("goal", points(&|e| e.world().world.goal)?)?;
+        d.set_item("guidance", points(&|e| e.guidance())?)?;
+        d.set_item(
+            "static_distance",
+            PyArray1::from_vec(py, column(&|e| f64::from(e.static_distance()))),
+        )?;
         d.set_item(
             "success",
             PyArray1::from_vec(
@@ -247,6 +267,32 @@ impl VectorCore {
         let wait = discrete_action(16).map_err(|e| step_error(py, &e))?;
         let (obs, _, _, _, infos) = self.run(py, vec![wait; self.slots.len()])?;
         Ok((obs, infos))
+    }
+
+    /// Every world's frame as in `NavCore.render`, one `(N, size, size, 3)` array (rendered in
+    /// parallel, the GIL released).
+    #[pyo3(signature = (size = 400))]
+    fn render<'py>(&self, py: Python<'py>, size: u32) -> PyResult<Bound<'py, PyArray4<u8>>> {
+        let size = size.clamp(16, 4096);
+        let frames: Vec<Vec<u8>> = py.detach(|| {
+            self.slots
+                .par_iter()
+                .map(|slot| match slot.driver.episode() {
+                    Some(e) => frame(
+                        &Scene {
+                            world: &e.world().world,
+                            obstacles: e.obstacles(),
+                            trajectory: e.trajectory(),
+                            agent_radius: slot.driver.nav().agent.radius,
+                        },
+                        size,
+                    ),
+                    None => vec![0; (size * size * 3) as usize],
+                })
+                .collect()
+        });
+        let side = size as usize;
+        PyArray1::from_vec(py, frames.concat()).reshape([self.slots.len(), side, side, 3])
     }
 
     /// One step of discrete actions (`int` array of length N).
