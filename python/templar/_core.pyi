@@ -12,6 +12,7 @@ __all__ = [
     "__version__",
     "Agent",
     "Contexts",
+    "GridCore",
     "Library",
     "NavCore",
     "Spec",
@@ -118,6 +119,23 @@ class World:
         """Where it must go."""
     def geojson(self) -> dict[str, Any]:
         """The world as GeoJSON."""
+
+@final
+class GridCore:
+    """One grid environment (``templar.grid.GridEnv``)."""
+
+    def __new__(
+        cls,
+        spec: dict[str, Any] | None = None,
+        reward: dict[str, float] | None = None,
+        max_steps: int | None = None,
+    ) -> Self: ...
+    def spec(self) -> dict[str, Any]:
+        """The spec as a dict."""
+    def reset(self, world_seed: int) -> tuple[_Float32Array, dict[str, Any]]:
+        """Starts an episode in world ``world_seed``."""
+    def step(self, a: int) -> tuple[_Float32Array, float, bool, bool, dict[str, Any]]:
+        """One step of action ``a``."""
 
 @final
 class VectorCore:

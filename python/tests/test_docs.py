@@ -6,7 +6,7 @@ import inspect
 from types import ModuleType
 
 import templar
-from templar import _core, agents, env, errors, pipeline, stats, sweeps, vector
+from templar import _core, agents, env, errors, grid, pipeline, stats, sweeps, vector
 
 
 def public(module: ModuleType) -> list[tuple[str, object]]:
@@ -16,7 +16,7 @@ def public(module: ModuleType) -> list[tuple[str, object]]:
 
 def test_every_public_name_is_documented() -> None:
     missing = []
-    for module in (templar, _core, agents, env, errors, pipeline, stats, sweeps, vector):
+    for module in (templar, _core, agents, env, errors, grid, pipeline, stats, sweeps, vector):
         if not (module.__doc__ or "").strip():
             missing.append(module.__name__)
         for name, obj in public(module):

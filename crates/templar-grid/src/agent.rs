@@ -9,6 +9,8 @@
 //! is wall or obstacle; then the obstacles walk, and one that steps onto the agent strikes it
 //! (also a collision).
 
+use std::borrow::Cow;
+
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -75,7 +77,9 @@ impl Step {
 /// The agent in a world as time runs: its cell, the obstacles, its slip stream.
 #[derive(Debug, Clone)]
 pub struct Sim<'w> {
-    world: &'w World,
+    /// Borrowed in the library's loops; owned where the sim outlives its caller's frame (an
+    /// environment stepped from Python).
+    world: Cow<'w, World>,
     agent: Cell,
     obstacles: Obstacles,
     spec: AgentSpec,
@@ -83,17 +87,33 @@ pub struct Sim<'w> {
     steps: usize,
 }
 
+impl Sim<'static> {
+    /// As [`Sim::new`], owning the world.
+    pub fn owning(world: World, spec: &AgentSpec, start: Cell, noise_seed: u64) -> Self {
+        Self::with(Cow::Owned(world), spec, start, noise_seed)
+    }
+}
+
 impl<'w> Sim<'w> {
     /// The agent at `start` at t = 0, slipping on the stream of `noise_seed`.
     pub fn new(world: &'w World, spec: &AgentSpec, start: Cell, noise_seed: u64) -> Self {
+        Self::with(Cow::Borrowed(world), spec, start, noise_seed)
+    }
+
+    fn with(world: Cow<'w, World>, spec: &AgentSpec, start: Cell, noise_seed: u64) -> Self {
         Self {
+            obstacles: world.obstacles(),
             world,
             agent: start,
-            obstacles: world.obstacles(),
             spec: spec.clone(),
             noise: streams::world_stream(noise_seed, streams::DYNAMICS),
             steps: 0,
         }
+    }
+
+    /// The world.
+    pub fn world(&self) -> &World {
+        &self.world
     }
 
     /// Lets the obstacles walk `steps` steps without the agent (a rollout starting at time

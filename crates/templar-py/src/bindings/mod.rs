@@ -4,6 +4,7 @@
 pub mod agent;
 pub mod bench;
 pub mod env;
+pub mod grid;
 pub mod pipeline;
 pub mod spec;
 pub mod vector;
@@ -123,6 +124,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<spec::Spec>()?;
     m.add_class::<env::NavCore>()?;
     m.add_class::<vector::VectorCore>()?;
+    m.add_class::<grid::GridCore>()?;
     m.add_class::<pipeline::Contexts>()?;
     m.add_class::<pipeline::Library>()?;
     m.add_class::<agent::Agent>()?;

@@ -1,0 +1,256 @@
+//! `GridCore`: the Rust side of `templar/Grid-v0` (`templar.grid.GridEnv`): one agent in one
+//! world of the grid domain (crates/templar-grid), stepped by templar-grid's own `Sim`.
+
+use std::collections::HashMap;
+
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use serde::Deserialize;
+use templar_grid::agent::{ACTIONS, Sim};
+use templar_grid::map::Cell;
+use templar_grid::patch::DIM;
+use templar_grid::plan::Snapshot;
+use templar_grid::spec::{GridSpec, SpecError};
+use templar_grid::world::World;
+
+use super::{error, to_json};
+
+/// `progress * (d_before - d_after) - collision * collided + goal * reached - step`, where `d`
+/// is the BFS distance to the goal on the static map (walls only), in cells.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GridReward {
+    /// Per cell of progress.
+    pub progress: f32,
+    /// Per collision step.
+    pub collision: f32,
+    /// On reaching the goal.
+    pub goal: f32,
+    /// Per step.
+    pub step: f32,
+}
+
+impl Default for GridReward {
+    fn default() -> Self {
+        Self {
+            progress: 1.0,
+            collision: 1.0,
+            goal: 10.0,
+            step: 0.0,
+        }
+    }
+}
+
+/// One episode: the sim (owning its world), the static distances, the counters.
+struct Running {
+    sim: Sim<'static>,
+    distance: HashMap<Cell, usize>,
+    optimal: Option<usize>,
+    cap: usize,
+    collisions: usize,
+}
+
+impl Running {
+    fn distance(&self) -> f32 {
+        self.distance
+            .get(&self.sim.agent())
+            .map_or(f32::INFINITY, |&d| d as f32)
+    }
+
+    fn reached(&self) -> bool {
+        self.sim.agent() == self.sim.world().goal
+    }
+}
+
+/// One grid environment.
+#[pyclass(module = "templar._core")]
+pub struct GridCore {
+    spec: GridSpec,
+    reward: GridReward,
+    max_steps: Option<usize>,
+    run: Option<Running>,
+}
+
+fn parse<'de, T: Deserialize<'de>>(py: Python<'_>, text: &'de str, what: &str) -> PyResult<T> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." {
+            what.to_owned()
+        } else if what == "spec" {
+            path
+        } else {
+            format!("{what}.{path}")
+        };
+        error(
+            py,
+            "SpecError",
+            &format!("invalid {what}: {}", e.inner()),
+            &field,
+        )
+    })
+}
+
+fn spec_field(e: &SpecError) -> String {
+    match e {
+        SpecError::Field { field, .. } => (*field).to_owned(),
+        #[allow(unreachable_patterns)]
+        _ => String::new(),
+    }
+}
+
+#[pymethods]
+impl GridCore {
+    /// A grid environment under `spec` (a dict of `GridSpec`'s schema: `map`, `agent`, ...),
+    /// with `reward` (a dict of `GridReward`'s fields) and `max_steps` replacing the step cap
+    /// (`eval.step_factor * L*`).
+    #[new]
+    #[pyo3(signature = (spec = None, reward = None, max_steps = None))]
+    fn new(
+        py: Python<'_>,
+        spec: Option<&Bound<'_, PyAny>>,
+        reward: Option<&Bound<'_, PyAny>>,
+        max_steps: Option<usize>,
+    ) -> PyResult<Self> {
+        let spec: GridSpec = match spec.filter(|s| !s.is_none()) {
+            Some(s) => parse(py, &to_json(s)?, "spec")?,
+            None => GridSpec::default(),
+        };
+        spec.validate()
+            .map_err(|e| error(py, "SpecError", &e.to_string(), &spec_field(&e)))?;
+        let reward = match reward.filter(|r| !r.is_none()) {
+            Some(r) => parse(py, &to_json(r)?, "reward")?,
+            None => GridReward::default(),
+        };
+        if max_steps == Some(0) {
+            return Err(error(
+                py,
+                "SpecError",
+                "max_steps must be >= 1",
+                "max_steps",
+            ));
+        }
+        Ok(Self {
+            spec,
+            reward,
+            max_steps,
+            run: None,
+        })
+    }
+
+    /// The spec as a dict.
+    fn spec<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        super::from_json(py, &serde_json::to_string(&self.spec).unwrap_or_default())
+    }
+
+    /// Starts an episode in the world of seed `world_seed` (`World::generate`); returns the
+    /// 5x5 patch and the info dict.
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        world_seed: u64,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, Bound<'py, PyDict>)> {
+        let world = World::generate(&self.spec.map, world_seed)
+            .map_err(|e| error(py, "WorldError", &e.to_string(), "world"))?;
+        let none = Default::default();
+        let distance = Snapshot {
+            map: &world.map,
+            occupied: &none,
+        }
+        .distances_from(world.goal)
+        .into_iter()
+        .collect();
+        let optimal = world.optimal_length();
+        let cap = self
+            .max_steps
+            .unwrap_or(self.spec.eval.step_factor * optimal.unwrap_or(0).max(1));
+        let (start, seed) = (world.start, world.seed);
+        let run = Running {
+            sim: Sim::owning(world, &self.spec.agent, start, seed),
+            distance,
+            optimal,
+            cap,
+            collisions: 0,
+        };
+        let out = (observe(py, &run), info(py, &run)?);
+        self.run = Some(run);
+        Ok(out)
+    }
+
+    /// One step of action `a` (`0..4`: East, North, West, South; `4`: wait).
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        a: i64,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f32>>,
+        f32,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
+        let action = usize::try_from(a)
+            .ok()
+            .filter(|&a| a < ACTIONS)
+            .ok_or_else(|| {
+                error(
+                    py,
+                    "ActionError",
+                    &format!("action {a} is out of range: accepted 0..=4 (E, N, W, S, wait)"),
+                    "action",
+                )
+            })?;
+        let reward = self.reward;
+        let run = self
+            .run
+            .as_mut()
+            .filter(|r| !r.reached() && r.sim.steps() < r.cap)
+            .ok_or_else(|| {
+                error(
+                    py,
+                    "ActionError",
+                    "the episode is over or was never started: call reset()",
+                    "action",
+                )
+            })?;
+        let before = run.distance();
+        let collided = run.sim.step(action).collided();
+        run.collisions += usize::from(collided);
+        let after = run.distance();
+        let progress = if before.is_finite() && after.is_finite() {
+            before - after
+        } else {
+            0.0
+        };
+        let terminated = run.reached();
+        let truncated = !terminated && run.sim.steps() >= run.cap;
+        let r = reward.progress * progress - reward.collision * f32::from(u8::from(collided))
+            + reward.goal * f32::from(u8::from(terminated))
+            - reward.step;
+        Ok((observe(py, run), r, terminated, truncated, info(py, run)?))
+    }
+}
+
+fn observe<'py>(py: Python<'py>, run: &Running) -> Bound<'py, PyArray1<f32>> {
+    let mut patch = vec![0.0; DIM];
+    run.sim.observe(&mut patch);
+    PyArray1::from_vec(py, patch)
+}
+
+fn info<'py>(py: Python<'py>, run: &Running) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let world = run.sim.world();
+    let seed = PyArray1::from_slice(py, &[world.seed]).get_item(0)?;
+    d.set_item("world_seed", seed)?;
+    d.set_item("step", run.sim.steps())?;
+    d.set_item("step_cap", run.cap)?;
+    d.set_item("optimal_length", run.optimal.map_or(f64::NAN, |l| l as f64))?;
+    d.set_item("collisions", run.collisions)?;
+    d.set_item("success", run.reached())?;
+    d.set_item("position", [run.sim.agent().0, run.sim.agent().1])?;
+    d.set_item("goal", [world.goal.0, world.goal.1])?;
+    d.set_item("static_distance", run.distance())?;
+    Ok(d)
+}
