@@ -46,6 +46,15 @@ impl Default for Reward {
     }
 }
 
+impl Reward {
+    /// The reward of a step that made `progress` toward the goal.
+    pub fn of(&self, progress: f32, collided: bool, reached: bool) -> f32 {
+        self.progress * progress - self.collision * f32::from(u8::from(collided))
+            + self.goal * f32::from(u8::from(reached))
+            - self.step
+    }
+}
+
 /// A world with what every episode in it needs from the planners (`L*`, the guidance).
 #[derive(Debug, Clone)]
 pub struct PlannedWorld {
@@ -173,11 +182,9 @@ impl Episode {
         self.trajectory.push(self.position);
         self.update_guidance();
         let terminated = self.reached();
-        let r = &self.reward;
-        let reward = r.progress * (before - self.goal_distance())
-            - r.collision * f32::from(u8::from(outcome.collision))
-            + r.goal * f32::from(u8::from(terminated))
-            - r.step;
+        let reward = self
+            .reward
+            .of(before - self.goal_distance(), outcome.collision, terminated);
         Transition {
             reward,
             terminated,

@@ -6,7 +6,6 @@ use std::collections::HashMap;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use serde::Deserialize;
 use templar_grid::agent::{ACTIONS, Sim};
 use templar_grid::map::Cell;
 use templar_grid::patch::DIM;
@@ -14,33 +13,8 @@ use templar_grid::plan::Snapshot;
 use templar_grid::spec::{GridSpec, SpecError};
 use templar_grid::world::World;
 
-use super::{error, to_json};
-
-/// `progress * (d_before - d_after) - collision * collided + goal * reached - step`, where `d`
-/// is the BFS distance to the goal on the static map (walls only), in cells.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct GridReward {
-    /// Per cell of progress.
-    pub progress: f32,
-    /// Per collision step.
-    pub collision: f32,
-    /// On reaching the goal.
-    pub goal: f32,
-    /// Per step.
-    pub step: f32,
-}
-
-impl Default for GridReward {
-    fn default() -> Self {
-        Self {
-            progress: 1.0,
-            collision: 1.0,
-            goal: 10.0,
-            step: 0.0,
-        }
-    }
-}
+use super::{error, parse_as, reward_from};
+use crate::episode::Reward;
 
 /// One episode: the sim (owning its world), the static distances, the counters.
 struct Running {
@@ -67,29 +41,10 @@ impl Running {
 #[pyclass(module = "templar._core")]
 pub struct GridCore {
     spec: GridSpec,
-    reward: GridReward,
+    /// As the navigation env's, progress counted in cells of BFS distance.
+    reward: Reward,
     max_steps: Option<usize>,
     run: Option<Running>,
-}
-
-fn parse<'de, T: Deserialize<'de>>(py: Python<'_>, text: &'de str, what: &str) -> PyResult<T> {
-    let mut de = serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let path = e.path().to_string();
-        let field = if path == "." {
-            what.to_owned()
-        } else if what == "spec" {
-            path
-        } else {
-            format!("{what}.{path}")
-        };
-        error(
-            py,
-            "SpecError",
-            &format!("invalid {what}: {}", e.inner()),
-            &field,
-        )
-    })
 }
 
 fn spec_field(e: &SpecError) -> String {
@@ -103,7 +58,7 @@ fn spec_field(e: &SpecError) -> String {
 #[pymethods]
 impl GridCore {
     /// A grid environment under `spec` (a dict of `GridSpec`'s schema: `map`, `agent`, ...),
-    /// with `reward` (a dict of `GridReward`'s fields) and `max_steps` replacing the step cap
+    /// with `reward` (a dict of `Reward`'s fields) and `max_steps` replacing the step cap
     /// (`eval.step_factor * L*`).
     #[new]
     #[pyo3(signature = (spec = None, reward = None, max_steps = None))]
@@ -113,16 +68,10 @@ impl GridCore {
         reward: Option<&Bound<'_, PyAny>>,
         max_steps: Option<usize>,
     ) -> PyResult<Self> {
-        let spec: GridSpec = match spec.filter(|s| !s.is_none()) {
-            Some(s) => parse(py, &to_json(s)?, "spec")?,
-            None => GridSpec::default(),
-        };
+        let spec: GridSpec = parse_as(py, spec, "spec", "")?;
         spec.validate()
             .map_err(|e| error(py, "SpecError", &e.to_string(), &spec_field(&e)))?;
-        let reward = match reward.filter(|r| !r.is_none()) {
-            Some(r) => parse(py, &to_json(r)?, "reward")?,
-            None => GridReward::default(),
-        };
+        let reward = reward_from(py, reward)?;
         if max_steps == Some(0) {
             return Err(error(
                 py,
@@ -226,9 +175,7 @@ impl GridCore {
         };
         let terminated = run.reached();
         let truncated = !terminated && run.sim.steps() >= run.cap;
-        let r = reward.progress * progress - reward.collision * f32::from(u8::from(collided))
-            + reward.goal * f32::from(u8::from(terminated))
-            - reward.step;
+        let r = reward.of(progress, collided, terminated);
         Ok((observe(py, run), r, terminated, truncated, info(py, run)?))
     }
 }

@@ -46,22 +46,34 @@ pub fn from_json<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>
 
 /// The reward from a dict of the [`Reward`] fields (absent ones keep their defaults).
 pub fn reward_from(py: Python<'_>, value: Option<&Bound<'_, PyAny>>) -> PyResult<Reward> {
+    parse_as(py, value, "reward", "reward")
+}
+
+/// A `what` from a dict of its schema (absent fields keep their defaults; None gives the
+/// default); a bad field is raised as `SpecError` whose field path starts at `root` ("" for
+/// a spec's top level, as `explore.worlds`).
+pub fn parse_as<T: serde::de::DeserializeOwned + Default>(
+    py: Python<'_>,
+    value: Option<&Bound<'_, PyAny>>,
+    what: &str,
+    root: &str,
+) -> PyResult<T> {
     let Some(value) = value.filter(|v| !v.is_none()) else {
-        return Ok(Reward::default());
+        return Ok(T::default());
     };
     let text = to_json(value)?;
     let mut de = serde_json::Deserializer::from_str(&text);
     serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();
-        let field = if path == "." {
-            "reward".to_owned()
-        } else {
-            format!("reward.{path}")
+        let field = match (path.as_str(), root) {
+            (".", _) => root.to_owned(),
+            (_, "") => path,
+            _ => format!("{root}.{path}"),
         };
         error(
             py,
             "SpecError",
-            &format!("invalid reward: {}", e.inner()),
+            &format!("invalid {what}: {}", e.inner()),
             &field,
         )
     })
