@@ -13,7 +13,7 @@ use templar_grid::plan::Snapshot;
 use templar_grid::spec::{GridSpec, SpecError};
 use templar_grid::world::World;
 
-use super::{error, parse_as, reward_from};
+use super::{error, parse_as, reward_from, step_cap};
 use crate::episode::Reward;
 
 /// One episode: the sim (owning its world), the static distances, the counters.
@@ -72,14 +72,7 @@ impl GridCore {
         spec.validate()
             .map_err(|e| error(py, "SpecError", &e.to_string(), &spec_field(&e)))?;
         let reward = reward_from(py, reward)?;
-        if max_steps == Some(0) {
-            return Err(error(
-                py,
-                "SpecError",
-                "max_steps must be >= 1",
-                "max_steps",
-            ));
-        }
+        let max_steps = step_cap(py, max_steps)?;
         Ok(Self {
             spec,
             reward,

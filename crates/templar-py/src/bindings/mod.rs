@@ -79,6 +79,19 @@ pub fn parse_as<T: serde::de::DeserializeOwned + Default>(
     })
 }
 
+/// The step-cap override, checked (at least 1).
+pub fn step_cap(py: Python<'_>, max_steps: Option<usize>) -> PyResult<Option<usize>> {
+    if max_steps == Some(0) {
+        return Err(error(
+            py,
+            "SpecError",
+            "max_steps must be >= 1",
+            "max_steps",
+        ));
+    }
+    Ok(max_steps)
+}
+
 /// The settings every environment takes: the spec, the reward and the step-cap override (which
 /// must be at least 1), checked; the driver of one world under them.
 pub fn driver_from(
@@ -92,14 +105,7 @@ pub fn driver_from(
 )> {
     let spec = spec::spec_from(spec)?;
     let reward = reward_from(py, reward)?;
-    if max_steps == Some(0) {
-        return Err(error(
-            py,
-            "SpecError",
-            "max_steps must be >= 1",
-            "max_steps",
-        ));
-    }
+    let max_steps = step_cap(py, max_steps)?;
     let driver = crate::driver::Driver::new(spec.nav(), reward, max_steps);
     Ok((spec, driver))
 }
