@@ -248,9 +248,27 @@ pub fn segment_segment_distance(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> f32 {
 
 /// Whether a disc of `radius` swept from `from` to `to` stays inside the polygon without
 /// touching any wall.
+///
+/// Every obstacle step of every rollout asks this of every wall, so walls whose bounding box is
+/// clearly farther than `radius` from the sweep's are passed without the exact distance: the
+/// box gap is a lower bound on the distance, and [`box_gap_slack`] covers the rounding of
+/// [`segment_segment_distance`], so the answer is the exact test's.
 pub fn swept_disc_clear_of_walls(from: Vec2, to: Vec2, radius: f32, polygon: &[Vec2]) -> bool {
+    let (lo, hi) = (from.min(to), from.max(to));
     point_in_polygon(to, polygon)
-        && edges(polygon).all(|(a, b)| segment_segment_distance(from, to, a, b) >= radius)
+        && edges(polygon).all(|(a, b)| {
+            let (a_lo, a_hi) = (a.min(b), a.max(b));
+            let gap = (a_lo - hi).max(lo - a_hi).max_element();
+            let slack = box_gap_slack(lo.abs().max(hi.abs()).max(a_lo.abs().max(a_hi.abs())));
+            gap > radius + slack || segment_segment_distance(from, to, a, b) >= radius
+        })
+}
+
+/// How far below the bounding-box gap of two segments with coordinates up to `magnitude` (in
+/// `f32`) their computed [`segment_segment_distance`] can fall: the box gap's own rounding, the
+/// closest point's (a few ulps of the coordinates) and the length's, with a wide margin.
+fn box_gap_slack(magnitude: Vec2) -> f32 {
+    1e-4 * (1.0 + magnitude.max_element())
 }
 
 #[cfg(test)]
@@ -391,5 +409,56 @@ mod tests {
         ));
         let d = segment_segment_distance(v(0.0, 0.0), v(1.0, 0.0), v(0.0, 1.0), v(1.0, 2.0));
         assert!((d - 1.0).abs() < 1e-6);
+    }
+
+    /// The box-gap shortcut gives the exact test's answer: random sweeps in random polygons
+    /// from 1 m to 100 m across, with radii at, just below and just above the exact distance to
+    /// the nearest wall (where a too-small slack would flip the answer).
+    #[test]
+    fn swept_disc_shortcut_agrees_with_the_exact_distances() {
+        use rand::Rng;
+        let exact = |from: Vec2, to: Vec2, radius: f32, polygon: &[Vec2]| {
+            point_in_polygon(to, polygon)
+                && edges(polygon).all(|(a, b)| segment_segment_distance(from, to, a, b) >= radius)
+        };
+        let mut rng = crate::streams::world_stream(12, crate::streams::SWEEP);
+        let (mut cases, mut clear) = (0, 0);
+        for _ in 0..4000 {
+            let scale = rng.random_range(1.0f32..100.0);
+            let sides = rng.random_range(3..13);
+            let polygon: Vec<Vec2> = (0..sides)
+                .map(|k| {
+                    let angle = k as f32 * std::f32::consts::TAU / sides as f32;
+                    Vec2::from_angle(angle) * scale * rng.random_range(0.5f32..1.0)
+                })
+                .collect();
+            let from = Vec2::new(rng.random_range(-0.6..0.6), rng.random_range(-0.6..0.6)) * scale;
+            let to =
+                from + Vec2::from_angle(rng.random_range(0.0..6.3)) * rng.random_range(0.0..2.0);
+            let nearest = edges(&polygon)
+                .map(|(a, b)| segment_segment_distance(from, to, a, b))
+                .fold(f32::INFINITY, f32::min);
+            for radius in [
+                nearest,
+                nearest.next_down(),
+                nearest.next_up(),
+                nearest * 0.5,
+                rng.random_range(0.0..scale),
+            ] {
+                let expected = exact(from, to, radius, &polygon);
+                assert_eq!(
+                    swept_disc_clear_of_walls(from, to, radius, &polygon),
+                    expected,
+                    "from {from} to {to} radius {radius} in {polygon:?}"
+                );
+                cases += 1;
+                clear += usize::from(expected);
+            }
+        }
+        // Both answers occur often, so the comparison is not one-sided.
+        assert!(
+            clear > cases / 5 && clear < cases * 4 / 5,
+            "{clear} of {cases}"
+        );
     }
 }
