@@ -16,7 +16,9 @@ use templar_nav::eval::{AgentEntry, PipelineSummary, sample_episode, summary::Gn
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::{Observations, collect_observations};
 use templar_nav::perception::{Perception, contexts_from_model, learn_contexts_with};
-use templar_nav::training::{Stage, train_library};
+use templar_nav::streams::WorldKind;
+use templar_nav::training::{Stage, generate_worlds, train_in_worlds};
+use templar_nav::world::World;
 
 use super::Env;
 use super::contexts::{ContextsFile, KIND, SCHEMA_VERSION, experiment_spec};
@@ -119,6 +121,42 @@ fn write_library_figures(
     Ok(())
 }
 
+/// The main run's training and robustness worlds, generated once: the ablations draw the same
+/// worlds (the same seed and world spec; `10-worlds` the first ten), so they take them from here
+/// instead of generating them again.
+struct Worlds {
+    spec: ExperimentSpec,
+    training: Vec<World>,
+    robustness: Vec<World>,
+}
+
+impl Worlds {
+    fn generate(spec: &ExperimentSpec) -> Result<Self> {
+        let count = |kind, n| generate_worlds(spec, kind, n).context("cannot generate the worlds");
+        Ok(Self {
+            spec: spec.clone(),
+            training: count(WorldKind::Training, spec.explore.worlds)?,
+            robustness: count(WorldKind::Robustness, spec.training.robustness_worlds)?,
+        })
+    }
+
+    /// The training and robustness worlds `spec` trains in: these, when it draws from the same
+    /// seed and world spec and no more of them; otherwise its own.
+    fn for_spec(&self, spec: &ExperimentSpec) -> Result<(Vec<World>, Vec<World>)> {
+        let (training, robustness) = (spec.explore.worlds, spec.training.robustness_worlds);
+        let same = spec.seed == self.spec.seed && spec.nav() == self.spec.nav();
+        if same && training <= self.training.len() && robustness <= self.robustness.len() {
+            Ok((
+                self.training[..training].to_vec(),
+                self.robustness[..robustness].to_vec(),
+            ))
+        } else {
+            let own = Self::generate(spec)?;
+            Ok((own.training, own.robustness))
+        }
+    }
+}
+
 /// What one pipeline run learned.
 struct Learned {
     observations: Observations,
@@ -145,6 +183,7 @@ fn learn(
     prefix: &str,
     quiet: bool,
     stages: &mut BTreeMap<String, f64>,
+    worlds: &Worlds,
     reference: Option<usize>,
     network: Option<&Learned>,
 ) -> Result<Learned> {
@@ -192,9 +231,14 @@ fn learn(
     );
     let bars = StageBars::new(quiet, prefix);
     let spec = &equal_experience(spec, reference, perception.contexts.len());
-    let trained = train_library(spec, &perception.contexts, &bars).context("training failed")?;
+    let clock = Instant::now();
+    let (training, robustness) = worlds.for_spec(spec)?;
+    let generation = clock.elapsed().as_secs_f64();
+    let trained = train_in_worlds(spec, &perception.contexts, training, robustness, &bars)
+        .context("training failed")?;
     bars.finish();
-    let t = trained.times;
+    let mut t = trained.times;
+    t.starts += generation;
     for (stage, seconds) in [
         (Stage::Starts, t.starts),
         (Stage::Learning, t.learning),
@@ -269,7 +313,10 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
     let quiet = env.global.quiet || env.global.json;
     let total = Instant::now();
     let mut stages = BTreeMap::new();
-    let main = learn(spec, "", quiet, &mut stages, None, None)?;
+    let clock = Instant::now();
+    let worlds = Worlds::generate(spec)?;
+    stages.insert("worlds".into(), clock.elapsed().as_secs_f64());
+    let main = learn(spec, "", quiet, &mut stages, &worlds, None, None)?;
     let reference = Some(main.perception.contexts.len());
     let contexts_file = ContextsFile {
         schema_version: SCHEMA_VERSION,
@@ -301,6 +348,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
             &format!("{name}/"),
             quiet,
             &mut stages,
+            &worlds,
             reference,
             reuses_network(name).then_some(&main),
         ) {
