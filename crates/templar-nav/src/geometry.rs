@@ -249,25 +249,39 @@ pub fn segment_segment_distance(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> f32 {
 /// Whether a disc of `radius` swept from `from` to `to` stays inside the polygon without
 /// touching any wall.
 ///
-/// Every obstacle step of every rollout asks this of every wall, so walls whose bounding box is
-/// clearly farther than `radius` from the sweep's are passed without the exact distance: the
-/// box gap is a lower bound on the distance, and [`box_gap_slack`] covers the rounding of
-/// [`segment_segment_distance`], so the answer is the exact test's.
+/// Every obstacle step of every rollout asks this of every wall, so walls clearly farther than
+/// `radius` from the sweep are passed without the exact distance. Two lower bounds on the
+/// distance decide that: the gap between the bounding boxes, and the distance from the sweep's
+/// midpoint to the wall's line less half the sweep (its L1 length bounds the Euclidean one).
+/// [`rounding_slack`] covers the rounding of [`segment_segment_distance`], so the answer is
+/// the exact test's.
 pub fn swept_disc_clear_of_walls(from: Vec2, to: Vec2, radius: f32, polygon: &[Vec2]) -> bool {
     let (lo, hi) = (from.min(to), from.max(to));
+    let mid = (d(from) + d(to)) / 2.0;
+    let half = (d(to) - d(from)).abs().element_sum() / 2.0;
     point_in_polygon(to, polygon)
         && edges(polygon).all(|(a, b)| {
             let (a_lo, a_hi) = (a.min(b), a.max(b));
-            let gap = (a_lo - hi).max(lo - a_hi).max_element();
-            let slack = box_gap_slack(lo.abs().max(hi.abs()).max(a_lo.abs().max(a_hi.abs())));
-            gap > radius + slack || segment_segment_distance(from, to, a, b) >= radius
+            let slack = rounding_slack(lo.abs().max(hi.abs()).max(a_lo.abs().max(a_hi.abs())));
+            let reach = radius + slack;
+            let box_gap = (a_lo - hi).max(lo - a_hi).max_element();
+            if box_gap > reach {
+                return true;
+            }
+            let (ab, am) = (d(b) - d(a), mid - d(a));
+            let line_reach = f64::from(reach) + half;
+            let cross = ab.perp_dot(am);
+            if cross * cross > line_reach * line_reach * ab.length_squared() {
+                return true;
+            }
+            segment_segment_distance(from, to, a, b) >= radius
         })
 }
 
-/// How far below the bounding-box gap of two segments with coordinates up to `magnitude` (in
-/// `f32`) their computed [`segment_segment_distance`] can fall: the box gap's own rounding, the
-/// closest point's (a few ulps of the coordinates) and the length's, with a wide margin.
-fn box_gap_slack(magnitude: Vec2) -> f32 {
+/// How far below the true distance between two segments with coordinates up to `magnitude`
+/// the computed [`segment_segment_distance`] (in `f32`), or a lower bound computed on the way,
+/// can fall: a few ulps of the coordinates and of the length, with a wide margin.
+fn rounding_slack(magnitude: Vec2) -> f32 {
     1e-4 * (1.0 + magnitude.max_element())
 }
 
