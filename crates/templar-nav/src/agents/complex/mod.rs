@@ -143,10 +143,12 @@ pub struct ComplexParams {
     pub learned_in_danger: bool,
     /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
     /// headings stay at the strictest safety level (so that only waiting may be left, letting
-    /// the obstacle pass); otherwise they relax as they do beside walls. Off by default: the
-    /// waiting agent is struck by what it waits for (200 training worlds, paper-default
-    /// library: on, 28.5% collision-free, 9.15 struck steps per episode, median error 2.8%;
-    /// off, 31.0%, 2.65, 3.6%).
+    /// the obstacle pass); otherwise they relax as they do beside walls. On by default, by the
+    /// rule the baselines are tuned by (most collision-free episodes with success >= 99% and
+    /// median path error <= 5%, on validation worlds): with the danger-state paper library on
+    /// 400 validation worlds, on: 31.8% collision-free, median error 3.2%, 9.65 struck steps per
+    /// episode; off: 34.7%, 5.4%, 2.31. Off, the agent is struck far less often, but its detours
+    /// cost more than the path-error bound allows.
     pub wait_for_obstacles: bool,
 
     /// Whether, when the admissible headings (and the dodge) leave only waiting, the blend
@@ -166,7 +168,7 @@ impl ComplexParams {
     }
 
     /// The agent behind the shield (`complex+shield`): [`Self::from_spec`] without its own
-    /// clearance filter and dodge, which fight the shield's velocity obstacle (it waits or
+    /// clearance filter, dodge and waiting for obstacles, which fight the shield's velocity obstacle (it waits or
     /// turns away where the shield would pass). On 200 training worlds (paper-default library)
     /// they cost median path error 23.9% vs 13.2% at the same 86.0% collision-free
     /// (BENCHMARKS.md).
@@ -174,6 +176,7 @@ impl ComplexParams {
         Self {
             clearance: None,
             dodge_margin: None,
+            wait_for_obstacles: false,
             ..Self::from_spec(spec)
         }
     }
@@ -197,7 +200,7 @@ impl Default for ComplexParams {
             dodge_retreat: false,
             retreat_speed: 1.0,
             learned_in_danger: false,
-            wait_for_obstacles: false,
+            wait_for_obstacles: true,
             unfiltered_when_cornered: false,
         }
     }
