@@ -264,8 +264,14 @@ impl LifelongTrainer {
         let params = domain.params();
         let per_world = self.params.starts_per_world;
         let sample = |worlds: &[World]| {
-            StartPools::sample(&domain, contexts, worlds.to_vec(), per_world, &())
-                .map_err(TrainingError::from)
+            StartPools::sample(
+                &domain,
+                contexts,
+                domain.recorded(worlds.to_vec()),
+                per_world,
+                &(),
+            )
+            .map_err(TrainingError::from)
         };
         let train_pools = sample(training_worlds)?;
         let fresh_pools = sample(robustness_worlds)?;

@@ -11,6 +11,8 @@
 //! All randomness is `world_stream(world.seed, OBSTACLES)` and nothing reads the agent, so every
 //! controller run on a world meets the same obstacle trajectories.
 
+use std::sync::Arc;
+
 use glam::Vec2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -24,7 +26,8 @@ use crate::world::{Disc, World};
 /// The obstacles of one world, moving.
 #[derive(Debug, Clone)]
 pub struct ObstacleSim {
-    boundary: Vec<Vec2>,
+    // Shared: an [`ObstacleWalk`] keeps a state per step.
+    boundary: Arc<[Vec2]>,
     discs: Vec<Disc>,
     headings: Vec<f32>,
     velocities: Vec<Vec2>,
@@ -53,7 +56,7 @@ impl ObstacleSim {
             .then(|| Normal::new(0.0, sigma).ok())
             .flatten();
         Self {
-            boundary: world.boundary.clone(),
+            boundary: world.boundary.as_slice().into(),
             discs: world.obstacles.clone(),
             headings,
             velocities,
@@ -131,6 +134,39 @@ impl ObstacleSim {
     }
 }
 
+/// The walk of one world's obstacles recorded step by step: the state after `t` steps is a
+/// clone instead of `t` steps from t = 0 (training rollouts start at random obstacle times,
+/// ~50 steps on average, and run at most a few dozen). The walk depends on the world alone, so
+/// a clone is the same state, bit for bit.
+#[derive(Debug, Clone)]
+pub struct ObstacleWalk {
+    states: Vec<ObstacleSim>,
+}
+
+impl ObstacleWalk {
+    /// The states of `world`'s obstacles after `0..steps` steps (at least t = 0).
+    pub fn record(world: &World, spec: &NavSpec, steps: usize) -> Self {
+        let mut sim = ObstacleSim::new(world, spec);
+        let mut states = Vec::with_capacity(steps.max(1));
+        states.push(sim.clone());
+        for _ in 1..steps {
+            sim.step();
+            states.push(sim.clone());
+        }
+        Self { states }
+    }
+
+    /// The obstacles after `t` steps (walked on from the last recorded state beyond it).
+    pub fn at(&self, t: usize) -> ObstacleSim {
+        let last = self.states.len() - 1;
+        let mut sim = self.states[t.min(last)].clone();
+        for _ in last..t {
+            sim.step();
+        }
+        sim
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -152,6 +188,27 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_recorded_walk_is_the_walk_from_t0() {
+        let spec = NavSpec::default();
+        let world = World::generate(&spec, 5).unwrap();
+        let walk = ObstacleWalk::record(&world, &spec, 30);
+        let mut sim = ObstacleSim::new(&world, &spec);
+        // 30.. walks on beyond the recording.
+        for t in 0..45 {
+            let mut at = walk.at(t);
+            assert_eq!(at.discs(), sim.discs(), "t = {t}");
+            assert_eq!(at.velocities(), sim.velocities(), "t = {t}");
+            // The random stream is where the walk left it too.
+            let mut next = sim.clone();
+            next.step();
+            at.step();
+            assert_eq!(at.discs(), next.discs(), "t = {t} + 1");
+            sim.step();
+        }
+        assert_ne!(sim.discs(), world.obstacles.as_slice());
     }
 
     #[test]

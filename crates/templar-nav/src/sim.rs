@@ -26,7 +26,7 @@ use glam::Vec2;
 
 use crate::actions::Action;
 use crate::dynamics::Dynamics;
-use crate::obstacles::ObstacleSim;
+use crate::obstacles::{ObstacleSim, ObstacleWalk};
 use crate::sensors::RangeSensor;
 use crate::spec::NavSpec;
 use crate::world::{Disc, World};
@@ -60,6 +60,18 @@ impl Simulation {
     /// seed to make rollouts in the same world independent. `start` is not checked: a start
     /// inside a wall simply gets every move blocked.
     pub fn new(spec: &NavSpec, world: &World, start: Vec2, seed: u64) -> Self {
+        Self::with_obstacles(spec, world, ObstacleSim::new(world, spec), start, seed)
+    }
+
+    /// [`Simulation::new`] with `world`'s obstacles in the state `obstacles` (e.g. a later time
+    /// of their walk: [`RecordedWorld`]).
+    pub fn with_obstacles(
+        spec: &NavSpec,
+        world: &World,
+        obstacles: ObstacleSim,
+        start: Vec2,
+        seed: u64,
+    ) -> Self {
         // Dynamics only reads the seed of the world it is given.
         let noise_world = World {
             seed,
@@ -70,7 +82,7 @@ impl Simulation {
         };
         Self {
             boundary: world.boundary.clone(),
-            obstacles: ObstacleSim::new(world, spec),
+            obstacles,
             dynamics: Dynamics::new(&noise_world, spec),
             sensor: RangeSensor::new(world, spec),
             position: start,
@@ -140,6 +152,30 @@ impl Simulation {
     }
 }
 
+/// A world with its obstacles' walk recorded over the first steps, for many simulations that
+/// start at those obstacle times (training rollouts): [`RecordedWorld::simulation`] clones the
+/// obstacles' state instead of walking them there from t = 0, with the same result.
+#[derive(Debug, Clone)]
+pub struct RecordedWorld {
+    /// The world.
+    pub world: World,
+    walk: ObstacleWalk,
+}
+
+impl RecordedWorld {
+    /// `world` with its obstacles' walk over `steps` steps recorded.
+    pub fn new(world: World, spec: &NavSpec, steps: usize) -> Self {
+        let walk = ObstacleWalk::record(&world, spec, steps);
+        Self { world, walk }
+    }
+
+    /// `Simulation::new(spec, &self.world, start, seed)` after
+    /// [`Simulation::advance_obstacles`]`(time)`.
+    pub fn simulation(&self, spec: &NavSpec, start: Vec2, time: usize, seed: u64) -> Simulation {
+        Simulation::with_obstacles(spec, &self.world, self.walk.at(time), start, seed)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -199,5 +235,25 @@ mod tests {
         }
         assert_eq!(a.obstacles(), b.obstacles());
         assert_ne!(a.obstacles(), world.obstacles.as_slice());
+    }
+
+    #[test]
+    fn a_recorded_world_simulates_as_advancing_the_obstacles() {
+        let spec = NavSpec::default();
+        let world = World::generate(&spec, 8).unwrap();
+        let recorded = RecordedWorld::new(world.clone(), &spec, 40);
+        let east = Action {
+            heading: 0.0,
+            speed: 1.0,
+        };
+        for time in [0, 17, 39, 40, 55] {
+            let mut a = Simulation::new(&spec, &world, world.start, 9);
+            a.advance_obstacles(time);
+            let mut b = recorded.simulation(&spec, world.start, time, 9);
+            for step in 0..20 {
+                assert_eq!(a.obstacles(), b.obstacles(), "time {time} step {step}");
+                assert_eq!(a.step(east), b.step(east), "time {time} step {step}");
+            }
+        }
     }
 }

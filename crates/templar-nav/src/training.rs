@@ -36,10 +36,10 @@ use crate::geometry;
 use crate::goals::Goals;
 use crate::motion::{self, DANGER_STATES, MotionTracker};
 use crate::ring::{ACTIONS, PREDICATE_NAMES, PREDICATES};
-use crate::sim::Simulation;
+use crate::sim::{RecordedWorld, Simulation};
 use crate::spec::NavSpec;
 use crate::streams::{self, WorldKind};
-use crate::world::{FREE_MARGIN, World};
+use crate::world::{FREE_MARGIN, World, WorldError};
 
 /// Cost of every step, in units of the predicate's displacement `D`.
 pub const STEP_COST: f32 = 0.02;
@@ -75,7 +75,7 @@ pub struct NavStart {
 }
 
 /// Start pools of navigation worlds.
-pub type StartPools = train::StartPools<World, NavStart>;
+pub type StartPools = train::StartPools<RecordedWorld, NavStart>;
 
 /// The navigation domain of an experiment spec.
 #[derive(Debug, Clone)]
@@ -130,6 +130,23 @@ impl Navigation {
     /// The predicates' parameters.
     pub fn goals(&self) -> Goals {
         self.goals
+    }
+
+    /// World `index` of `population`.
+    fn world(&self, population: Population, index: usize) -> Result<World, WorldError> {
+        World::generate(
+            &self.nav,
+            streams::world_seed(self.spec.seed, population, index as u64),
+        )
+    }
+
+    /// `worlds` as instances: their obstacles' walk recorded over the start times, so that
+    /// [`Domain::begin`] clones it (in parallel, in order).
+    pub fn recorded(&self, worlds: Vec<World>) -> Vec<RecordedWorld> {
+        worlds
+            .into_par_iter()
+            .map(|world| RecordedWorld::new(world, &self.nav, MAX_TIME_OFFSET))
+            .collect()
     }
 }
 
@@ -196,11 +213,11 @@ impl train::Rollout for NavRollout {
 }
 
 impl Domain for Navigation {
-    type Instance = World;
+    type Instance = RecordedWorld;
     type Start = NavStart;
     type Displacement = Vec2;
     type Rollout<'a> = NavRollout;
-    type Error = crate::world::WorldError;
+    type Error = WorldError;
 
     fn actions(&self) -> usize {
         ACTIONS
@@ -218,11 +235,9 @@ impl Domain for Navigation {
         self.nav.sensors.rays
     }
 
-    fn instance(&self, population: Population, index: usize) -> Result<World, Self::Error> {
-        World::generate(
-            &self.nav,
-            streams::world_seed(self.spec.seed, population, index as u64),
-        )
+    fn instance(&self, population: Population, index: usize) -> Result<RecordedWorld, WorldError> {
+        let world = self.world(population, index)?;
+        Ok(RecordedWorld::new(world, &self.nav, MAX_TIME_OFFSET))
     }
 
     /// `count` random obstacle times (stream `ROLLOUTS` of the world), each with a random
@@ -233,9 +248,10 @@ impl Domain for Navigation {
     /// is learned, and delta rated, where it is needed (falling back to a uniform draw).
     fn sample_starts(
         &self,
-        world: &World,
+        world: &RecordedWorld,
         count: usize,
     ) -> Result<Vec<Sampled<NavStart>>, Self::Error> {
+        let world = &world.world;
         let mut rng = streams::world_stream(world.seed, streams::ROLLOUTS);
         let mut times: Vec<usize> = (0..count)
             .map(|_| rng.random_range(0..MAX_TIME_OFFSET))
@@ -285,9 +301,14 @@ impl Domain for Navigation {
         Ok(starts)
     }
 
-    fn begin<'a>(&'a self, world: &'a World, start: &NavStart, noise_seed: u64) -> NavRollout {
-        let mut sim = Simulation::new(&self.nav, world, start.position, noise_seed);
-        sim.advance_obstacles(start.time);
+    /// The obstacles' state at the start time is cloned from the world's recorded walk.
+    fn begin<'a>(
+        &'a self,
+        world: &'a RecordedWorld,
+        start: &NavStart,
+        noise_seed: u64,
+    ) -> NavRollout {
+        let sim = world.simulation(&self.nav, start.position, start.time, noise_seed);
         NavRollout {
             ranges: vec![0.0; sim.rays()],
             walls: vec![0.0; sim.rays()],
@@ -414,7 +435,7 @@ pub fn generate_worlds(
         .into_par_iter()
         .map(|index| {
             domain
-                .instance(kind, index)
+                .world(kind, index)
                 .map_err(|source| TrainError::Instance {
                     population: kind,
                     index,
@@ -463,8 +484,8 @@ pub fn train_in_worlds(
         &domain,
         &domain.params(),
         contexts,
-        training_worlds,
-        robustness_worlds,
+        domain.recorded(training_worlds),
+        domain.recorded(robustness_worlds),
         progress,
     )?)
 }

@@ -147,6 +147,7 @@ fn rate(
 ) -> Robustness {
     let domain = Navigation::new(&fixture.spec).unwrap();
     let per = fixture.spec.training.starts_per_world;
+    let worlds = domain.recorded(worlds);
     let pools = StartPools::sample(&domain, &fixture.contexts, worlds, per, &()).unwrap();
     let mut task = RolloutTask::new(
         &domain,

@@ -147,7 +147,7 @@ fn a_rotated_start_executes_the_rotated_heading_and_serves_the_rotated_predicate
     let domain = Navigation::new(spec).unwrap();
     let worlds =
         training::generate_worlds(spec, templar_nav::streams::WorldKind::Training, 2).unwrap();
-    let pools = StartPools::sample(&domain, contexts, worlds, 60, &()).unwrap();
+    let pools = StartPools::sample(&domain, contexts, domain.recorded(worlds), 60, &()).unwrap();
     let (landmark, start) = (0..contexts.len())
         .flat_map(|l| pools.pool(l).iter().map(move |s| (l, *s)))
         .find(|(_, s)| !group.element(s.element).unwrap().is_identity())
