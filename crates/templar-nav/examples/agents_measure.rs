@@ -397,7 +397,8 @@ fn complex_params(mut params: ComplexParams) -> ComplexParams {
     if std::env::var("DODGE_ANY").is_ok() {
         params.dodge_closing_only = false;
     }
-    // NOWAIT, WAIT, CORNERED, LEARNED_IN_DANGER, BLOCKED=steps: the options of the same names.
+    // NOWAIT, WAIT, CORNERED, LEARNED_IN_DANGER (BLIND_IN_DANGER: off), BLOCKED=steps: the
+    // options of the same names.
     if std::env::var("NOWAIT").is_ok() {
         params.wait_for_obstacles = false;
     }
@@ -409,6 +410,19 @@ fn complex_params(mut params: ComplexParams) -> ComplexParams {
     }
     if std::env::var("LEARNED_IN_DANGER").is_ok() {
         params.learned_in_danger = true;
+    }
+    if std::env::var("BLIND_IN_DANGER").is_ok() {
+        params.learned_in_danger = false;
+    }
+    // DANGER_MARGIN=m: the learned move at a near danger; NO_DANGER_MARGIN: the rules act there.
+    if let Some(m) = std::env::var("DANGER_MARGIN")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        params.danger_margin = Some(m);
+    }
+    if std::env::var("NO_DANGER_MARGIN").is_ok() {
+        params.danger_margin = None;
     }
     if let Some(b) = std::env::var("BLOCKED").ok().and_then(|v| v.parse().ok()) {
         params.blocked_steps = b;
@@ -519,7 +533,9 @@ fn diagnose(
                     .as_ref()
                     .map_or("none".to_string(), |d| format!("{:?}", d.mode));
                 let execution = agent.steps.get(t).copied().unwrap_or_default();
-                let doing = if execution.detour {
+                let doing = if execution.learned_move {
+                    format!("{mode}+learned")
+                } else if execution.detour {
                     format!("{mode}+detour")
                 } else if execution.dodging {
                     format!("{mode}+dodge")

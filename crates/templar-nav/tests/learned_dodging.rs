@@ -3,8 +3,8 @@
 //! - delta of a capability is estimated from rollouts among moving obstacles: the same policy
 //!   rated where discs cross its path fails more often than in the same corridors without them,
 //!   and the policy learned with motion in its state fails less there than the straight walk;
-//! - a full episode: the learned capability agent gets out of a head-on disc's way, where the
-//!   straight walk collides.
+//! - a full episode: the learned capability agent, and the complex agent at its danger states,
+//!   get out of a head-on disc's way, where the straight walk collides.
 
 use std::sync::{Arc, OnceLock};
 
@@ -258,6 +258,45 @@ fn the_learned_capability_agent_gets_out_of_a_head_on_discs_way() {
     )
     .unwrap();
     let record = run_episode(&nav, &world, &mut agent, &options).unwrap();
+    assert!(record.success, "{record:?}");
+    assert_eq!(record.collisions, 0, "{record:?}");
+    assert!(record.min_clearance >= 0.0);
+}
+
+#[test]
+fn the_complex_agent_lets_the_learned_values_get_it_out_of_a_head_on_discs_way() {
+    use templar_nav::agents::complex::{ComplexAgent, ComplexParams};
+
+    let fixture = trained();
+    let nav = fixture.spec.nav();
+    let world = head_on(&fixture.spec);
+    let options = EpisodeOptions::default();
+    let run = |params: ComplexParams| {
+        let mut agent = ComplexAgent::new(fixture.library.clone(), &fixture.spec, params).unwrap();
+        run_episode(&nav, &world, &mut agent, &options).unwrap()
+    };
+    let defaults = ComplexParams::from_spec(&fixture.spec);
+    assert!(defaults.learned_in_danger && defaults.danger_margin.is_some());
+    // Without the rule filters (clearance, dodge, waiting for obstacles) and without the
+    // learned response at a danger, the agent walks into the disc.
+    let learned_only = ComplexParams {
+        clearance: None,
+        dodge_margin: None,
+        wait_for_obstacles: false,
+        ..defaults
+    };
+    let blind = run(ComplexParams {
+        learned_in_danger: false,
+        danger_margin: None,
+        ..learned_only
+    });
+    assert!(blind.collisions >= 3, "{blind:?}");
+    // The learned values alone at the danger states get it almost out of the way (one
+    // grazing contact step here instead of the blind walk's several)...
+    let learned = run(learned_only);
+    assert!(learned.collisions <= 1, "{learned:?}");
+    // ... and the agent as it runs by default gets out of it.
+    let record = run(defaults);
     assert!(record.success, "{record:?}");
     assert_eq!(record.collisions, 0, "{record:?}");
     assert!(record.min_clearance >= 0.0);

@@ -39,7 +39,8 @@
 //!
 //! # Execution (each step)
 //!
-//! 1. The final capability when the goal is in sight (as in the capability agent).
+//! 1. The final capability when the goal is in sight (as in the capability agent), unless the
+//!    motion class reports a near danger (`learned_in_danger`).
 //! 2. Identify the context; look up the planned direction at the current place. The desired
 //!    direction is `percept.guidance` (the exact any-angle direction to the next waypoint) when
 //!    it lies within 45 degrees of the planned direction, else the planned direction: the plan
@@ -54,6 +55,9 @@
 //!    runs over the *admissible* canonical actions only: world heading within `cone_degrees` of
 //!    the desired direction, and, from the rays, nothing within `clearance` ahead nor within the
 //!    radius beside the move (dropping the cone first, then the clearance, if nothing is left).
+//!    At a near danger (the fine state is a danger state of [`crate::motion`]) the learned
+//!    values decide instead (`danger_margin`, `danger.rs`): of the moves every member rates
+//!    within a margin of its best, the one of most progress along the desired direction.
 //! 4. Replanning: the universal plan gives a direction everywhere, so an unexpected context (the
 //!    identified landmark differs from the place's predicted one; counted) simply re-derives the
 //!    choice from the current context. When the agent stays blocked (moves less than a quarter
@@ -61,6 +65,7 @@
 //!    multiplied by `blocked_success_factor`, Dijkstra is re-run, and the plan's direction
 //!    (not the guidance) is followed for the next `2 * blocked_steps` steps.
 
+mod danger;
 mod places;
 mod safety;
 
@@ -76,7 +81,7 @@ pub use places::{MAX_CELLS_PER_SIDE, Place, PlaceModel, direction_predicates, di
 pub use safety::{CLOSING_BRIDGE_STEPS, CLOSING_NOISE, SAFETY_LEVELS, SIDE_MARGIN};
 pub use templar::complex::{TRANSITION_LAPLACE, TransitionWeighting};
 
-use crate::actions::{ACTIONS, WAIT};
+use crate::actions::{ACTIONS, WAIT, heading_vector};
 use crate::agents::capability::{
     AgentCounters, AgentError, blend_among, check_library, command, final_capability,
     heading_action,
@@ -88,6 +93,7 @@ use crate::ring::{PREDICATES, predicate_vector};
 use crate::sensors::RangeSensor;
 use crate::trace::{Decision, DecisionMemo};
 use crate::world::World;
+use templar::capability::world_action;
 
 /// The agent's name in result files.
 pub const NAME: &str = "complex";
@@ -138,9 +144,17 @@ pub struct ComplexParams {
     /// Fraction of a full step a retreat moves (a shorter retreat adds less path length).
     pub retreat_speed: f32,
     /// Whether the final capability (straight at the goal, blind to obstacles) yields to the
-    /// capabilities while the motion class reports a danger, so that their policies at the
-    /// danger state act (as the capability agent's option of the same name).
+    /// capabilities at a near danger ([`MotionTracker::near_danger`]), so that their policies
+    /// at the danger state act (as the capability agent's option of the same name).
     pub learned_in_danger: bool,
+    /// At a near danger, the learned values decide instead of the rule filters (cone, clearance,
+    /// dodge): of the moves every member of the simplex rates at the danger state within this
+    /// margin of its best action value (a collision forgoes about 2), the one of most progress
+    /// along the desired direction is taken (see `danger.rs`); `None`: the rules act in danger
+    /// too. 0.22 by the baselines' tuning rule (1000 validation worlds, paper library, with
+    /// `learned_in_danger`): 0.1: 46.6% collision-free, median error 10.1%; 0.2: 40.6%, 5.4%;
+    /// 0.22: 38.9%, 4.5%; 0.3: 33.1%, 2.7%; `None`: 31.6%, 3.2%.
+    pub danger_margin: Option<f32>,
     /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
     /// headings stay at the strictest safety level (so that only waiting may be left, letting
     /// the obstacle pass); otherwise they relax as they do beside walls. On by default, by the
@@ -168,8 +182,10 @@ impl ComplexParams {
     }
 
     /// The agent behind the shield (`complex+shield`): [`Self::from_spec`] without its own
-    /// clearance filter, dodge and waiting for obstacles, which fight the shield's velocity obstacle (it waits or
-    /// turns away where the shield would pass). On 200 training worlds (paper-default library)
+    /// clearance filter, dodge and waiting for obstacles, which fight the shield's velocity
+    /// obstacle (it waits or turns away where the shield would pass), and without the learned
+    /// danger response (1000 validation worlds: 84.7% collision-free, median error 13.7%, vs
+    /// 84.3%, 8.6% without). On 200 training worlds (paper-default library)
     /// they cost median path error 23.9% vs 13.2% at the same 86.0% collision-free
     /// (BENCHMARKS.md).
     pub fn shielded(spec: &ExperimentSpec) -> Self {
@@ -177,6 +193,8 @@ impl ComplexParams {
             clearance: None,
             dodge_margin: None,
             wait_for_obstacles: false,
+            learned_in_danger: false,
+            danger_margin: None,
             ..Self::from_spec(spec)
         }
     }
@@ -199,7 +217,8 @@ impl Default for ComplexParams {
             dodge_closing_only: true,
             dodge_retreat: false,
             retreat_speed: 1.0,
-            learned_in_danger: false,
+            learned_in_danger: true,
+            danger_margin: Some(0.22),
             wait_for_obstacles: true,
             unfiltered_when_cornered: false,
         }
@@ -216,6 +235,8 @@ pub struct Execution {
     pub detour: bool,
     /// The admissible headings left only waiting.
     pub waiting_only: bool,
+    /// At a near danger, the learned values chose the move (see [`ComplexParams::danger_margin`]).
+    pub learned_move: bool,
 }
 
 /// The complex agent (see the module docs).
@@ -383,8 +404,8 @@ impl Controller for ComplexAgent {
             );
         }
         let spec = &self.spec;
-        let in_danger = self.params.learned_in_danger && self.motion.danger().is_some();
-        if !in_danger
+        let near_danger = self.motion.near_danger();
+        if !(self.params.learned_in_danger && near_danger)
             && let Some(action) =
                 final_capability(percept, spec.sensors.max_range, spec.agent.step_length)
         {
@@ -448,6 +469,18 @@ impl Controller for ComplexAgent {
             self.execution.dodging = true;
         }
         self.execution.waiting_only = allowed.iter().enumerate().all(|(a, &ok)| ok == (a == WAIT));
+        if near_danger && let Some(margin) = self.params.danger_margin {
+            let progress = |a: usize| {
+                let world = world_action(group, id.element, a).unwrap_or(WAIT);
+                heading_vector(world).dot(desired)
+            };
+            if let Some(a) = danger::learned_safe_move(&members, state, margin, progress) {
+                self.execution.learned_move = true;
+                return command(&library, &id, a);
+            }
+            // No move is rated safe: the blend chooses among every action.
+            allowed = [true; ACTIONS];
+        }
         if self.execution.waiting_only && self.params.unfiltered_when_cornered {
             // Cornered: the rules leave only waiting; the policies' danger state decides.
             allowed = [true; ACTIONS];
