@@ -18,7 +18,7 @@ import gymnasium
 from . import agents, errors, grid, stats, sweeps, vector
 from ._core import Contexts, Library, Spec, World, __version__, episode_world_seed
 from .env import NavigationEnv
-from .pipeline import evaluate, explore, fit_contexts, train
+from .pipeline import evaluate, explore, fit_contexts, merge, train
 from .sweeps import sweep
 
 __all__ = [
@@ -35,6 +35,7 @@ __all__ = [
     "explore",
     "fit_contexts",
     "grid",
+    "merge",
     "stats",
     "sweep",
     "sweeps",

@@ -256,5 +256,9 @@ def evaluate(
     worlds: int | None = None,
     seed: int | None = None,
     spec: dict[str, Any] | Spec | None = None,
+    shard: tuple[int, int] | None = None,
 ) -> dict[str, Any]:
-    """The evaluation summary with episodes."""
+    """The evaluation summary with episodes (of one shard with ``shard``)."""
+
+def merge(shards: list[dict[str, Any]]) -> dict[str, Any]:
+    """The shards' evaluation results as the unsharded one."""

@@ -19,7 +19,7 @@ import numpy as np
 from . import _core
 from ._core import Contexts, Library
 
-__all__ = ["explore", "fit_contexts", "train", "evaluate"]
+__all__ = ["explore", "fit_contexts", "train", "evaluate", "merge"]
 
 
 def explore(spec: Any = None, seed: int | None = None) -> np.ndarray[Any, np.dtype[np.float32]]:
@@ -46,8 +46,20 @@ def evaluate(
     worlds: int | None = None,
     seed: int | None = None,
     spec: Any = None,
+    shard: tuple[int, int] | None = None,
 ) -> dict[str, Any]:
     """Runs ``agents`` (default: the spec's ``eval.agents``) side by side on ``worlds`` fresh
     test worlds; returns what ``summary.json`` holds plus ``episodes`` (one record per world and
-    agent, as in ``episodes.jsonl``) and ``timings``. The spec defaults to the library's."""
-    return _core.evaluate(library, agents, worlds, seed, spec)
+    agent, as in ``episodes.jsonl``) and ``timings``. The spec defaults to the library's.
+
+    ``shard=(k, n)`` evaluates only the k-th (1-based) of n contiguous slices of the test
+    worlds, as ``templar eval --shard K/N``; ``merge`` joins the n results into the unsharded
+    one."""
+    return _core.evaluate(library, agents, worlds, seed, spec, shard)
+
+
+def merge(shards: list[dict[str, Any]]) -> dict[str, Any]:
+    """The results of ``evaluate(..., shard=(k, n))`` for k = 1..n (in any order) as the
+    unsharded result: the episodes in world order, every figure recomputed from them (as
+    ``templar merge``); refuses shards of different specs or agents, or a missing one."""
+    return _core.merge(shards)

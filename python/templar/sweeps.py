@@ -7,6 +7,11 @@ resumes; failed tasks retried, then reported; statistics across seeds at the end
 
 or from the shell, ``python -m templar sweep --quick --seeds 0 1 2 3 4 --out runs/sweep``.
 
+With ``shards=K`` each task trains once, then its evaluation runs as K tasks over disjoint
+slices of the test worlds (``templar.evaluate(..., shard=(k, K))``, each written to
+``shards/<k>-of-<K>.json``), merged (``templar.merge``) into the same episodes.jsonl and
+summary as the unsharded task's: a task's results do not depend on K.
+
 The sweep folder holds, per spec name: one folder per seed (``seed-<S>-<key>/``: library.json,
 episodes.jsonl, summary.json, the last written so its presence marks a finished task), the
 table per seed (``seeds.csv``), the statistics across seeds (``stats.json``, ``stats.md``) and
@@ -38,8 +43,9 @@ from pathlib import Path
 from typing import Any
 
 from . import _core, pipeline, stats
+from ._core import Library
 
-__all__ = ["Failure", "SweepResult", "Task", "run_task", "sweep"]
+__all__ = ["Failure", "SweepResult", "Task", "evaluate_shard", "finish_shards", "run_task", "sweep", "train_task"]
 
 Runner = Callable[[Mapping[str, Any], str], Mapping[str, Any]]
 """Runs one task (its plain record, its folder) and returns its summary."""
@@ -102,33 +108,80 @@ def _write_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def run_task(task: Mapping[str, Any], folder: str) -> dict[str, Any]:
-    """One task: explore, fit the contexts, train the library and evaluate it under the task's
-    spec (its ``seed`` is the master seed, as ``templar reproduce --seed``); writes
-    library.json, episodes.jsonl and, last, summary.json into ``folder``; returns the summary."""
-    spec = task["spec"]
+def train_task(task: Mapping[str, Any], folder: str) -> str:
+    """A task's first stage: explore, fit the contexts and train under the task's spec (its
+    ``seed`` is the master seed, as ``templar reproduce --seed``); saves library.json into
+    ``folder`` (atomically, so a library found there is whole and is not trained again) and
+    returns its path."""
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
-    contexts = pipeline.fit_contexts(pipeline.explore(spec), spec)
-    library = pipeline.train(contexts, spec)
+    path = out / "library.json"
+    if not path.is_file():
+        _trained(task).save(path, force=True)
+    return str(path)
+
+
+def _trained(task: Mapping[str, Any]) -> Library:
+    spec = task["spec"]
+    return pipeline.train(pipeline.fit_contexts(pipeline.explore(spec), spec), spec)
+
+
+def _shard_path(folder: str, k: int, n: int) -> Path:
+    return Path(folder) / "shards" / f"{k}-of-{n}.json"
+
+
+def evaluate_shard(task: Mapping[str, Any], folder: str, k: int, n: int) -> str:
+    """Shard ``k`` of ``n`` of a trained task's evaluation (its library.json); writes the result
+    (summary with episodes) to ``shards/<k>-of-<n>.json`` and returns that path."""
+    library = Library.load(str(Path(folder) / "library.json"))
+    result = pipeline.evaluate(library, agents=task["agents"], spec=task["spec"], shard=(k, n))
+    path = _shard_path(folder, k, n)
+    _write_atomic(path, json.dumps(result) + "\n")
+    return str(path)
+
+
+def finish_shards(task: Mapping[str, Any], folder: str, n: int) -> dict[str, Any]:
+    """Merges a task's ``n`` shard results into its episodes.jsonl and summary.json (the
+    unsharded task's); returns the summary."""
+    shards = [json.loads(_shard_path(folder, k, n).read_text(encoding="utf-8")) for k in range(1, n + 1)]
+    return _write_results(Path(folder), pipeline.merge(shards))
+
+
+def run_task(task: Mapping[str, Any], folder: str) -> dict[str, Any]:
+    """One task unsharded: trains (as ``train_task``, saving library.json) and evaluates under
+    the task's spec; writes episodes.jsonl and, last, summary.json into ``folder``; returns the
+    summary."""
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    library = _trained(task)
     library.save(out / "library.json", force=True)
-    summary = pipeline.evaluate(library, agents=task["agents"], spec=spec)
+    return _write_results(out, pipeline.evaluate(library, agents=task["agents"], spec=task["spec"]))
+
+
+def _write_results(out: Path, result: dict[str, Any]) -> dict[str, Any]:
+    """An evaluation's episodes.jsonl, then its summary.json (whose presence marks the task
+    finished); the summary without episodes and timings."""
+    summary = dict(result)
     episodes = summary.pop("episodes")
     summary.pop("timings", None)
+    summary.pop("shard", None)
     _write_atomic(out / "episodes.jsonl", "".join(json.dumps(e) + "\n" for e in episodes))
     _write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     return summary
 
 
-def _in_worker(runner: Runner, threads: int, task: Mapping[str, Any], folder: str) -> Mapping[str, Any]:
-    """Runs ``runner`` with rayon limited to the worker's share of the cores (a process's pool
-    is sized at its first use, so this holds for a fresh worker; results do not depend on it)."""
+def _in_worker(fn: Callable[..., Any], threads: int, *args: Any) -> Any:
+    """Runs ``fn(*args)`` with rayon limited to the worker's share of the cores (a process's
+    pool is sized at its first use, so this holds for a fresh worker; results do not depend
+    on it)."""
     os.environ.setdefault("RAYON_NUM_THREADS", str(threads))
-    return runner(task, folder)
+    return fn(*args)
 
 
-Job = tuple[Mapping[str, Any], str]
-Outcome = Mapping[str, Any] | BaseException
+Job = tuple[Any, ...]
+"""The arguments of one call of a stage's function."""
+Outcome = Any
+"""What a call returned, or the exception it raised."""
 
 
 class _Local:
@@ -138,15 +191,15 @@ class _Local:
     def __init__(self, workers: int) -> None:
         self.workers = workers
 
-    def run(self, runner: Runner, jobs: list[Job]) -> list[Outcome]:
+    def run(self, fn: Callable[..., Any], jobs: list[Job]) -> list[Outcome]:
         threads = max(1, (os.cpu_count() or 1) // self.workers)
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=self.workers, mp_context=context) as pool:
-            futures = [pool.submit(_in_worker, runner, threads, task, folder) for task, folder in jobs]
+            futures = [pool.submit(_in_worker, fn, threads, *job) for job in jobs]
             return [_outcome(f) for f in futures]
 
 
-def _outcome(future: Future[Mapping[str, Any]]) -> Outcome:
+def _outcome(future: Future[Any]) -> Outcome:
     error = future.exception()
     return future.result() if error is None else error
 
@@ -158,10 +211,10 @@ class _Ray:
         self.ray = ray
         self.cpus = cpus_per_task
 
-    def run(self, runner: Runner, jobs: list[Job]) -> list[Outcome]:
+    def run(self, fn: Callable[..., Any], jobs: list[Job]) -> list[Outcome]:
         # Retries are the sweep's (so they are counted and reported), not Ray's.
         remote = self.ray.remote(num_cpus=self.cpus, max_retries=0)(_in_worker)
-        refs = [remote.remote(runner, self.cpus, task, folder) for task, folder in jobs]
+        refs = [remote.remote(fn, self.cpus, *job) for job in jobs]
         outcomes: list[Outcome] = []
         for ref in refs:
             try:
@@ -210,7 +263,7 @@ def _is_spec(value: Mapping[str, Any]) -> bool:
     return any(k in value for k in ("seed", "explore", "gng", "training", "eval", "domain", "world", "agent"))
 
 
-def _tasks(specs: Any, seeds: Iterable[int], agents: Sequence[str] | None) -> list[Task]:
+def _tasks(specs: Any, seeds: Iterable[int], agents: Sequence[str] | None, shards: int = 1) -> list[Task]:
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ValueError("seeds: at least one training seed is needed")
@@ -219,6 +272,8 @@ def _tasks(specs: Any, seeds: Iterable[int], agents: Sequence[str] | None) -> li
     tasks = []
     for name, spec in _named(specs).items():
         base = _core.Spec(spec).to_dict()  # validated here, before any task starts
+        if shards > base["eval"]["worlds"]:
+            raise ValueError(f"shards: {shards} shards for {base['eval']['worlds']} test worlds (spec {name!r})")
         for seed in seeds:
             if not 0 <= seed < 2**64:
                 raise ValueError(f"seed {seed} is outside 0..2^64-1")
@@ -248,6 +303,7 @@ def sweep(
     out: str | os.PathLike[str],
     backend: str = "local",
     agents: Sequence[str] | None = None,
+    shards: int = 1,
     workers: int | None = None,
     retries: int = 1,
     address: str | None = None,
@@ -260,13 +316,20 @@ def sweep(
     ``backend``: ``"local"`` (a pool of ``workers`` processes, default one per core) or
     ``"ray"`` (the running Ray instance, else ``ray.init(address=address)``: None starts a
     local one, ``"auto"`` or ``"ray://host:10001"`` joins a cluster). ``agents``: default the
-    spec's ``eval.agents``. A task that fails is tried ``retries`` more times, then reported in
-    ``failures`` and ``failures.json`` (and warned about); the others' results are kept. A task
-    whose summary.json exists is not run again. ``runner`` runs one task (a module-level
+    spec's ``eval.agents``. ``shards``: each task's evaluation as that many tasks over slices
+    of the test worlds, merged to the unsharded result (so the results and their keys do not
+    depend on it). A task that fails is tried ``retries`` more times (a sharded task: the
+    stage that failed, training or a shard), then reported in ``failures`` and
+    ``failures.json`` (and warned about); the others' results are kept. A task whose
+    summary.json exists is not run again. ``runner`` runs one unsharded task (a module-level
     function, so it pickles): ``run_task`` unless testing.
     """
     out = Path(out)
-    tasks = _tasks(specs, seeds, agents)
+    if isinstance(shards, bool) or not isinstance(shards, int) or shards < 1:
+        raise ValueError(f"shards must be an int >= 1, not {shards!r}")
+    if shards > 1 and runner is not run_task:
+        raise ValueError("runner= is for unsharded sweeps (shards=1)")
+    tasks = _tasks(specs, seeds, agents, shards)
     result = SweepResult(out=out)
     summaries: dict[str, dict[int, dict[str, Any]]] = {t.name: {} for t in tasks}
     pending: list[Task] = []
@@ -276,29 +339,83 @@ def sweep(
             result.resumed.append(task)
         else:
             pending.append(task)
-    errors: dict[str, str] = {}
-    attempts = 0
+    failed: dict[str, tuple[int, str]] = {}
     if pending:
         with _backend(backend, workers, address) as engine:
-            while pending and attempts <= retries:
-                attempts += 1
-                outcomes = engine.run(runner, [(t.record(), str(t.folder(out))) for t in pending])
-                failed = []
-                for task, outcome in zip(pending, outcomes):
-                    if isinstance(outcome, BaseException):
-                        errors[task.key] = "".join(traceback.format_exception(outcome)).strip()
-                        failed.append(task)
-                    else:
-                        summaries[task.name][task.seed] = dict(outcome)
-                        result.ran.append(task)
-                pending = failed
-    result.failures = [Failure(t.name, t.seed, t.key, t.spec, attempts, errors[t.key]) for t in pending]
+            stages = _Stages(engine, retries, failed)
+            if shards == 1:
+                finished = stages.run(runner, {t.key: (t.record(), str(t.folder(out))) for t in pending})
+            else:
+                finished = _sharded(stages, pending, out, shards)
+        for task in pending:
+            if task.key in finished:
+                summaries[task.name][task.seed] = dict(finished[task.key])
+                result.ran.append(task)
+    result.failures = [Failure(t.name, t.seed, t.key, t.spec, *failed[t.key]) for t in pending if t.key in failed]
     result.summaries = {name: dict(sorted(s.items())) for name, s in summaries.items()}
     _write_outputs(result, tasks)
     if result.failures:
         seeds_failed = ", ".join(f"{f.name} seed {f.seed}" for f in result.failures)
         warnings.warn(f"sweep: {len(result.failures)} task(s) failed ({seeds_failed}); see {out / 'failures.json'}", RuntimeWarning, stacklevel=2)
     return result
+
+
+@dataclass
+class _Stages:
+    """Runs a stage's calls on the backend, each failed one tried ``retries`` more times;
+    records in ``failed[task key]`` (attempts, error) each task whose call failed every try."""
+
+    engine: _Local | _Ray
+    retries: int
+    failed: dict[str, tuple[int, str]]
+
+    def run(self, fn: Callable[..., Any], jobs: Mapping[Any, Job]) -> dict[Any, Any]:
+        """``fn(*job)`` for each job, by its id (a task key, or a (key, shard) pair); returns
+        what the calls that succeeded returned."""
+        done: dict[Any, Any] = {}
+        errors: dict[Any, str] = {}
+        pending = dict(jobs)
+        attempts = 0
+        while pending and attempts <= self.retries:
+            attempts += 1
+            ids = list(pending)
+            for id_, outcome in zip(ids, self.engine.run(fn, [pending[i] for i in ids])):
+                if isinstance(outcome, BaseException):
+                    errors[id_] = _traceback(outcome)
+                else:
+                    done[id_] = outcome
+                    del pending[id_]
+        for id_ in pending:
+            self.failed.setdefault(id_[0] if isinstance(id_, tuple) else id_, (attempts, errors[id_]))
+        return done
+
+
+def _traceback(error: BaseException) -> str:
+    return "".join(traceback.format_exception(error)).strip()
+
+
+def _sharded(stages: _Stages, tasks: list[Task], out: Path, shards: int) -> dict[str, dict[str, Any]]:
+    """Sharded tasks: train each (skipping a library already trained), evaluate every shard not
+    already written, then merge here; the summaries of the tasks that finished, by key."""
+    folders = {t.key: str(t.folder(out)) for t in tasks}
+    records = {t.key: t.record() for t in tasks}
+    trained = stages.run(train_task, {k: (records[k], folders[k]) for k in folders})
+    jobs = {
+        (key, k): (records[key], folders[key], k, shards)
+        for key in trained
+        for k in range(1, shards + 1)
+        if not _shard_path(folders[key], k, shards).is_file()
+    }
+    stages.run(evaluate_shard, jobs)
+    finished = {}
+    for key in trained:
+        if key in stages.failed:
+            continue
+        try:
+            finished[key] = finish_shards(records[key], folders[key], shards)
+        except Exception as error:  # a shard result that does not merge
+            stages.failed[key] = (1, _traceback(error))
+    return finished
 
 
 def _write_outputs(result: SweepResult, tasks: list[Task]) -> None:
@@ -347,6 +464,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="the spec of reproduce --quick")
     parser.add_argument("--agents", help="comma-separated agents (default: the spec's eval.agents)")
     parser.add_argument("--backend", choices=["local", "ray"], default="local")
+    parser.add_argument("--shards", type=int, default=1, help="each task's evaluation as this many tasks")
     parser.add_argument("--workers", type=int, help="local processes (default: one per core)")
     parser.add_argument("--address", help="a Ray cluster to join (ray.init(address=...))")
     parser.add_argument("--retries", type=int, default=1)
@@ -360,6 +478,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         out=args.out,
         backend=args.backend,
         agents=args.agents.split(",") if args.agents else None,
+        shards=args.shards,
         workers=args.workers,
         retries=args.retries,
         address=args.address,

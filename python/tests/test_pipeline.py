@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -59,6 +60,45 @@ def test_the_complex_agent_drives_from_python(library: templar.Library) -> None:
     discrete = templar.agents.make("complex", library, discrete=True)
     obs, info = env.reset(seed=0)
     assert 0 <= discrete.act(obs, info) < 17
+
+
+def test_shards_merge_to_the_unsharded_evaluation(library: templar.Library) -> None:
+    agents = ["optimal", "complex", "dwa"]
+    whole = templar.evaluate(library, agents=agents, worlds=3, seed=3)
+    shards = [templar.evaluate(library, agents=agents, worlds=3, seed=3, shard=(k, 2)) for k in (2, 1)]
+    assert [s["shard"] for s in shards] == [{"k": 2, "n": 2, "worlds": [1, 3]}, {"k": 1, "n": 2, "worlds": [0, 1]}]
+    assert sorted(e["world_index"] for e in shards[0]["episodes"]) == [1, 1, 1, 2, 2, 2]
+    merged = templar.merge(shards)
+    assert json.dumps(merged["episodes"]) == json.dumps(whole["episodes"])
+    assert untimed(merged) == untimed(whole)
+    assert merged["timings"]["agents"]["dwa"]["calls"] == whole["timings"]["agents"]["dwa"]["calls"]
+
+
+def test_bad_shards_are_refused(library: templar.Library) -> None:
+    for shard in [(0, 2), (3, 2), (1, 4)]:
+        with pytest.raises(templar.errors.SpecError, match="shard") as caught:
+            templar.evaluate(library, agents=["optimal"], worlds=3, shard=shard)
+        assert caught.value.field == "shard"
+    one = templar.evaluate(library, agents=["optimal"], worlds=3, shard=(1, 2))
+    with pytest.raises(templar.errors.PipelineError, match=r"not each of 1..=2 once"):
+        templar.merge([one])
+    other_seed = templar.evaluate(library, agents=["optimal"], worlds=3, seed=9, shard=(2, 2))
+    with pytest.raises(templar.errors.PipelineError, match="different specs"):
+        templar.merge([one, other_seed])
+    with pytest.raises(templar.errors.PipelineError, match="not a result of evaluate"):
+        templar.merge([whole_without_shard(one)])
+
+
+def untimed(result: dict[str, Any]) -> dict[str, Any]:
+    """An evaluation result without what depends on the machine's speed."""
+    plain = {k: v for k, v in result.items() if k not in ("stage_seconds", "timings")}
+    plain["agents"] = {a: {k: v for k, v in row.items() if k != "mean_decision_us"} for a, row in result["agents"].items()}
+    return plain
+
+
+def whole_without_shard(result: dict[str, Any]) -> dict[str, Any]:
+    """A result without its shard record."""
+    return {k: v for k, v in result.items() if k != "shard"}
 
 
 def templar_binary() -> Path | None:

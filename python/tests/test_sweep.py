@@ -105,6 +105,25 @@ def test_the_same_task_gives_the_same_summary_in_process(local_sweep: templar.sw
     assert without_times(direct) == without_times(local_sweep.summaries["tiny"][1])
 
 
+def test_a_sharded_task_equals_the_unsharded_one(local_sweep: templar.sweeps.SweepResult, tmp_path: Path) -> None:
+    sharded = templar.sweep({"tiny": TINY}, [1], out=tmp_path, agents=AGENTS, shards=2, workers=2)
+    (task,) = sharded.ran
+    unsharded = local_sweep.ran[0]
+    assert task.key == unsharded.key and not sharded.failures
+    folder = task.folder(tmp_path)
+    assert sorted(p.name for p in (folder / "shards").iterdir()) == ["1-of-2.json", "2-of-2.json"]
+    assert (folder / "episodes.jsonl").read_bytes() == (unsharded.folder(local_sweep.out) / "episodes.jsonl").read_bytes()
+    assert without_times(sharded.summaries["tiny"][1]) == without_times(local_sweep.summaries["tiny"][1])
+    # A rerun after a lost shard evaluates that shard only: no training, the other shard kept.
+    kept = [(folder / name).stat().st_mtime_ns for name in ("library.json", "shards/1-of-2.json")]
+    (folder / "summary.json").unlink()
+    (folder / "shards" / "2-of-2.json").unlink()
+    again = templar.sweep({"tiny": TINY}, [1], out=tmp_path, agents=AGENTS, shards=2, workers=1)
+    assert [t.seed for t in again.ran] == [1] and not again.failures
+    assert [(folder / name).stat().st_mtime_ns for name in ("library.json", "shards/1-of-2.json")] == kept
+    assert without_times(again.summaries["tiny"][1]) == without_times(local_sweep.summaries["tiny"][1])
+
+
 def test_bad_sweeps_are_refused_before_any_task(tmp_path: Path) -> None:
     with pytest.raises(templar.errors.SpecError, match="explore.worlds"):
         templar.sweep({"bad": {"explore": {"worlds": 0}}}, [1], out=tmp_path)
@@ -114,6 +133,10 @@ def test_bad_sweeps_are_refused_before_any_task(tmp_path: Path) -> None:
         templar.sweep({"a/b": TINY}, [1], out=tmp_path)
     with pytest.raises(ValueError, match="backend"):
         templar.sweep({"tiny": TINY}, [1], out=tmp_path, backend="slurm")
+    with pytest.raises(ValueError, match="shards: 3 shards for 2 test worlds"):
+        templar.sweep({"tiny": TINY}, [1], out=tmp_path, shards=3)
+    with pytest.raises(ValueError, match="shards must be an int"):
+        templar.sweep({"tiny": TINY}, [1], out=tmp_path, shards=0)
     assert not any(tmp_path.iterdir())
 
 
@@ -148,10 +171,10 @@ def ray_instance() -> Iterator[Any]:
     ray.shutdown()
 
 
-def test_a_ray_sweep_equals_the_local_one(
+def test_a_sharded_ray_sweep_equals_the_local_one(
     ray_instance: Any, local_sweep: templar.sweeps.SweepResult, tmp_path: Path
 ) -> None:
-    result = templar.sweep({"tiny": TINY}, [1, 4], out=tmp_path, backend="ray", agents=AGENTS)
+    result = templar.sweep({"tiny": TINY}, [1, 4], out=tmp_path, backend="ray", agents=AGENTS, shards=2)
     assert ray_instance.is_initialized()  # joined, not shut down
     assert [t.seed for t in result.ran] == [1, 4] and not result.failures
     assert result.ran[0].key == local_sweep.ran[0].key

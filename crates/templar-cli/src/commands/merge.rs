@@ -12,11 +12,8 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use serde::{Deserialize, Serialize};
 use templar::library::CapabilityLibrary;
-use templar_nav::eval::{
-    self, DecisionTiming, EpisodeResult, Evaluation, PipelineSummary, SkippedWorld,
-};
+use templar_nav::eval::{self, DecisionTiming, EpisodeResult, Evaluation, PipelineSummary};
 use templar_nav::experiment::ExperimentSpec;
-use templar_nav::lifelong::LifelongReport;
 
 use super::Env;
 use super::eval::{LibraryRef, entries, with_lifelong, write_outputs};
@@ -144,20 +141,8 @@ fn read_shard(dir: &Path) -> Result<ShardDir> {
     let timings: BTreeMap<String, DecisionTiming> =
         serde_json::from_value(timings_value["agents"].clone())
             .with_context(|| format!("{}/timings.json is malformed", dir.display()))?;
-    let lifelong: BTreeMap<String, LifelongReport> = summary
-        .agents
-        .iter()
-        .filter_map(|(name, row)| Some((name.clone(), row.lifelong?)))
-        .collect();
-    let skipped: Vec<SkippedWorld> = summary.skipped_worlds.clone();
-    let evaluation = Evaluation {
-        agents: summary.agent_order.clone(),
-        episodes,
-        skipped,
-        timings,
-        seconds: timings_value["evaluation_seconds"].as_f64().unwrap_or(0.0),
-        lifelong,
-    };
+    let seconds = timings_value["evaluation_seconds"].as_f64().unwrap_or(0.0);
+    let evaluation = Evaluation::from_parts(&summary, episodes, timings, seconds);
     Ok(ShardDir {
         dir: dir.to_owned(),
         spec: raw["spec"].clone(),

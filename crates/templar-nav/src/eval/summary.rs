@@ -175,6 +175,31 @@ pub struct Summary {
     pub paper: PaperReference,
 }
 
+impl Evaluation {
+    /// The evaluation a summary was written from, rebuilt with its episodes and timings: the
+    /// rows, skipped worlds and lifelong tallies from the summary. What merging shards needs,
+    /// since every figure is recomputed from the episodes.
+    pub fn from_parts(
+        summary: &Summary,
+        episodes: Vec<super::harness::EpisodeResult>,
+        timings: BTreeMap<String, super::harness::DecisionTiming>,
+        seconds: f64,
+    ) -> Evaluation {
+        Evaluation {
+            agents: summary.agent_order.clone(),
+            episodes,
+            skipped: summary.skipped_worlds.clone(),
+            timings,
+            seconds,
+            lifelong: summary
+                .agents
+                .iter()
+                .filter_map(|(name, row)| Some((name.clone(), row.lifelong?)))
+                .collect(),
+        }
+    }
+}
+
 fn name_index(name: &str) -> u64 {
     // FNV-1a: a row's bootstrap stream depends on its name only, not on the other rows.
     name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {

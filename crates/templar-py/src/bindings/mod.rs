@@ -152,6 +152,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(pipeline::fit_contexts, m)?)?;
     m.add_function(wrap_pyfunction!(pipeline::train, m)?)?;
     m.add_function(wrap_pyfunction!(pipeline::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(pipeline::merge, m)?)?;
     m.add_function(wrap_pyfunction!(agent::agent_names, m)?)?;
     m.add_function(wrap_pyfunction!(bench::rust_step_seconds, m)?)?;
     Ok(())

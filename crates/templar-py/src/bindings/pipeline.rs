@@ -18,7 +18,7 @@ use templar_nav::perception::{PerceptionStats, learn_contexts};
 use templar_nav::training::train_library;
 
 use super::spec::{Spec, spec_from};
-use super::{error, from_json};
+use super::{error, from_json, to_json};
 
 /// A pipeline failure as `templar.errors.PipelineError` with its whole error chain.
 fn pipeline_error(py: Python<'_>, stage: &str, e: &dyn std::error::Error) -> PyErr {
@@ -323,9 +323,11 @@ pub fn train(
 }
 
 /// The evaluation of `agents` on `worlds` fresh test worlds: what `summary.json` holds, with
-/// `episodes` (one record per world and agent, as `episodes.jsonl`) and `timings`.
+/// `episodes` (one record per world and agent, as `episodes.jsonl`) and `timings`. With
+/// `shard = (k, n)` only the k-th of n contiguous slices of the test worlds (as `templar eval
+/// --shard K/N`), and a `shard` record; [`merge`] joins the n results.
 #[pyfunction]
-#[pyo3(signature = (library = None, agents = None, worlds = None, seed = None, spec = None))]
+#[pyo3(signature = (library = None, agents = None, worlds = None, seed = None, spec = None, shard = None))]
 pub fn evaluate<'py>(
     py: Python<'py>,
     library: Option<&Library>,
@@ -333,6 +335,7 @@ pub fn evaluate<'py>(
     worlds: Option<usize>,
     seed: Option<u64>,
     spec: Option<&Bound<'py, PyAny>>,
+    shard: Option<(usize, usize)>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let mut spec = spec_or_library(spec, library)?;
     if let Some(seed) = seed {
@@ -344,6 +347,7 @@ pub fn evaluate<'py>(
         }
         spec.eval.worlds = worlds;
     }
+    let indices = shard_range(py, spec.eval.worlds, shard)?;
     let names = agents.unwrap_or_else(|| spec.eval.agents.clone());
     let shared = library.map(|l| Arc::clone(&l.inner));
     let mut entries = Vec::new();
@@ -356,15 +360,50 @@ pub fn evaluate<'py>(
         entries.push(AgentEntry::new(name, shared.clone()));
     }
     let evaluation = py
-        .detach(|| eval::evaluate(&spec, &entries, &|| {}))
+        .detach(|| eval::evaluate_worlds(&spec, &entries, indices.clone(), &|| {}))
         .map_err(|e| pipeline_error(py, "evaluate", &e))?;
     let pipeline = PipelineSummary {
         landmarks: library.map(|l| l.inner.contexts.len()),
         capabilities: library.map(|l| l.inner.capabilities.capabilities().len()),
         ..PipelineSummary::default()
     };
+    let mut value = evaluation_record(&spec, &evaluation, pipeline);
+    if let (Some((k, n)), Some(map)) = (shard, value.as_object_mut()) {
+        let record = serde_json::json!({"k": k, "n": n, "worlds": [indices.start, indices.end]});
+        map.insert("shard".into(), record);
+    }
+    from_json(py, &value.to_string())
+}
+
+/// The test worlds of shard `(k, n)` among `worlds` (all of them without a shard), refused as
+/// `templar eval --shard` refuses: `1 <= k <= n <= worlds`.
+fn shard_range(
+    py: Python<'_>,
+    worlds: usize,
+    shard: Option<(usize, usize)>,
+) -> PyResult<std::ops::Range<usize>> {
+    let Some((k, n)) = shard else {
+        return Ok(0..worlds);
+    };
+    if k == 0 || k > n {
+        let message = format!("shard ({k}, {n}): k must be in 1..=n");
+        return Err(error(py, "SpecError", &message, "shard"));
+    }
+    if n > worlds {
+        let message = format!("shard ({k}, {n}): more shards than the {worlds} test worlds");
+        return Err(error(py, "SpecError", &message, "shard"));
+    }
+    Ok(eval::shard_worlds(worlds, k, n))
+}
+
+/// What [`evaluate`] returns: the summary with the episodes and timings.
+fn evaluation_record(
+    spec: &ExperimentSpec,
+    evaluation: &eval::Evaluation,
+    pipeline: PipelineSummary,
+) -> serde_json::Value {
     let stages = BTreeMap::from([("evaluate".to_owned(), evaluation.seconds)]);
-    let summary = eval::summarise(&spec, &evaluation, pipeline, stages);
+    let summary = eval::summarise(spec, evaluation, pipeline, stages);
     let mut value = serde_json::to_value(&summary).unwrap_or_default();
     if let Some(map) = value.as_object_mut() {
         map.insert(
@@ -375,7 +414,95 @@ pub fn evaluate<'py>(
             serde_json::from_str(&evaluation.timings_json()).unwrap_or_default();
         map.insert("timings".into(), timings);
     }
-    from_json(py, &value.to_string())
+    value
+}
+
+/// One result of `evaluate(..., shard=(k, n))`, read back.
+struct ShardResult {
+    k: usize,
+    n: usize,
+    summary: eval::Summary,
+    evaluation: eval::Evaluation,
+}
+
+/// Parses a shard's result dict; `at` names it in errors.
+fn shard_result(value: serde_json::Value, at: &str) -> Result<ShardResult, String> {
+    let field =
+        |name: &str| format!("{at}: no valid \"{name}\" (not a result of evaluate(shard=...))");
+    let shard = &value["shard"];
+    let (Some(k), Some(n)) = (shard["k"].as_u64(), shard["n"].as_u64()) else {
+        return Err(field("shard"));
+    };
+    let episodes =
+        serde_json::from_value(value["episodes"].clone()).map_err(|_| field("episodes"))?;
+    let timings =
+        serde_json::from_value(value["timings"]["agents"].clone()).map_err(|_| field("timings"))?;
+    let seconds = value["timings"]["evaluation_seconds"]
+        .as_f64()
+        .unwrap_or(0.0);
+    let summary: eval::Summary = serde_json::from_value(value).map_err(|e| format!("{at}: {e}"))?;
+    let evaluation = eval::Evaluation::from_parts(&summary, episodes, timings, seconds);
+    Ok(ShardResult {
+        k: k as usize,
+        n: n as usize,
+        summary,
+        evaluation,
+    })
+}
+
+/// Refuses shards that are not the n slices of one evaluation; sorts them by k.
+fn check_shards(shards: &mut [ShardResult]) -> Result<(), String> {
+    shards.sort_by_key(|s| s.k);
+    let first = &shards[0];
+    for s in shards.iter() {
+        if s.summary.spec != first.summary.spec {
+            return Err(format!("shards {} and {} of different specs", first.k, s.k));
+        }
+        if s.summary.agent_order != first.summary.agent_order {
+            return Err(format!(
+                "shards {} and {} evaluated different agents",
+                first.k, s.k
+            ));
+        }
+    }
+    let n = first.n;
+    let ks: Vec<usize> = shards.iter().map(|s| s.k).collect();
+    if shards.iter().any(|s| s.n != n) || ks != (1..=n).collect::<Vec<_>>() {
+        return Err(format!("shards {ks:?} are not each of 1..={n} once"));
+    }
+    Ok(())
+}
+
+/// The results of `evaluate(..., shard=(k, n))` for every k as the unsharded result: the
+/// episodes in world order and every figure recomputed from them, as `templar merge`.
+#[pyfunction]
+pub fn merge<'py>(py: Python<'py>, shards: Vec<Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyAny>> {
+    let refuse =
+        |message: String| error(py, "PipelineError", &format!("merge: {message}"), "shards");
+    if shards.is_empty() {
+        return Err(refuse("no shards".into()));
+    }
+    let mut results = Vec::new();
+    for (i, shard) in shards.iter().enumerate() {
+        let value: serde_json::Value = serde_json::from_str(&to_json(shard)?)
+            .map_err(|e| refuse(format!("shards[{i}]: {e}")))?;
+        results.push(shard_result(value, &format!("shards[{i}]")).map_err(refuse)?);
+    }
+    check_shards(&mut results).map_err(refuse)?;
+    let first = &results[0].summary;
+    let spec = first.spec.clone();
+    let pipeline = PipelineSummary {
+        gng: first.gng,
+        landmarks: first.landmarks,
+        capabilities: first.capabilities,
+    };
+    let order = first.agent_order.clone();
+    let evaluation =
+        eval::Evaluation::concat(order, results.into_iter().map(|s| s.evaluation).collect());
+    from_json(
+        py,
+        &evaluation_record(&spec, &evaluation, pipeline).to_string(),
+    )
 }
 
 /// An agent that could not be built, as `templar.errors.AgentError`.
