@@ -94,16 +94,30 @@ def across_seeds(summaries: Mapping[int, Mapping[str, Any]]) -> dict[str, dict[s
     return out
 
 
-def table(stats: Mapping[str, Mapping[str, Across]], seeds: int) -> str:
-    """A Markdown table: one row per agent, ``mean [95% interval]`` per metric."""
-    head = "| agent | " + " | ".join(METRICS) + " |"
-    rule = "|---" * (len(METRICS) + 1) + "|"
-    rows = [f"Across {seeds} training seeds: mean [95% bootstrap interval]; IQM in stats.json.", "", head, rule]
+def table(stats: Mapping[str, Mapping[str, Across]], summaries: Mapping[int, Mapping[str, Any]]) -> str:
+    """The Markdown table of BENCHMARKS.md: one row per agent, ``mean [95% interval] (IQM)``
+    per metric in percent, and the first seed's own figures (the single-seed run a reader
+    would otherwise quote)."""
+    first = min(summaries)
+    seeds = " ".join(str(s) for s in sorted(summaries))
+    head = "| agent | " + " | ".join(f"{m} % mean [95%] (IQM)" for m in METRICS)
+    head += f" | seed {first} alone: " + " / ".join(METRICS) + " % |"
+    rule = "| --- " * (len(METRICS) + 2) + "|"
+    intro = f"Across {len(summaries)} training seeds ({seeds}): mean [95% bootstrap interval] (IQM), in %."
+    rows = [intro, "", head, rule]
+
+    def percent(v: Any) -> str:
+        return f"{100 * v:.1f}" if isinstance(v, (int, float)) and math.isfinite(v) else "-"
+
     for agent, metrics in stats.items():
         cells = [
-            f"{m.mean:.3f} [{m.ci95[0]:.3f}, {m.ci95[1]:.3f}]" if (m := metrics.get(name)) else "-"
+            f"{percent(m.mean)} [{percent(m.ci95[0])}, {percent(m.ci95[1])}] ({percent(m.iqm)})"
+            if (m := metrics.get(name))
+            else "-"
             for name in METRICS
         ]
+        own = summaries[first]["agents"].get(agent, {})
+        cells.append(" / ".join(percent(own.get(name)) for name in METRICS))
         rows.append(f"| {agent} | " + " | ".join(cells) + " |")
     return "\n".join(rows) + "\n"
 

@@ -450,7 +450,7 @@ def _write_outputs(result: SweepResult, tasks: list[Task]) -> None:
             "agents": {a: {m: v.to_dict() for m, v in ms.items()} for a, ms in across.items()},
         }
         _write_atomic(folder / "stats.json", json.dumps(plain, indent=2) + "\n")
-        _write_atomic(folder / "stats.md", stats.table(across, len(summaries)))
+        _write_atomic(folder / "stats.md", stats.table(across, summaries))
         _write_atomic(folder / "seeds.svg", stats.figure_svg(across))
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
+import re
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -155,6 +156,9 @@ def test_statistics_across_seeds() -> None:
     across = stats.across_seeds(summaries)["a"]
     assert across["success_rate"].mean == pytest.approx(np.mean(values))
     assert "median_path_error" not in across and "collision_free_rate" not in across
+    table = stats.table({"a": across}, summaries)
+    assert "Across 5 training seeds (0 1 2 3 4)" in table
+    assert re.search(r"^\| a \| 60\.0 \[\d+\.\d, \d+\.\d\] \(60\.0\) \| - \| - \| 20\.0 / - / - \|$", table, re.M)
 
 
 @pytest.fixture(scope="session")
