@@ -163,8 +163,23 @@ pub struct WorldPlan {
 impl WorldPlan {
     /// Plans `world` for the spec's agent radius.
     pub fn new(spec: &NavSpec, world: &World) -> Result<Self, PlanError> {
+        Self::with_optimal(
+            spec,
+            world,
+            planning::optimal_path(world, spec.agent.radius)?,
+        )
+    }
+
+    /// The plan of `world` whose `L*` path is already known (`optimal`, as
+    /// [`planning::optimal_path`] returns it: from [`World::generate_planned`]); plans the
+    /// guidance only.
+    pub fn with_optimal(
+        spec: &NavSpec,
+        world: &World,
+        optimal: Option<Path>,
+    ) -> Result<Self, PlanError> {
         Ok(Self {
-            optimal: planning::optimal_path(world, spec.agent.radius)?,
+            optimal,
             guidance: Guidance::new(world, spec.agent.radius)?,
         })
     }

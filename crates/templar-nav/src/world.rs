@@ -9,7 +9,7 @@ pub use crate::scene::{Disc, World};
 use rand::Rng;
 
 use crate::geometry;
-use crate::planning::{self, PlanError};
+use crate::planning::{self, Path, PlanError};
 use crate::spec::{NavSpec, SpecError, WorldSpec};
 use crate::streams;
 
@@ -280,8 +280,15 @@ impl World {
     /// in [`MAX_PLACEMENT_TRIES`] polygons ends it at once. Out of draws, the error says how
     /// each draw failed.
     pub fn generate(spec: &NavSpec, seed: u64) -> Result<World, WorldError> {
+        Self::generate_planned(spec, seed).map(|(world, _)| world)
+    }
+
+    /// [`World::generate`] with the `L*` path its connectivity check planned: what
+    /// [`planning::optimal_path`] returns for the world, so a caller that needs `L*` does not
+    /// plan it a second time (`WorldPlan::with_optimal`).
+    pub fn generate_planned(spec: &NavSpec, seed: u64) -> Result<(World, Path), WorldError> {
         spec.validate()?;
-        Self::generate_unchecked(&spec.world, spec.agent.radius, seed)
+        Self::generate_unchecked_planned(&spec.world, spec.agent.radius, seed)
     }
 
     /// [`World::generate`] without validating the spec: for property sweeps over ranges wider
@@ -292,13 +299,21 @@ impl World {
         agent_radius: f32,
         seed: u64,
     ) -> Result<World, WorldError> {
+        Self::generate_unchecked_planned(w, agent_radius, seed).map(|(world, _)| world)
+    }
+
+    fn generate_unchecked_planned(
+        w: &WorldSpec,
+        agent_radius: f32,
+        seed: u64,
+    ) -> Result<(World, Path), WorldError> {
         let mut rng = streams::world_stream(seed, streams::GEOMETRY);
         let mut rejections = Rejections::default();
         let mut tries = 0;
         while tries < MAX_WORLD_TRIES {
             tries += 1;
             match Self::draw(w, agent_radius, seed, &mut rng) {
-                Ok(world) => return Ok(world),
+                Ok(planned) => return Ok(planned),
                 // The boundary sampler already spent its own budget of tries: polygons with
                 // these sides and edges of at least an agent diameter are out of reach, and
                 // redrawing the world would only repeat that.
@@ -321,7 +336,12 @@ impl World {
         })
     }
 
-    fn draw(w: &WorldSpec, agent: f32, seed: u64, rng: &mut impl Rng) -> Result<World, Rejection> {
+    fn draw(
+        w: &WorldSpec,
+        agent: f32,
+        seed: u64,
+        rng: &mut impl Rng,
+    ) -> Result<(World, Path), Rejection> {
         let boundary = random_boundary(w, 2.0 * agent, rng).ok_or(Rejection::Boundary)?;
         let free_for_agent =
             |p: Vec2| geometry::disc_inside_polygon(p, agent, &boundary, FREE_MARGIN);
@@ -373,7 +393,7 @@ impl World {
             goal,
         };
         match planning::optimal_path(&world, agent) {
-            Ok(Some(_)) => Ok(world),
+            Ok(Some(path)) => Ok((world, path)),
             _ => Err(Rejection::Disconnected),
         }
     }

@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use templar_nav::episode::WorldPlan;
 use templar_nav::geojson::read::{self as world_file, WorldFileError};
+use templar_nav::planning;
 use templar_nav::spec::NavSpec;
 use templar_nav::world::World;
 
@@ -55,9 +56,13 @@ pub fn planned_world(
     spec: &NavSpec,
     source: &WorldSource,
 ) -> Result<PlannedWorld, WorldSourceError> {
-    let world = match source {
+    // A generated world comes with its L* (its connectivity check planned it); a file's is
+    // planned here.
+    let (world, optimal) = match source {
         WorldSource::Seed(seed) => {
-            World::generate(spec, *seed).map_err(|e| WorldSourceError::new("", &e))?
+            let (world, optimal) =
+                World::generate_planned(spec, *seed).map_err(|e| WorldSourceError::new("", &e))?;
+            (world, Some(optimal))
         }
         WorldSource::GeoJson { text, default_seed } => {
             // The file's own seed wins; `default_seed` seeds only a file without one (the CLI's
@@ -73,10 +78,13 @@ pub fn planned_world(
             world
                 .validate(spec)
                 .map_err(|e| WorldSourceError::new("", &e))?;
-            world
+            let optimal = planning::optimal_path(&world, spec.agent.radius)
+                .map_err(|e| WorldSourceError::new("", &e))?;
+            (world, optimal)
         }
     };
-    let plan = WorldPlan::new(spec, &world).map_err(|e| WorldSourceError::new("", &e))?;
+    let plan = WorldPlan::with_optimal(spec, &world, optimal)
+        .map_err(|e| WorldSourceError::new("", &e))?;
     Ok(PlannedWorld {
         world: Arc::new(world),
         plan: Arc::new(plan),

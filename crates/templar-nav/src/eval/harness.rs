@@ -431,16 +431,19 @@ pub fn test_world_seed(spec: &ExperimentSpec, index: usize) -> u64 {
 pub fn test_world(spec: &ExperimentSpec, index: usize) -> Result<(World, WorldPlan), EvalError> {
     let nav = spec.nav();
     let seed = test_world_seed(spec, index);
-    let world = World::generate(&nav, seed).map_err(|source| EvalError::World {
-        index,
-        seed,
-        source,
-    })?;
-    let plan = WorldPlan::new(&nav, &world).map_err(|source| EvalError::Plan {
-        index,
-        seed,
-        source,
-    })?;
+    // L* once: the generator's connectivity check already planned it.
+    let (world, optimal) =
+        World::generate_planned(&nav, seed).map_err(|source| EvalError::World {
+            index,
+            seed,
+            source,
+        })?;
+    let plan =
+        WorldPlan::with_optimal(&nav, &world, Some(optimal)).map_err(|source| EvalError::Plan {
+            index,
+            seed,
+            source,
+        })?;
     Ok((world, plan))
 }
 
