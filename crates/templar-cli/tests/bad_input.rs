@@ -104,7 +104,7 @@ fn rechecksummed(edit: impl FnOnce(&mut Value)) -> Vec<u8> {
     let mut value: Value = serde_json::from_slice(&library_bytes()).unwrap();
     edit(&mut value);
     let library: CapabilityLibrary = serde_json::from_value(value).unwrap();
-    library.to_bytes()
+    library.to_bytes().unwrap()
 }
 
 /// Writes `bytes` as `name`, then expects `command` (which reads it) to fail with exit code 1

@@ -4,14 +4,14 @@
 //!
 //! # Reward
 //!
-//! Every step costs [`STEP_COST`], so shorter rollouts are preferred; reaching the predicate
-//! pays [`SUCCESS_BONUS`] and ends the episode; a collision pays [`COLLISION_PENALTY`] and ends
-//! it; the step budget ends it without bonus.
+//! The core's shape ([`templar::train::Reward`], its default constants) without a progress
+//! term: a predicate asks for one cell, so progress is all or nothing (the success bonus).
 
 use templar::capability::Feasibility;
 use templar::complex::JointRule;
 use templar::context::ContextSet;
 use templar::robustness::Z_95;
+use templar::symmetry::square;
 use templar::train::{
     self, Domain, Outcome, Population, Progress, Sampled, TrainError, TrainParams, Trained,
 };
@@ -24,13 +24,6 @@ use crate::rollout::{self, Rollout, Start};
 use crate::spec::{GridSpec, SpecError};
 use crate::streams;
 use crate::world::{World, WorldError};
-
-/// Cost of every step.
-pub const STEP_COST: f32 = 0.02;
-/// Paid when the predicate becomes true.
-pub const SUCCESS_BONUS: f32 = 1.0;
-/// Paid (negative) on a collision.
-pub const COLLISION_PENALTY: f32 = -1.0;
 
 /// Anything that stops the grid's training.
 #[derive(Debug, Error)]
@@ -60,10 +53,18 @@ impl Grid {
     pub fn spec(&self) -> &GridSpec {
         &self.spec
     }
+}
+
+impl Domain for Grid {
+    type Instance = World;
+    type Start = Start;
+    type Displacement = Cell;
+    type Rollout<'a> = Rollout<'a>;
+    type Error = WorldError;
 
     /// The budgets and rules of the pipeline, from the spec (feasibility and robustness share
     /// `training.robustness_rollouts`).
-    pub fn params(&self) -> TrainParams {
+    fn params(&self) -> TrainParams {
         let t = &self.spec.training;
         TrainParams {
             seed: self.spec.seed,
@@ -83,14 +84,6 @@ impl Grid {
             },
         }
     }
-}
-
-impl Domain for Grid {
-    type Instance = World;
-    type Start = Start;
-    type Displacement = Cell;
-    type Rollout<'a> = Rollout<'a>;
-    type Error = WorldError;
 
     fn actions(&self) -> usize {
         ACTIONS
@@ -147,20 +140,13 @@ impl Domain for Grid {
         )
     }
 
-    fn reward(&self, _: &[usize], _: Cell, _: Cell, outcome: Outcome) -> f32 {
-        match outcome {
-            Outcome::Running | Outcome::Timeout => -STEP_COST,
-            Outcome::Success => SUCCESS_BONUS - STEP_COST,
-            Outcome::Collision => COLLISION_PENALTY,
-        }
-    }
-
     fn action_prior(&self, predicate: usize, action: usize) -> f32 {
         rollout::action_prior(predicate, action)
     }
 
+    /// Each direction with its counter-clockwise neighbour.
     fn predicate_pairs(&self) -> Vec<[usize; 2]> {
-        rollout::predicate_pairs()
+        square::neighbour_pairs(PREDICATES)
     }
 
     fn conjunction_actions(&self, set: &[usize]) -> Vec<bool> {
@@ -172,11 +158,6 @@ impl Domain for Grid {
             "producer": "templar-grid::domain",
             "spec": self.spec,
             "seed": self.spec.seed,
-            "reward": {
-                "step_cost": STEP_COST,
-                "success_bonus": SUCCESS_BONUS,
-                "collision_penalty": COLLISION_PENALTY,
-            },
         })
     }
 }
@@ -189,10 +170,5 @@ pub fn train_library(
     progress: &dyn Progress,
 ) -> Result<Trained, TrainingError> {
     let domain = Grid::new(spec)?;
-    Ok(train::train_library(
-        &domain,
-        &domain.params(),
-        contexts,
-        progress,
-    )?)
+    Ok(train::train_library(&domain, contexts, progress)?)
 }

@@ -8,14 +8,13 @@
 //!   whether the step collided.
 //! - [`judge`]: collision first, then the predicates ([`predicates_hold`]), then the budget.
 //! - [`action_prior`]: `cos` of the angle between a move and the predicate (1, 0 or -1), wait 0;
-//!   [`predicate_pairs`]: each direction with its counter-clockwise neighbour;
 //!   [`conjunction_actions`]: the moves along the conjunction's directions.
 
 use rand::Rng;
 use templar::context::{ContextError, ContextSet};
 use templar::train::{self, Moved, Outcome, Rollout as _, Sampled};
 
-use crate::agent::{ACTIONS, MOVES, PREDICATES, Sim, predicates_hold};
+use crate::agent::{ACTIONS, MOVES, Sim, predicates_hold};
 use crate::map::{Cell, DIRECTIONS};
 use crate::patch::DIM;
 use crate::spec::AgentSpec;
@@ -147,11 +146,6 @@ pub fn action_prior(predicate: usize, action: usize) -> f32 {
     }
 }
 
-/// The candidate 1-simplices: each direction with its counter-clockwise neighbour.
-pub fn predicate_pairs() -> Vec<[usize; 2]> {
-    (0..PREDICATES).map(|p| [p, (p + 1) % PREDICATES]).collect()
-}
-
 /// The actions a joint rollout of `set` may take: the moves along its predicates' directions.
 pub fn conjunction_actions(set: &[usize]) -> Vec<bool> {
     (0..ACTIONS)
@@ -171,7 +165,6 @@ mod tests {
         assert_eq!(action_prior(1, 0), 0.0);
         assert_eq!(action_prior(1, 3), -1.0);
         assert_eq!(action_prior(1, 4), 0.0);
-        assert_eq!(predicate_pairs(), vec![[0, 1], [1, 2], [2, 3], [3, 0]]);
         assert_eq!(
             conjunction_actions(&[0, 1]),
             vec![true, true, false, false, false]

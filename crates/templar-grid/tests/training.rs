@@ -68,7 +68,7 @@ fn library_bytes(threads: usize) -> Vec<u8> {
         }
         // Moving a cell is mostly achieved: some capability has delta below 0.5.
         assert!(capabilities.iter().any(|c| c.delta() < 0.5));
-        library.to_bytes()
+        library.to_bytes().unwrap()
     })
 }
 

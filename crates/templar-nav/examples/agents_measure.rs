@@ -21,10 +21,11 @@ use templar_nav::streams::{self, WorldKind};
 use templar_nav::world::World;
 
 use templar::library::CapabilityLibrary;
+use templar::train::train_library;
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::collect_observations;
 use templar_nav::perception::learn_contexts;
-use templar_nav::training::{Navigation, train_domain};
+use templar_nav::training::Navigation;
 
 /// Times only the controller's decisions.
 struct Timed {
@@ -123,7 +124,7 @@ fn main() {
         if std::env::var("NOMOTION").is_ok() {
             domain = domain.without_motion();
         }
-        let trained = train_domain(&domain, &perception.contexts, &()).expect("train");
+        let trained = train_library(&domain, &perception.contexts, &()).expect("train");
         trained.library.save(&path, false).expect("save");
         eprintln!("trained in {:.1} s", clock.elapsed().as_secs_f64());
         trained.library

@@ -33,12 +33,13 @@ use templar::capability::Capability;
 use templar::context::{ContextSet, Identification, Landmark, Member};
 use templar::library::CapabilityLibrary;
 use templar::policy::TabularPolicy;
+use templar::train::{Domain, instances};
 use thiserror::Error;
 
 use crate::experiment::ExperimentSpec;
+use crate::sim::RecordedWorld;
 use crate::streams::{self, WorldKind};
-use crate::training::{self, LandmarkCapabilities, Navigation, StartPools, TrainingError};
-use crate::world::World;
+use crate::training::{LandmarkCapabilities, Navigation, StartPools, TrainingError};
 
 /// When and how much to learn.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -139,7 +140,7 @@ impl LifelongReport {
 }
 
 /// The training and the robustness worlds.
-type SimulatedWorlds = (Vec<World>, Vec<World>);
+type SimulatedWorlds = (Vec<RecordedWorld>, Vec<RecordedWorld>);
 
 #[derive(Debug, Default)]
 struct Tally {
@@ -233,19 +234,12 @@ impl LifelongTrainer {
 
     fn worlds(&self) -> Result<&SimulatedWorlds, LifelongError> {
         let worlds = self.worlds.get_or_init(|| {
-            let training = training::generate_worlds(
-                &self.spec,
-                WorldKind::Training,
-                self.params.training_worlds,
-            );
-            let robustness = training::generate_worlds(
-                &self.spec,
-                WorldKind::Robustness,
-                self.params.robustness_worlds,
-            );
-            training
-                .and_then(|t| robustness.map(|r| (t, r)))
-                .map_err(|e| e.to_string())
+            let domain = Navigation::new(&self.spec).map_err(|e| e.to_string())?;
+            let count = |kind, n| instances(&domain, kind, n).map_err(|e| e.to_string());
+            Ok((
+                count(WorldKind::Training, self.params.training_worlds)?,
+                count(WorldKind::Robustness, self.params.robustness_worlds)?,
+            ))
         });
         worlds
             .as_ref()
@@ -263,15 +257,9 @@ impl LifelongTrainer {
         let domain = Navigation::new(&self.spec).map_err(TrainingError::from)?;
         let params = domain.params();
         let per_world = self.params.starts_per_world;
-        let sample = |worlds: &[World]| {
-            StartPools::sample(
-                &domain,
-                contexts,
-                domain.recorded(worlds.to_vec()),
-                per_world,
-                &(),
-            )
-            .map_err(TrainingError::from)
+        let sample = |worlds: &[RecordedWorld]| {
+            StartPools::sample(&domain, contexts, worlds.to_vec(), per_world, &())
+                .map_err(TrainingError::from)
         };
         let train_pools = sample(training_worlds)?;
         let fresh_pools = sample(robustness_worlds)?;

@@ -9,11 +9,9 @@
 //!
 //! # Reward
 //!
-//! Each step pays the progress it made along the world predicate's direction in units of `D`
-//! (so a successful rollout collects about 1 in total, whatever path it takes), minus
-//! [`STEP_COST`] per step so that shorter rollouts are preferred; reaching the predicate pays
-//! [`SUCCESS_BONUS`] and ends the episode; a collision pays [`COLLISION_PENALTY`] and ends it;
-//! the step budget ends it without bonus.
+//! The core's shape ([`templar::train::Reward`], its default constants) with the progress
+//! each step made along the world predicate's direction in units of `D`, so a successful
+//! rollout collects about 1 in progress in total, whatever path it takes.
 
 use std::f32::consts::FRAC_PI_4;
 
@@ -25,6 +23,7 @@ use templar::capability::Feasibility;
 use templar::complex::JointRule;
 use templar::context::{ContextError, ContextSet, Identification};
 use templar::robustness::Z_95;
+use templar::symmetry::square;
 use templar::train::{self, Domain, Moved, Outcome, Population, Sampled, TrainError, TrainParams};
 use thiserror::Error;
 
@@ -38,15 +37,9 @@ use crate::motion::{self, DANGER_STATES, MotionTracker};
 use crate::ring::{ACTIONS, PREDICATE_NAMES, PREDICATES};
 use crate::sim::{RecordedWorld, Simulation};
 use crate::spec::NavSpec;
-use crate::streams::{self, WorldKind};
+use crate::streams;
 use crate::world::{FREE_MARGIN, World, WorldError};
 
-/// Cost of every step, in units of the predicate's displacement `D`.
-pub const STEP_COST: f32 = 0.02;
-/// Paid when the predicate becomes true.
-pub const SUCCESS_BONUS: f32 = 1.0;
-/// Paid (negative) on a collision.
-pub const COLLISION_PENALTY: f32 = -1.0;
 /// Obstacle time offsets of starts are drawn from `0..MAX_TIME_OFFSET` steps.
 pub const MAX_TIME_OFFSET: usize = 100;
 /// Position draws per start before a start is given up (cramped worlds).
@@ -103,28 +96,6 @@ impl Navigation {
     pub fn without_motion(mut self) -> Self {
         self.danger_states = 0;
         self
-    }
-
-    /// The budgets and rules of the pipeline, from the spec.
-    pub fn params(&self) -> TrainParams {
-        let (t, c) = (&self.spec.training, &self.spec.complex);
-        TrainParams {
-            seed: self.spec.seed,
-            training_instances: self.spec.explore.worlds,
-            robustness_instances: t.robustness_worlds,
-            starts_per_instance: t.starts_per_world,
-            step_budget: t.step_budget as u64,
-            learner: t.model_based,
-            rollouts: t.robustness_rollouts as u64,
-            feasibility: Feasibility {
-                min_success: f64::from(t.feasibility_min_success),
-            },
-            joint_rollouts: c.joint_rollouts as u64,
-            joint_rule: JointRule {
-                z: Z_95,
-                min_lower_bound: f64::from(c.admission_lower_bound),
-            },
-        }
     }
 
     /// The predicates' parameters.
@@ -207,7 +178,7 @@ impl train::Rollout for NavRollout {
             &id,
             &self.ranges,
             self.motion.class(contexts.group(), element),
-            unit_count(contexts, landmark) + self.danger_states,
+            contexts.fine_units(landmark) + self.danger_states,
         )
     }
 }
@@ -218,6 +189,27 @@ impl Domain for Navigation {
     type Displacement = Vec2;
     type Rollout<'a> = NavRollout;
     type Error = WorldError;
+
+    fn params(&self) -> TrainParams {
+        let (t, c) = (&self.spec.training, &self.spec.complex);
+        TrainParams {
+            seed: self.spec.seed,
+            training_instances: self.spec.explore.worlds,
+            robustness_instances: t.robustness_worlds,
+            starts_per_instance: t.starts_per_world,
+            step_budget: t.step_budget as u64,
+            learner: t.model_based,
+            rollouts: t.robustness_rollouts as u64,
+            feasibility: Feasibility {
+                min_success: f64::from(t.feasibility_min_success),
+            },
+            joint_rollouts: c.joint_rollouts as u64,
+            joint_rule: JointRule {
+                z: Z_95,
+                min_lower_bound: f64::from(c.admission_lower_bound),
+            },
+        }
+    }
 
     fn actions(&self) -> usize {
         ACTIONS
@@ -322,7 +314,7 @@ impl Domain for Navigation {
 
     /// The landmark's fine units, then the danger states ([`crate::motion`]).
     fn fine_states(&self, contexts: &ContextSet, landmark: usize) -> usize {
-        unit_count(contexts, landmark) + self.danger_states
+        contexts.fine_units(landmark) + self.danger_states
     }
 
     fn judge(
@@ -335,17 +327,13 @@ impl Domain for Navigation {
         self.goals.judge(predicates, displacement, collided, steps)
     }
 
-    fn reward(&self, predicates: &[usize], before: Vec2, after: Vec2, outcome: Outcome) -> f32 {
-        let progress: f32 = predicates
+    /// The mean progress along the predicates' directions, in units of `D`.
+    fn progress(&self, predicates: &[usize], before: Vec2, after: Vec2) -> f32 {
+        predicates
             .iter()
             .map(|&p| self.goals.progress(p, after) - self.goals.progress(p, before))
             .sum::<f32>()
-            / predicates.len().max(1) as f32;
-        match outcome {
-            Outcome::Running | Outcome::Timeout => progress - STEP_COST,
-            Outcome::Success => progress - STEP_COST + SUCCESS_BONUS,
-            Outcome::Collision => COLLISION_PENALTY,
-        }
+            / predicates.len().max(1) as f32
     }
 
     /// `cos(heading - direction)`, wait 0.
@@ -360,7 +348,7 @@ impl Domain for Navigation {
 
     /// Each direction with its counter-clockwise neighbour (East-North, ..., South-East).
     fn predicate_pairs(&self) -> Vec<[usize; 2]> {
-        (0..PREDICATES).map(|p| [p, (p + 1) % PREDICATES]).collect()
+        square::neighbour_pairs(PREDICATES)
     }
 
     fn conjunction_actions(&self, set: &[usize]) -> Vec<bool> {
@@ -373,21 +361,8 @@ impl Domain for Navigation {
             "spec": self.spec,
             "seed": self.spec.seed,
             "danger_states": self.danger_states,
-            "reward": {
-                "step_cost": STEP_COST,
-                "success_bonus": SUCCESS_BONUS,
-                "collision_penalty": COLLISION_PENALTY,
-            },
         })
     }
-}
-
-/// The fine units of `landmark` (at least 1).
-fn unit_count(contexts: &ContextSet, landmark: usize) -> usize {
-    contexts
-        .landmarks()
-        .get(landmark)
-        .map_or(1, |l| l.fine.len().max(1))
 }
 
 fn bounds(polygon: &[Vec2]) -> (Vec2, Vec2) {
@@ -417,75 +392,19 @@ pub fn conjunction_actions(set: &[usize], cone_cos: f32) -> [bool; ACTIONS] {
     allowed
 }
 
-/// The world heading (unit vector) executed for canonical action `a` under element `g`.
-pub fn executed_heading(contexts: &ContextSet, element: usize, a: usize) -> Option<Vec2> {
-    let group = contexts.group();
-    let world = group.act_action(group.inverse(element)?, a)?;
-    Some(heading_vector(world))
-}
-
-/// Generates `count` worlds of `kind`, in parallel, in index order.
-pub fn generate_worlds(
-    spec: &ExperimentSpec,
-    kind: WorldKind,
-    count: usize,
-) -> Result<Vec<World>, TrainingError> {
-    let domain = Navigation::new(spec)?;
-    (0..count)
-        .into_par_iter()
-        .map(|index| {
-            domain
-                .world(kind, index)
-                .map_err(|source| TrainError::Instance {
-                    population: kind,
-                    index,
-                    source: Box::new(source),
-                })
-        })
-        .collect::<Result<_, _>>()
-        .map_err(TrainingError::from)
-}
-
 /// Learns the library from the spec's training worlds (`explore.worlds` of
-/// [`WorldKind::Training`]) and robustness worlds (`training.robustness_worlds` of
-/// [`WorldKind::Robustness`]) for `contexts` (the perception stage's [`ContextSet`]).
+/// [`crate::streams::WorldKind::Training`]) and robustness worlds
+/// (`training.robustness_worlds` of [`crate::streams::WorldKind::Robustness`]) for `contexts`
+/// (the perception stage's [`ContextSet`]); [`train::train_in_instances`] trains in given
+/// worlds, [`train::train_library`] for another domain (e.g. [`Navigation::without_motion`]).
 pub fn train_library(
     spec: &ExperimentSpec,
     contexts: &ContextSet,
     progress: &dyn Progress,
 ) -> Result<Trained, TrainingError> {
-    train_domain(&Navigation::new(spec)?, contexts, progress)
-}
-
-/// [`train_library`] for a given domain (e.g. [`Navigation::without_motion`]).
-pub fn train_domain(
-    domain: &Navigation,
-    contexts: &ContextSet,
-    progress: &dyn Progress,
-) -> Result<Trained, TrainingError> {
     Ok(train::train_library(
-        domain,
-        &domain.params(),
+        &Navigation::new(spec)?,
         contexts,
-        progress,
-    )?)
-}
-
-/// [`train_library`] in given worlds (hand-built ones in tests).
-pub fn train_in_worlds(
-    spec: &ExperimentSpec,
-    contexts: &ContextSet,
-    training_worlds: Vec<World>,
-    robustness_worlds: Vec<World>,
-    progress: &dyn Progress,
-) -> Result<Trained, TrainingError> {
-    let domain = Navigation::new(spec)?;
-    Ok(train::train_in_instances(
-        &domain,
-        &domain.params(),
-        contexts,
-        domain.recorded(training_worlds),
-        domain.recorded(robustness_worlds),
         progress,
     )?)
 }

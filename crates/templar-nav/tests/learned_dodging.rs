@@ -15,15 +15,14 @@ use templar::context::{ContextSet, RawLandmark};
 use templar::library::CapabilityLibrary;
 use templar::policy::TabularPolicy;
 use templar::robustness::Robustness;
-use templar::train::Domain;
-use templar::train::{RolloutTask, StartPools, run_rollouts};
+use templar::train::{Domain, RolloutTask, StartPools, run_rollouts, train_in_instances};
 use templar_nav::agents::capability::{CapabilityAgent, CapabilityParams};
 use templar_nav::episode::{Action, Controller, EpisodeOptions, Percept, Privileged, run_episode};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::obstacles::ObstacleSim;
 use templar_nav::ring::{ACTIONS, square_ring};
 use templar_nav::sim::Simulation;
-use templar_nav::training::{Navigation, train_in_worlds};
+use templar_nav::training::Navigation;
 use templar_nav::world::{Disc, World};
 
 const LENGTH: f32 = 12.0;
@@ -121,11 +120,12 @@ fn trained() -> &'static Fixture {
     FIXTURE.get_or_init(|| {
         let spec = spec();
         let contexts = contexts(&spec);
-        let trained = train_in_worlds(
-            &spec,
+        let domain = Navigation::new(&spec).unwrap();
+        let trained = train_in_instances(
+            &domain,
             &contexts,
-            moving_corridors(100, 8),
-            moving_corridors(200, 8),
+            domain.recorded(moving_corridors(100, 8)),
+            domain.recorded(moving_corridors(200, 8)),
             &(),
         )
         .unwrap();

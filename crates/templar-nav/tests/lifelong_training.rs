@@ -109,7 +109,7 @@ fn lifelong_training_is_deterministic_for_a_seed() {
     let spec = ExperimentSpec::default();
     let (a, _, _) = learn_once(&spec);
     let (b, _, _) = learn_once(&spec);
-    assert_eq!(a.to_bytes(), b.to_bytes());
+    assert_eq!(a.to_bytes().unwrap(), b.to_bytes().unwrap());
 }
 
 #[test]

@@ -3,10 +3,11 @@
 
 use glam::Vec2;
 use templar::context::{ContextSet, RawLandmark};
+use templar::train::train_in_instances;
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::ring::square_ring;
 use templar_nav::sim::Simulation;
-use templar_nav::training::train_in_worlds;
+use templar_nav::training::Navigation;
 use templar_nav::world::World;
 
 fn rectangle(seed: u64, lo: Vec2, hi: Vec2) -> World {
@@ -54,8 +55,9 @@ fn open_space_is_feasible_everywhere_and_a_corridor_not_into_its_walls() {
     .unwrap();
     contexts.set_tau(None).unwrap();
     assert_eq!(contexts.len(), 2);
-    let worlds = vec![open.clone(), corridor.clone()];
-    let trained = train_in_worlds(&spec, &contexts, worlds.clone(), worlds, &()).unwrap();
+    let domain = Navigation::new(&spec).unwrap();
+    let worlds = domain.recorded(vec![open.clone(), corridor.clone()]);
+    let trained = train_in_instances(&domain, &contexts, worlds.clone(), worlds, &()).unwrap();
     let set = &trained.library.capabilities;
     for p in 0..4 {
         assert!(set.find(0, p).is_some(), "open space, predicate {p}");

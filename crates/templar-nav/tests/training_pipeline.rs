@@ -6,12 +6,12 @@ use std::sync::OnceLock;
 use templar::context::ContextSet;
 use templar::library::CapabilityLibrary;
 use templar::robustness::Robustness;
-use templar::train::{RolloutTask, task_stream};
+use templar::train::{RolloutTask, instances, task_stream};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::collect_observations;
 use templar_nav::perception::learn_contexts;
 use templar_nav::ring::{PREDICATES, heading_vector, predicate_vector};
-use templar_nav::training::{self, Navigation, StartPools, train_library};
+use templar_nav::training::{Navigation, StartPools, train_library};
 
 fn tiny_spec() -> ExperimentSpec {
     let mut spec = ExperimentSpec::default().quick();
@@ -119,7 +119,7 @@ fn training_is_bit_identical_whatever_the_thread_count() {
     };
     let one = run(1);
     let two = run(2);
-    assert_eq!(one.to_bytes(), two.to_bytes());
+    assert_eq!(one.to_bytes().unwrap(), two.to_bytes().unwrap());
     assert!(!one.capabilities.is_empty() || !one.capabilities.infeasible().is_empty());
 }
 
@@ -134,7 +134,7 @@ fn a_rotated_start_executes_the_rotated_heading_and_serves_the_rotated_predicate
         .find(|&g| group.act_predicate(g, 0) == Some(1) && group.act_predicate(g, 1) == Some(2))
         .expect("a quarter turn");
     // The canonical North heading (4) executed under g points to world East.
-    let heading = training::executed_heading(contexts, g, 4).unwrap();
+    let heading = heading_vector(group.act_action(group.inverse(g).unwrap(), 4).unwrap());
     assert!((heading - predicate_vector(0)).length() < 1e-5, "{heading}");
     assert!((heading_vector(4) - predicate_vector(1)).length() < 1e-5);
     // World predicate East from a landmark seen under g is served by canonical North.
@@ -145,9 +145,8 @@ fn a_rotated_start_executes_the_rotated_heading_and_serves_the_rotated_predicate
     // And in a rollout: a start identified under a non-identity element judges the world
     // predicate g^-1.p~ and executes g^-1.a~.
     let domain = Navigation::new(spec).unwrap();
-    let worlds =
-        training::generate_worlds(spec, templar_nav::streams::WorldKind::Training, 2).unwrap();
-    let pools = StartPools::sample(&domain, contexts, domain.recorded(worlds), 60, &()).unwrap();
+    let worlds = instances(&domain, templar_nav::streams::WorldKind::Training, 2).unwrap();
+    let pools = StartPools::sample(&domain, contexts, worlds, 60, &()).unwrap();
     let (landmark, start) = (0..contexts.len())
         .flat_map(|l| pools.pool(l).iter().map(move |s| (l, *s)))
         .find(|(_, s)| !group.element(s.element).unwrap().is_identity())

@@ -26,6 +26,29 @@ use thiserror::Error;
 
 use crate::symmetry::{SymmetryError, SymmetryGroup};
 
+/// Contexts learned for another domain: their group acts on other counts of actions or
+/// predicates, or on observations of another dimension, than the domain has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+#[error(
+    "the contexts' group acts on {group_actions} actions, {group_predicates} predicates and \
+     {group_observation_dim}-entry observations; the domain has {actions}, {predicates} and \
+     {observation_dim}"
+)]
+pub struct DomainMismatch {
+    /// Actions the group acts on.
+    pub group_actions: usize,
+    /// Predicates the group acts on.
+    pub group_predicates: usize,
+    /// The group's observation dimension.
+    pub group_observation_dim: usize,
+    /// The domain's actions.
+    pub actions: usize,
+    /// The domain's predicates.
+    pub predicates: usize,
+    /// The domain's observation dimension.
+    pub observation_dim: usize,
+}
+
 /// Why a context set cannot be built, loaded or queried.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ContextError {
@@ -674,6 +697,36 @@ impl ContextSet {
     /// The landmarks, most samples first.
     pub fn landmarks(&self) -> &[Landmark] {
         &self.landmarks
+    }
+
+    /// The fine units of `landmark` (at least 1: a landmark without units is one state).
+    pub fn fine_units(&self, landmark: usize) -> usize {
+        self.landmarks
+            .get(landmark)
+            .map_or(1, |l| l.fine.len().max(1))
+    }
+
+    /// Checks that the contexts fit a domain of `actions` actions, `predicates` predicates and
+    /// observations of `observation_dim` entries: their group acts on exactly as many (the
+    /// one check of training and of the agents that load a library).
+    pub fn check_fit(
+        &self,
+        actions: usize,
+        predicates: usize,
+        observation_dim: usize,
+    ) -> Result<(), DomainMismatch> {
+        let g = &self.group;
+        let mismatch = DomainMismatch {
+            group_actions: g.actions(),
+            group_predicates: g.predicates(),
+            group_observation_dim: g.observation_dim(),
+            actions,
+            predicates,
+            observation_dim,
+        };
+        let fits = (g.actions(), g.predicates(), g.observation_dim())
+            == (actions, predicates, observation_dim);
+        if fits { Ok(()) } else { Err(mismatch) }
     }
 
     /// Number of landmarks.

@@ -43,6 +43,12 @@ pub fn checksum(payload: &[u8]) -> String {
     out
 }
 
+/// A library that does not serialise to JSON (a map with keys JSON cannot hold: a bug,
+/// reported rather than written or hashed as an empty buffer).
+#[derive(Debug, Error)]
+#[error("the library does not serialise: {0}")]
+pub struct SerialiseError(#[from] serde_json::Error);
+
 /// Errors of reading and writing library files; each names the file.
 #[derive(Debug, Error)]
 pub enum LibraryError {
@@ -118,6 +124,14 @@ pub enum LibraryError {
         found: u64,
         /// [`SCHEMA_VERSION`].
         expected: u32,
+    },
+    /// The library could not be turned into bytes.
+    #[error("{path}: {source}")]
+    Serialise {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: SerialiseError,
     },
     /// The parts of the file do not fit together, or a count or value is impossible; `what`
     /// names the field path.
@@ -403,23 +417,21 @@ impl CapabilityLibrary {
 
     /// The checksum of the library's canonical payload (compact JSON of its fields), as the
     /// file stores it and `templar show` prints it.
-    pub fn checksum(&self) -> String {
-        // Every part serialises (string keys, finite floats checked by `validate`).
-        checksum(&serde_json::to_vec(self).unwrap_or_default())
+    pub fn checksum(&self) -> Result<String, SerialiseError> {
+        Ok(checksum(&serde_json::to_vec(self)?))
     }
 
     /// The file's bytes: pretty JSON (so parse errors point to a meaningful line), newline at
     /// the end.
-    pub fn to_bytes(&self) -> Vec<u8> {
+    pub fn to_bytes(&self) -> Result<Vec<u8>, SerialiseError> {
         let stored = Stored {
             library: self,
             kind: KIND,
-            checksum: self.checksum(),
+            checksum: self.checksum()?,
         };
-        // Cannot fail (see `checksum`); an empty buffer would be caught by `load` as truncated.
-        let mut bytes = serde_json::to_vec_pretty(&stored).unwrap_or_default();
+        let mut bytes = serde_json::to_vec_pretty(&stored)?;
         bytes.push(b'\n');
-        bytes
+        Ok(bytes)
     }
 
     /// Validates, then writes to `path` atomically; refuses to overwrite unless `force`.
@@ -428,7 +440,11 @@ impl CapabilityLibrary {
             path: path.to_path_buf(),
             what,
         })?;
-        write_atomic(path, &self.to_bytes(), force)
+        let bytes = self.to_bytes().map_err(|source| LibraryError::Serialise {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        write_atomic(path, &bytes, force)
     }
 
     /// Reads and validates a library file.
@@ -495,7 +511,12 @@ impl CapabilityLibrary {
                 path: path_buf(),
                 what,
             })?;
-        let actual = library.checksum();
+        let actual = library
+            .checksum()
+            .map_err(|source| LibraryError::Serialise {
+                path: path_buf(),
+                source,
+            })?;
         if probe.checksum.as_deref() != Some(actual.as_str()) {
             return Err(LibraryError::Checksum {
                 path: path_buf(),

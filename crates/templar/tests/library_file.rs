@@ -308,7 +308,7 @@ fn the_file_says_its_kind_and_another_kind_is_refused_by_name() {
     assert_eq!(value["kind"], "library");
     assert_eq!(
         value["checksum"].as_str().unwrap(),
-        library().checksum(),
+        library().checksum().unwrap(),
         "the stored checksum is the library's"
     );
     fs::write(

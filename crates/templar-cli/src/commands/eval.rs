@@ -303,10 +303,13 @@ pub fn run(env: &Env, args: &EvalArgs) -> Result<()> {
         .library
         .as_ref()
         .zip(loaded.as_ref())
-        .map(|(path, l)| LibraryRef {
-            path: std::fs::canonicalize(path).unwrap_or_else(|_| path.clone()),
-            checksum: l.checksum(),
-        });
+        .map(|(path, l)| -> Result<LibraryRef> {
+            Ok(LibraryRef {
+                path: std::fs::canonicalize(path).unwrap_or_else(|_| path.clone()),
+                checksum: l.checksum()?,
+            })
+        })
+        .transpose()?;
     let library = loaded.map(Arc::new);
     let worlds = match args.shard {
         Some(shard) if shard.n > spec.eval.worlds => {

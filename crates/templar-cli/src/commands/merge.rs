@@ -234,11 +234,12 @@ fn shard_library(
             path.display()
         )
     })?;
-    if library.checksum() != recorded.checksum {
+    let checksum = library.checksum()?;
+    if checksum != recorded.checksum {
         return Err(UsageError(format!(
             "{} is not the library the shards used (checksum {} against {})",
             path.display(),
-            library.checksum(),
+            checksum,
             recorded.checksum
         ))
         .into());

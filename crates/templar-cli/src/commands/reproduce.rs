@@ -10,15 +10,16 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Args;
 use templar::library::CapabilityLibrary;
+use templar::train::{instances, train_in_instances};
 use templar_nav::agents::complex::{ComplexParams, PlaceModel};
 use templar_nav::agents::registry::{self, RegistryError};
 use templar_nav::eval::{AgentEntry, PipelineSummary, sample_episode, summary::GngSummary};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::{Observations, collect_observations};
 use templar_nav::perception::{Perception, contexts_from_model, learn_contexts_with};
+use templar_nav::sim::RecordedWorld;
 use templar_nav::streams::WorldKind;
-use templar_nav::training::{Stage, generate_worlds, train_in_worlds};
-use templar_nav::world::World;
+use templar_nav::training::{Navigation, Stage};
 
 use super::Env;
 use super::contexts::{ContextsFile, KIND, SCHEMA_VERSION, experiment_spec};
@@ -126,13 +127,14 @@ fn write_library_figures(
 /// instead of generating them again.
 struct Worlds {
     spec: ExperimentSpec,
-    training: Vec<World>,
-    robustness: Vec<World>,
+    training: Vec<RecordedWorld>,
+    robustness: Vec<RecordedWorld>,
 }
 
 impl Worlds {
     fn generate(spec: &ExperimentSpec) -> Result<Self> {
-        let count = |kind, n| generate_worlds(spec, kind, n).context("cannot generate the worlds");
+        let domain = Navigation::new(spec)?;
+        let count = |kind, n| instances(&domain, kind, n).context("cannot generate the worlds");
         Ok(Self {
             spec: spec.clone(),
             training: count(WorldKind::Training, spec.explore.worlds)?,
@@ -142,7 +144,7 @@ impl Worlds {
 
     /// The training and robustness worlds `spec` trains in: these, when it draws from the same
     /// seed and world spec and no more of them; otherwise its own.
-    fn for_spec(&self, spec: &ExperimentSpec) -> Result<(Vec<World>, Vec<World>)> {
+    fn for_spec(&self, spec: &ExperimentSpec) -> Result<(Vec<RecordedWorld>, Vec<RecordedWorld>)> {
         let (training, robustness) = (spec.explore.worlds, spec.training.robustness_worlds);
         let same = spec.seed == self.spec.seed && spec.nav() == self.spec.nav();
         if same && training <= self.training.len() && robustness <= self.robustness.len() {
@@ -234,7 +236,8 @@ fn learn(
     let clock = Instant::now();
     let (training, robustness) = worlds.for_spec(spec)?;
     let generation = clock.elapsed().as_secs_f64();
-    let trained = train_in_worlds(spec, &perception.contexts, training, robustness, &bars)
+    let domain = Navigation::new(spec)?;
+    let trained = train_in_instances(&domain, &perception.contexts, training, robustness, &bars)
         .context("training failed")?;
     bars.finish();
     let mut t = trained.times;
@@ -276,7 +279,7 @@ fn checked(library: &CapabilityLibrary, path: &Path) -> Result<(PathBuf, Vec<u8>
     library
         .validate()
         .map_err(|what| anyhow::anyhow!("cannot save {}: {what}", path.display()))?;
-    Ok((path.to_path_buf(), library.to_bytes()))
+    Ok((path.to_path_buf(), library.to_bytes()?))
 }
 
 /// Runs `templar reproduce`.
@@ -402,7 +405,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
     let library_ref = super::eval::LibraryRef {
         // Where it will be once the folder is swapped in.
         path: args.out.join("library.json"),
-        checksum: library.checksum(),
+        checksum: library.checksum()?,
     };
     let mut summary = write_outputs(
         dir,

@@ -138,7 +138,7 @@ pub fn show(env: &Env, path: &Path) -> Result<()> {
         println!("{}", serde_json::to_string(&library.capabilities)?);
     } else {
         print!("{}", library_table(&library));
-        println!("checksum {}", library.checksum());
+        println!("checksum {}", library.checksum()?);
     }
     Ok(())
 }

@@ -57,7 +57,7 @@ use std::sync::Arc;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 use templar::capability::world_action;
-use templar::context::Identification;
+use templar::context::{DomainMismatch, Identification};
 use templar::library::CapabilityLibrary;
 use thiserror::Error;
 
@@ -79,54 +79,17 @@ pub const NAME_NO_DELTA: &str = "capability-no-delta";
 /// Why a library cannot drive an agent of this domain.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum AgentError {
-    /// The library's action count is not the domain's 17.
-    #[error("library has {found} actions, the navigation domain has {expected}")]
-    Actions {
-        /// The domain's count.
-        expected: usize,
-        /// The library's.
-        found: usize,
-    },
-    /// The library's predicate count is not the domain's 4.
-    #[error("library has {found} predicates, the navigation domain has {expected}")]
-    Predicates {
-        /// The domain's count.
-        expected: usize,
-        /// The library's.
-        found: usize,
-    },
-    /// The library's observation dimension differs from the spec's ray count.
-    #[error("library observations have {found} rays, the spec has {expected}")]
-    Rays {
-        /// The spec's ray count.
-        expected: usize,
-        /// The library's dimension.
-        found: usize,
-    },
+    /// The library was learned for other actions or predicates than the navigation
+    /// domain's, or for another ray count than the spec's.
+    #[error("library: {0}")]
+    Fit(#[from] DomainMismatch),
 }
 
 /// Checks that `library` was learned for this domain and `spec`'s sensor ring.
 pub fn check_library(library: &CapabilityLibrary, spec: &ExperimentSpec) -> Result<(), AgentError> {
-    let group = library.contexts.group();
-    if group.actions() != ACTIONS {
-        return Err(AgentError::Actions {
-            expected: ACTIONS,
-            found: group.actions(),
-        });
-    }
-    if group.predicates() != PREDICATES {
-        return Err(AgentError::Predicates {
-            expected: PREDICATES,
-            found: group.predicates(),
-        });
-    }
-    if group.observation_dim() != spec.sensors.rays {
-        return Err(AgentError::Rays {
-            expected: spec.sensors.rays,
-            found: group.observation_dim(),
-        });
-    }
-    Ok(())
+    Ok(library
+        .contexts
+        .check_fit(ACTIONS, PREDICATES, spec.sensors.rays)?)
 }
 
 /// Options of the capability agent.

@@ -219,8 +219,8 @@ impl Library {
     }
 
     /// The library file's bytes.
-    fn to_bytes(&self) -> Vec<u8> {
-        self.inner.to_bytes()
+    fn to_bytes(&self, py: Python<'_>) -> PyResult<Vec<u8>> {
+        self.inner.to_bytes().map_err(|e| library_error(py, &e))
     }
 
     /// A library from a file's bytes.
@@ -290,7 +290,8 @@ impl Library {
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
     ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, pyo3::types::PyBytes>,))> {
-        let bytes = pyo3::types::PyBytes::new(slf.py(), &slf.get().to_bytes());
+        let bytes = slf.get().to_bytes(slf.py())?;
+        let bytes = pyo3::types::PyBytes::new(slf.py(), &bytes);
         Ok((slf.get_type().getattr("from_bytes")?, (bytes,)))
     }
 

@@ -8,8 +8,9 @@
 //! [`crate::symmetry::SymmetryGroup`] from [`ELEMENTS`] with the maps that fit its data.
 //!
 //! ```
-//! use templar::symmetry::square::{direction_map, lattice_map};
+//! use templar::symmetry::square::{direction_map, lattice_map, neighbour_pairs};
 //! assert_eq!(direction_map(4, 1, false), vec![1, 2, 3, 0]); // East -> North, ...
+//! assert_eq!(neighbour_pairs(4), vec![[0, 1], [1, 2], [2, 3], [3, 0]]);
 //! assert_eq!(lattice_map((1, 0), 1, false), (0, 1));
 //! assert_eq!(lattice_map((1, 2), 0, true), (1, -2));
 //! ```
@@ -50,6 +51,13 @@ pub fn lattice_map((x, y): (i32, i32), quarter_turns: usize, mirrored: bool) -> 
         p = (-p.1, p.0);
     }
     p
+}
+
+/// Each of `n` directions (counter-clockwise order) with its counter-clockwise neighbour:
+/// `[0, 1], [1, 2], ..., [n - 1, 0]` (the predicate pairs of adjacent directions, which may
+/// hold together).
+pub fn neighbour_pairs(n: usize) -> Vec<[usize; 2]> {
+    (0..n).map(|i| [i, (i + 1) % n]).collect()
 }
 
 #[cfg(test)]

@@ -16,8 +16,8 @@
 //!    observation history ([`Rollout::fine_state`]), and the size of that state space by
 //!    [`Domain::fine_states`]: a domain can add motion (range rates: "an obstacle approaching
 //!    from the East") to the state without any change here.
-//! 4. **Predicates.** [`Domain::judge`] decides a world predicate set on a displacement,
-//!    [`Domain::reward`] pays a transition.
+//! 4. **Predicates.** [`Domain::judge`] decides a world predicate set on a displacement;
+//!    a transition pays [`Domain::progress`] through the one reward shape ([`Reward`]).
 //! 5. **Priors and structure.** [`Domain::action_prior`] (what an unvisited state does:
 //!    "head along the predicate"), [`Domain::predicate_pairs`] (which predicates may hold
 //!    together: the candidate edges of the complex), and [`Domain::conjunction_actions`] (which
@@ -33,6 +33,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::{Reward, TrainParams};
 use crate::context::ContextSet;
 
 /// Which population an instance belongs to; a domain keeps their seeds disjoint, so that no
@@ -149,6 +150,9 @@ pub trait Domain: Sync {
     /// Why an instance or its starts could not be made.
     type Error: std::error::Error + Send + Sync + 'static;
 
+    /// The budgets and rules of the pipeline (from the domain's spec).
+    fn params(&self) -> TrainParams;
+
     /// Number of actions (indices `0..actions()`); the contexts' group must act on as many.
     fn actions(&self) -> usize;
 
@@ -185,10 +189,7 @@ pub trait Domain: Sync {
     /// Size of the fine state space of `landmark` ([`Rollout::fine_state`] answers in
     /// `0..fine_states`); by default its fine units.
     fn fine_states(&self, contexts: &ContextSet, landmark: usize) -> usize {
-        contexts
-            .landmarks()
-            .get(landmark)
-            .map_or(1, |l| l.fine.len().max(1))
+        contexts.fine_units(landmark)
     }
 
     /// The outcome for the world predicates `predicates` (all must hold: a conjunction) after
@@ -201,15 +202,23 @@ pub trait Domain: Sync {
         steps: usize,
     ) -> Outcome;
 
-    /// The reward of a step from displacement `before` to `after` that ended in `outcome`, for
-    /// the world predicates `predicates`.
-    fn reward(
+    /// The progress a step from displacement `before` to `after` made towards the world
+    /// predicates `predicates` (e.g. along their direction, in units of the displacement they
+    /// ask for); none by default. The pipeline pays it through [`Domain::reward`].
+    fn progress(
         &self,
         predicates: &[usize],
         before: Self::Displacement,
         after: Self::Displacement,
-        outcome: Outcome,
-    ) -> f32;
+    ) -> f32 {
+        let _ = (predicates, before, after);
+        0.0
+    }
+
+    /// The constants of the reward shape ([`Reward`]); the default ones unless overridden.
+    fn reward(&self) -> Reward {
+        Reward::default()
+    }
 
     /// The prior value of canonical `action` for canonical `predicate` in a state no rollout
     /// visited (e.g. `cos(heading - direction)`, wait 0): learned values of untried actions
@@ -240,7 +249,7 @@ pub trait Domain: Sync {
         vec![true; self.actions()]
     }
 
-    /// What the library's provenance records about the domain (its spec, the reward's
-    /// constants); the pipeline adds the counts of instances and starts.
+    /// What the library's provenance records about the domain (its spec); the pipeline adds
+    /// the reward's constants and the counts of instances and starts.
     fn provenance(&self) -> serde_json::Value;
 }

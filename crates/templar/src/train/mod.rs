@@ -31,6 +31,7 @@
 pub mod domain;
 mod pipeline;
 mod pools;
+mod reward;
 mod settle;
 mod task;
 
@@ -38,14 +39,17 @@ use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
 pub use domain::{Domain, Moved, Outcome, Population, Rollout, Sampled, world_seed};
-pub use pipeline::{LandmarkCapabilities, train_in_instances, train_library, train_pairs};
+pub use pipeline::{
+    LandmarkCapabilities, instances, train_in_instances, train_library, train_pairs,
+};
 pub use pools::{Start, StartPools};
+pub use reward::Reward;
 pub use settle::{VisitCounting, settle_untried};
 pub use task::{RolloutTask, run_rollouts};
 
 use crate::capability::{CapabilityError, Feasibility};
 use crate::complex::{ComplexError, JointRule};
-use crate::context::ContextError;
+use crate::context::{ContextError, DomainMismatch};
 use crate::policy::{LearnError, ModelBasedParams};
 use crate::seed::{mix, stream};
 
@@ -130,20 +134,9 @@ pub enum TrainError {
     /// The contexts do not fit the domain (observation size).
     #[error("contexts: {0}")]
     Contexts(#[from] ContextError),
-    /// The contexts' symmetry group does not act on the domain's actions and predicates.
-    #[error(
-        "the contexts' group acts on {group_actions} actions and {group_predicates} predicates, the domain has {actions} and {predicates}"
-    )]
-    Group {
-        /// Actions the group acts on.
-        group_actions: usize,
-        /// Predicates the group acts on.
-        group_predicates: usize,
-        /// The domain's actions.
-        actions: usize,
-        /// The domain's predicates.
-        predicates: usize,
-    },
+    /// The contexts were learned for another domain.
+    #[error(transparent)]
+    Fit(#[from] DomainMismatch),
     /// Policy learning failed.
     #[error("learning (landmark {landmark}, predicate {predicate}): {source}")]
     Learn {

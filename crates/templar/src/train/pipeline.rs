@@ -11,14 +11,14 @@ use super::{
 };
 use crate::capability::{Capability, CapabilityEvaluation, Infeasible};
 use crate::complex::{JointEvidence, TransitionModel};
-use crate::context::{ContextError, ContextSet};
+use crate::context::{ContextSet, DomainMismatch};
 use crate::library::CapabilityLibrary;
 use crate::policy::{ModelBased, PolicyLearner, TabularPolicy, evaluate, evaluate_greedy};
 use crate::robustness::Robustness;
 use crate::seed::stream;
 
 /// Generates `count` instances of `population`, in parallel, in index order.
-fn instances<D: Domain>(
+pub fn instances<D: Domain>(
     domain: &D,
     population: Population,
     count: usize,
@@ -37,55 +37,42 @@ fn instances<D: Domain>(
         .collect()
 }
 
-/// Learns the library of `contexts` (the perception stage's) in `params.training_instances`
-/// training and `params.robustness_instances` robustness instances of `domain`.
+/// Learns the library of `contexts` (the perception stage's) in the training and robustness
+/// instances of `domain` its [`Domain::params`] count.
 pub fn train_library<D: Domain>(
     domain: &D,
-    params: &TrainParams,
     contexts: &ContextSet,
     progress: &dyn Progress,
 ) -> Result<Trained, TrainError> {
+    let params = &domain.params();
     params.check()?;
     let clock = Instant::now();
     let training = instances(domain, Population::Training, params.training_instances)?;
     let robustness = instances(domain, Population::Robustness, params.robustness_instances)?;
     let elapsed = clock.elapsed().as_secs_f64();
-    let mut trained = train_in_instances(domain, params, contexts, training, robustness, progress)?;
+    let mut trained = train_in_instances(domain, contexts, training, robustness, progress)?;
     trained.times.starts += elapsed;
     Ok(trained)
 }
 
-/// Checks that `contexts` fit `domain`: the group acts on its actions and predicates, and
-/// observations have its dimension.
-fn check_fit<D: Domain>(domain: &D, contexts: &ContextSet) -> Result<(), TrainError> {
-    let group = contexts.group();
-    if group.actions() != domain.actions() || group.predicates() != domain.predicates() {
-        return Err(TrainError::Group {
-            group_actions: group.actions(),
-            group_predicates: group.predicates(),
-            actions: domain.actions(),
-            predicates: domain.predicates(),
-        });
-    }
-    if group.observation_dim() != domain.observation_dim() {
-        return Err(ContextError::ObservationDimension {
-            expected: group.observation_dim(),
-            found: domain.observation_dim(),
-        }
-        .into());
-    }
-    Ok(())
+/// Checks that `contexts` fit `domain` ([`ContextSet::check_fit`]).
+fn check_fit<D: Domain>(domain: &D, contexts: &ContextSet) -> Result<(), DomainMismatch> {
+    contexts.check_fit(
+        domain.actions(),
+        domain.predicates(),
+        domain.observation_dim(),
+    )
 }
 
 /// [`train_library`] in given instances (hand-built ones in tests).
 pub fn train_in_instances<D: Domain>(
     domain: &D,
-    params: &TrainParams,
     contexts: &ContextSet,
     training: Vec<D::Instance>,
     robustness: Vec<D::Instance>,
     progress: &dyn Progress,
 ) -> Result<Trained, TrainError> {
+    let params = &domain.params();
     params.check()?;
     check_fit(domain, contexts)?;
     let mut times = TrainingTimes::default();
@@ -111,6 +98,7 @@ pub fn train_in_instances<D: Domain>(
 
     let mut provenance = domain.provenance();
     if let Some(map) = provenance.as_object_mut() {
+        map.insert("reward".into(), serde_json::json!(domain.reward()));
         map.insert(
             "counts".into(),
             serde_json::json!({

@@ -172,9 +172,10 @@ impl<D: Domain> LocalTask for RolloutTask<'_, D> {
             moved.collided,
             r.steps,
         );
-        let reward = self
+        let progress = self
             .domain
-            .reward(&r.world_predicates, before, moved.displacement, outcome);
+            .progress(&r.world_predicates, before, moved.displacement);
+        let reward = self.domain.reward().pay(progress, outcome);
         let Some(state) = self.fine_state() else {
             return ended;
         };
