@@ -69,6 +69,36 @@ pub trait Controller {
     }
 }
 
+/// Walks at full speed along one world heading, whatever it perceives: the blind straight walk
+/// that tests measure dodging and shields against (an obstacle in its path strikes it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StraightWalk {
+    /// The world heading (radians, 0 = East).
+    pub heading: f32,
+}
+
+impl StraightWalk {
+    /// Due East.
+    pub fn east() -> Self {
+        Self { heading: 0.0 }
+    }
+}
+
+impl Controller for StraightWalk {
+    fn name(&self) -> &str {
+        "straight"
+    }
+
+    fn reset(&mut self, _: &World, _: u64) {}
+
+    fn act(&mut self, _: &Percept<'_>, _: Option<&Privileged<'_>>) -> Action {
+        Action {
+            heading: self.heading,
+            speed: 1.0,
+        }
+    }
+}
+
 /// Counters a controller reports about its episode, copied into the [`EpisodeRecord`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct ControllerStats {

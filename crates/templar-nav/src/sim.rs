@@ -179,22 +179,7 @@ impl RecordedWorld {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::episode::{Controller, EpisodeOptions, Percept, Privileged, run_episode};
-
-    /// Always heads East at full speed.
-    struct East;
-    impl Controller for East {
-        fn name(&self) -> &str {
-            "east"
-        }
-        fn reset(&mut self, _: &World, _: u64) {}
-        fn act(&mut self, _: &Percept<'_>, _: Option<&Privileged<'_>>) -> Action {
-            Action {
-                heading: 0.0,
-                speed: 1.0,
-            }
-        }
-    }
+    use crate::episode::{EpisodeOptions, StraightWalk, run_episode};
 
     #[test]
     fn replays_the_episode_loop_exactly() {
@@ -205,7 +190,7 @@ mod tests {
             max_steps_override: Some(60),
             ..EpisodeOptions::default()
         };
-        let record = run_episode(&spec, &world, &mut East, &options).unwrap();
+        let record = run_episode(&spec, &world, &mut StraightWalk::east(), &options).unwrap();
         let trajectory = record.trajectory.unwrap();
         let mut sim = Simulation::new(&spec, &world, world.start, world.seed);
         let mut collisions = 0;

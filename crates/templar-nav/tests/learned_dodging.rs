@@ -17,7 +17,7 @@ use templar::policy::TabularPolicy;
 use templar::robustness::Robustness;
 use templar::train::{Domain, RolloutTask, StartPools, run_rollouts, train_in_instances};
 use templar_nav::agents::capability::{CapabilityAgent, CapabilityParams};
-use templar_nav::episode::{Action, Controller, EpisodeOptions, Percept, Privileged, run_episode};
+use templar_nav::episode::{EpisodeOptions, StraightWalk, run_episode};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::obstacles::ObstacleSim;
 use templar_nav::ring::{ACTIONS, square_ring};
@@ -203,22 +203,6 @@ fn delta_of_a_dodging_capability_is_estimated_among_moving_obstacles() {
     assert!(capability.delta() > delta(&learned_static));
 }
 
-/// Full speed East.
-struct StraightEast;
-
-impl Controller for StraightEast {
-    fn name(&self) -> &str {
-        "straight"
-    }
-    fn reset(&mut self, _: &World, _: u64) {}
-    fn act(&mut self, _: &Percept<'_>, _: Option<&Privileged<'_>>) -> Action {
-        Action {
-            heading: 0.0,
-            speed: 1.0,
-        }
-    }
-}
-
 /// A corridor whose one disc walks West along the axis (its seed's heading within 3 degrees of
 /// West: the heading is the obstacle stream's first draw), meeting the agent walking East.
 fn head_on(spec: &ExperimentSpec) -> World {
@@ -246,7 +230,7 @@ fn the_learned_capability_agent_gets_out_of_a_head_on_discs_way() {
     let nav = fixture.spec.nav();
     let world = head_on(&fixture.spec);
     let options = EpisodeOptions::default();
-    let straight = run_episode(&nav, &world, &mut StraightEast, &options).unwrap();
+    let straight = run_episode(&nav, &world, &mut StraightWalk::east(), &options).unwrap();
     assert!(
         straight.collisions > 0,
         "the straight walk must meet the disc"

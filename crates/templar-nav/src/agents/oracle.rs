@@ -664,23 +664,7 @@ impl Controller for Oracle {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::episode::{EpisodeOptions, WorldPlan, run_episode, run_episode_with};
-
-    /// Always the same command.
-    struct Straight;
-
-    impl Controller for Straight {
-        fn name(&self) -> &str {
-            "straight"
-        }
-        fn reset(&mut self, _world: &World, _seed: u64) {}
-        fn act(&mut self, _percept: &Percept<'_>, _privileged: Option<&Privileged<'_>>) -> Action {
-            Action {
-                heading: 0.0,
-                speed: 1.0,
-            }
-        }
-    }
+    use crate::episode::{EpisodeOptions, StraightWalk, WorldPlan, run_episode, run_episode_with};
 
     fn room(obstacles: Vec<Disc>, start: Vec2, goal: Vec2) -> World {
         World::test_room(21, obstacles, start, goal)
@@ -726,7 +710,7 @@ mod tests {
             record_obstacles: true,
             ..EpisodeOptions::default()
         };
-        let straight = run_episode(&spec, &world, &mut Straight, &options).unwrap();
+        let straight = run_episode(&spec, &world, &mut StraightWalk::east(), &options).unwrap();
         assert!(
             straight.collisions > 0,
             "the straight walk must meet the disc"

@@ -205,21 +205,7 @@ impl Controller for Shield {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Always heads East at full speed (a learned agent that does not see the obstacle).
-    struct East;
-    impl Controller for East {
-        fn name(&self) -> &str {
-            "east"
-        }
-        fn reset(&mut self, _: &World, _: u64) {}
-        fn act(&mut self, _: &Percept<'_>, _: Option<&Privileged<'_>>) -> Action {
-            Action {
-                heading: 0.0,
-                speed: 1.0,
-            }
-        }
-    }
+    use crate::episode::StraightWalk;
 
     #[test]
     fn a_head_on_obstacle_in_a_corridor_is_let_pass() {
@@ -244,7 +230,7 @@ mod tests {
             radius: 0.3,
         };
         let sensor = RangeSensor::new(&corridor, &spec);
-        let mut shield = Shield::new(Box::new(East), &spec).unwrap();
+        let mut shield = Shield::new(Box::new(StraightWalk::east()), &spec).unwrap();
         assert_eq!(shield.name(), "east+shield");
         shield.reset(&corridor, 1);
         let mut action = None;
@@ -319,7 +305,7 @@ mod tests {
         };
         // The straight walk (and the complex agent alone: no capability applies in this
         // library, so it walks the guidance, the same straight line) meets the disc.
-        let straight = run_episode(&spec, &world, &mut East, &options).unwrap();
+        let straight = run_episode(&spec, &world, &mut StraightWalk::east(), &options).unwrap();
         assert!(
             straight.collisions > 0,
             "the straight walk must meet the disc"
