@@ -415,15 +415,16 @@ fn complex_params(mut params: ComplexParams) -> ComplexParams {
     if std::env::var("BLIND_IN_DANGER").is_ok() {
         params.learned_in_danger = false;
     }
-    // DANGER_MARGIN=m: the learned move at a near danger; NO_DANGER_MARGIN: the rules act there.
-    if let Some(m) = std::env::var("DANGER_MARGIN")
+    // DANGER_WEIGHT=w: the learned move's progress weight at a near danger; NO_DANGER_WEIGHT:
+    // the rules act there.
+    if let Some(w) = std::env::var("DANGER_WEIGHT")
         .ok()
         .and_then(|v| v.parse().ok())
     {
-        params.danger_margin = Some(m);
+        params.danger_progress_weight = Some(w);
     }
-    if std::env::var("NO_DANGER_MARGIN").is_ok() {
-        params.danger_margin = None;
+    if std::env::var("NO_DANGER_WEIGHT").is_ok() {
+        params.danger_progress_weight = None;
     }
     if let Some(b) = std::env::var("BLOCKED").ok().and_then(|v| v.parse().ok()) {
         params.blocked_steps = b;

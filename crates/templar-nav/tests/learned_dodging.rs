@@ -260,7 +260,7 @@ fn the_complex_agent_lets_the_learned_values_get_it_out_of_a_head_on_discs_way()
         run_episode(&nav, &world, &mut agent, &options).unwrap()
     };
     let defaults = ComplexParams::from_spec(&fixture.spec);
-    assert!(defaults.learned_in_danger && defaults.danger_margin.is_some());
+    assert!(defaults.learned_in_danger && defaults.danger_progress_weight.is_some());
     // Without the rule filters (clearance, dodge, waiting for obstacles) and without the
     // learned response at a danger, the agent walks into the disc.
     let learned_only = ComplexParams {
@@ -271,14 +271,20 @@ fn the_complex_agent_lets_the_learned_values_get_it_out_of_a_head_on_discs_way()
     };
     let blind = run(ComplexParams {
         learned_in_danger: false,
-        danger_margin: None,
+        danger_progress_weight: None,
         ..learned_only
     });
     assert!(blind.collisions >= 3, "{blind:?}");
-    // The learned values alone at the danger states get it almost out of the way (one
-    // grazing contact step here instead of the blind walk's several)...
-    let learned = run(learned_only);
-    assert!(learned.collisions <= 1, "{learned:?}");
+    // The learned values alone (no progress term) at the danger states get it out of the way
+    // (with the default progress weight, 0.45, tuned on the generated worlds, and the rules off
+    // it walks into the disc here: these corridor policies rate the sidestep only a little
+    // above the head-on move)...
+    let learned = run(ComplexParams {
+        danger_progress_weight: Some(0.0),
+        ..learned_only
+    });
+    assert!(learned.success, "{learned:?}");
+    assert_eq!(learned.collisions, 0, "{learned:?}");
     // ... and the agent as it runs by default gets out of it.
     let record = run(defaults);
     assert!(record.success, "{record:?}");

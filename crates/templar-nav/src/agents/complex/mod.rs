@@ -56,8 +56,9 @@
 //!    the desired direction, and, from the rays, nothing within `clearance` ahead nor within the
 //!    radius beside the move (dropping the cone first, then the clearance, if nothing is left).
 //!    At a near danger (the fine state is a danger state of [`crate::motion`]) the learned
-//!    values decide instead (`danger_margin`, `danger.rs`): of the moves every member rates
-//!    within a margin of its best, the one of most progress along the desired direction.
+//!    values decide instead (`danger_progress_weight`, `danger.rs`): the move maximising the
+//!    simplex's weighted action value plus a weight times its progress along the desired
+//!    direction.
 //! 4. Replanning: the universal plan gives a direction everywhere, so an unexpected context (the
 //!    identified landmark differs from the place's predicted one; counted) simply re-derives the
 //!    choice from the current context. When the agent stays blocked (moves less than a quarter
@@ -148,13 +149,14 @@ pub struct ComplexParams {
     /// at the danger state act (as the capability agent's option of the same name).
     pub learned_in_danger: bool,
     /// At a near danger, the learned values decide instead of the rule filters (cone, clearance,
-    /// dodge): of the moves every member of the simplex rates at the danger state within this
-    /// margin of its best action value (a collision forgoes about 2), the one of most progress
-    /// along the desired direction is taken (see `danger.rs`); `None`: the rules act in danger
-    /// too. 0.22 by the baselines' tuning rule (1000 validation worlds, paper library, with
-    /// `learned_in_danger`): 0.1: 46.6% collision-free, median error 10.1%; 0.2: 40.6%, 5.4%;
-    /// 0.22: 38.9%, 4.5%; 0.3: 33.1%, 2.7%; `None`: 31.6%, 3.2%.
-    pub danger_margin: Option<f32>,
+    /// dodge): the move maximising the simplex's weighted action value at the danger state plus
+    /// this weight times its progress (the cosine to the desired direction) is taken (see
+    /// `danger.rs`); `None`: the rules act in danger too. 0.45 by the baselines' tuning rule
+    /// (1000 validation worlds, paper library, with `learned_in_danger`; collision-free %,
+    /// median path error %): 0.1: 53.4, 14.5; 0.2: 49.1, 8.9; 0.4: 43.0, 5.3; 0.45: 41.2, 4.6;
+    /// 0.6: 38.6, 3.4; `None`: 31.6, 3.2 (and the blend's argmax over every action, no progress
+    /// term: 65.0, 26.9).
+    pub danger_progress_weight: Option<f32>,
     /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
     /// headings stay at the strictest safety level (so that only waiting may be left, letting
     /// the obstacle pass); otherwise they relax as they do beside walls. On by default, by the
@@ -194,7 +196,7 @@ impl ComplexParams {
             dodge_margin: None,
             wait_for_obstacles: false,
             learned_in_danger: false,
-            danger_margin: None,
+            danger_progress_weight: None,
             ..Self::from_spec(spec)
         }
     }
@@ -218,7 +220,7 @@ impl Default for ComplexParams {
             dodge_retreat: false,
             retreat_speed: 1.0,
             learned_in_danger: true,
-            danger_margin: Some(0.22),
+            danger_progress_weight: Some(0.45),
             wait_for_obstacles: true,
             unfiltered_when_cornered: false,
         }
@@ -235,7 +237,8 @@ pub struct Execution {
     pub detour: bool,
     /// The admissible headings left only waiting.
     pub waiting_only: bool,
-    /// At a near danger, the learned values chose the move (see [`ComplexParams::danger_margin`]).
+    /// At a near danger, the learned values chose the move (see
+    /// [`ComplexParams::danger_progress_weight`]).
     pub learned_move: bool,
 }
 
@@ -469,17 +472,15 @@ impl Controller for ComplexAgent {
             self.execution.dodging = true;
         }
         self.execution.waiting_only = allowed.iter().enumerate().all(|(a, &ok)| ok == (a == WAIT));
-        if near_danger && let Some(margin) = self.params.danger_margin {
+        if near_danger && let Some(weight) = self.params.danger_progress_weight {
             let progress = |a: usize| {
                 let world = world_action(group, id.element, a).unwrap_or(WAIT);
                 heading_vector(world).dot(desired)
             };
-            if let Some(a) = danger::learned_safe_move(&members, state, margin, progress) {
+            if let Some(a) = danger::learned_move(&members, state, weight, progress) {
                 self.execution.learned_move = true;
                 return command(&library, &id, a);
             }
-            // No move is rated safe: the blend chooses among every action.
-            allowed = [true; ACTIONS];
         }
         if self.execution.waiting_only && self.params.unfiltered_when_cornered {
             // Cornered: the rules leave only waiting; the policies' danger state decides.
