@@ -7,8 +7,9 @@
 //! reference for what a reactive agent with perfect perception could do.
 //!
 //! Cost: the walls' free space (the boundary minus bands and corner discs, see
-//! [`crate::planning`]) is computed once in `reset`; each step only subtracts the current
-//! obstacles' circumscribed polygons, triangulates, bakes and queries (see
+//! [`crate::planning`]) is computed once in `reset`; when the goal is in sight (the straight
+//! leg clears every shape) that leg is the plan and no mesh is built; otherwise each step
+//! subtracts the current obstacles' circumscribed polygons, triangulates, bakes and queries (see
 //! `benches/planning.rs` for the measured cost per step). No mesh is built for a start or goal
 //! deeper inside an obstacle's shape than polyanya searches: it would find no path.
 //!
@@ -16,9 +17,8 @@
 //! the static guidance if that step does not run into an obstacle, and waits otherwise.
 
 use crate::episode::{Action, Controller, Percept, Privileged};
-use crate::planning::{
-    FreeSpace, Path, checked_boundary, mesh_path, obstacle_shapes_with, walls_free_space,
-};
+use crate::planning::shapes::{ConvexShape, polygon_contains, wall_shapes_with};
+use crate::planning::{FreeSpace, Path, checked_boundary, mesh_path, obstacle_shapes_with};
 use crate::spec::AgentSpec;
 use crate::world::{Disc, World};
 use glam::Vec2;
@@ -33,14 +33,39 @@ pub const REPLAN_SIDES: usize = 12;
 pub struct Replan {
     agent_radius: f32,
     step_length: f32,
-    walls: Option<FreeSpace>,
+    walls: Option<Walls>,
     last_path: Option<Path>,
     /// Reused buffer of the obstacles grown by their reach.
     grown: Vec<Disc>,
 }
 
+/// The walls' part of the plan, the same every step of a world.
+#[derive(Debug, Clone)]
+struct Walls {
+    boundary: Vec<Vec2>,
+    /// The walls' configuration-space shapes the free space is cut from.
+    shapes: Vec<ConvexShape>,
+    free: FreeSpace,
+}
+
+impl Walls {
+    /// Whether the straight leg `from to` stays inside the boundary and clear of the walls'
+    /// shapes and of `obstacles` by [`IN_SIGHT_MARGIN`].
+    fn in_sight(&self, from: Vec2, to: Vec2, obstacles: &[ConvexShape]) -> bool {
+        let clear = |s: &ConvexShape| s.clear_of_segment(from, to, IN_SIGHT_MARGIN);
+        polygon_contains(&self.boundary, from)
+            && self.shapes.iter().all(clear)
+            && obstacles.iter().all(clear)
+    }
+}
+
 /// How far polyanya searches around a point for the mesh (its default `search_delta`).
 const SEARCH_DELTA: f32 = 0.1;
+
+/// How far (metres) the straight leg to the goal keeps from every shape for the plan to take it
+/// without the mesh: far above the mesh's snapping (under 0.1 mm in a 50 m world) and `f32`
+/// rounding.
+const IN_SIGHT_MARGIN: f32 = 1e-3;
 
 /// Steps of obstacle motion the planner keeps clear of.
 const REACH_STEPS: f32 = 2.0;
@@ -83,7 +108,16 @@ impl Replan {
         {
             return None;
         }
-        let mesh = walls.without(&shapes).mesh().ok()??;
+        // The goal in sight: the shortest path is the straight leg, the one polyanya would
+        // find on the mesh, so the mesh is not built. The leg must clear every shape by far
+        // more than the mesh's snapping and rounding, so the mesh has it too.
+        if walls.in_sight(position, goal, &shapes) {
+            return Some(Path {
+                points: vec![position, goal],
+                length: position.distance(goal),
+            });
+        }
+        let mesh = walls.free.without(&shapes).mesh().ok()??;
         // The circumscribed shapes are slightly larger than the true forbidden region and the
         // dynamics are noisy, so the agent may stand just outside the mesh: plan from the
         // closest mesh point then (the first leg still starts at `position`).
@@ -124,7 +158,14 @@ impl Controller for Replan {
         self.walls = checked_boundary(world, self.agent_radius)
             .ok()
             .map(|boundary| {
-                walls_free_space(&boundary, self.agent_radius + CLEARANCE, REPLAN_SIDES)
+                let shapes =
+                    wall_shapes_with(&boundary, self.agent_radius + CLEARANCE, REPLAN_SIDES);
+                let free = FreeSpace::new(&boundary, &shapes);
+                Walls {
+                    boundary,
+                    shapes,
+                    free,
+                }
             });
     }
 
@@ -237,6 +278,44 @@ mod tests {
             "{action:?} vs [{low}, {high}]"
         );
         assert!(replan.last_path().unwrap().length > 8.0);
+    }
+
+    #[test]
+    fn the_goal_in_sight_is_the_path_the_mesh_gives() {
+        // Seeded worlds, positions along the straight line from start to goal: wherever the
+        // shortcut applies, polyanya on the full mesh returns the same straight leg.
+        let spec = crate::spec::NavSpec::default();
+        let (mut in_sight, mut checked) = (0, 0);
+        for seed in 0..12 {
+            let world = World::generate(&spec, seed).unwrap();
+            let mut replan = Replan::new(&spec.agent);
+            replan.reset(&world, 0);
+            let walls = replan.walls.as_ref().unwrap();
+            let shapes = obstacle_shapes_with(
+                &world.obstacles,
+                spec.agent.radius + CLEARANCE,
+                REPLAN_SIDES,
+            )
+            .unwrap();
+            let mesh = walls.free.without(&shapes).mesh().unwrap().unwrap();
+            for k in 0..8 {
+                let position = world.start.lerp(world.goal, k as f32 / 8.0);
+                checked += 1;
+                if walls.in_sight(position, world.goal, &shapes) {
+                    in_sight += 1;
+                    let path = mesh_path(&mesh, position, world.goal).unwrap();
+                    assert_eq!(
+                        path.points,
+                        vec![position, world.goal],
+                        "world {seed}, k {k}"
+                    );
+                }
+            }
+        }
+        assert!(
+            in_sight > 4 && in_sight < checked,
+            "{in_sight} of {checked}"
+        );
     }
 
     #[test]

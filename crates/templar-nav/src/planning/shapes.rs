@@ -9,6 +9,8 @@
 
 use glam::Vec2;
 
+use crate::geometry;
+
 /// Sides of the regular polygon that circumscribes every disc.
 ///
 /// A taut path wraps the obstacles along arcs; wrapping the circumscribed `k`-gon instead costs
@@ -96,6 +98,22 @@ impl ConvexShape {
             let edge = b - a;
             edge.perp_dot(point - a) > margin * edge.length()
         })
+    }
+
+    /// Whether the segment `p q` keeps more than `margin` (>= 0) away from the polygon: it
+    /// neither enters it nor comes within `margin` of an edge.
+    pub fn clear_of_segment(&self, p: Vec2, q: Vec2, margin: f32) -> bool {
+        // The bounding circle passes through the vertices, so clearing it by `margin` clears
+        // the polygon by `margin`.
+        if geometry::distance_to_segment(self.center, p, q) > self.radius + margin {
+            return true;
+        }
+        let n = self.vertices.len();
+        !self.contains(p, 0.0)
+            && (0..n).all(|i| {
+                let (a, b) = (self.vertices[i], self.vertices[(i + 1) % n]);
+                geometry::segment_segment_distance(p, q, a, b) > margin
+            })
     }
 
     /// Whether the segment `p q` passes through the interior shrunk by `margin`: grazing an
@@ -229,6 +247,25 @@ mod tests {
         assert!(!square.blocks(Vec2::new(-1.0, 3.0), Vec2::new(3.0, 3.0), 1e-4));
         // Starting inside.
         assert!(square.blocks(Vec2::new(1.0, 0.0), Vec2::new(5.0, 5.0), 1e-4));
+    }
+
+    #[test]
+    fn a_segment_clears_a_shape_only_beyond_the_margin() {
+        let square = ConvexShape::edge_band(Vec2::new(0.0, 0.0), Vec2::new(2.0, 0.0), 1.0).unwrap();
+        let clear = |p: Vec2, q: Vec2| square.clear_of_segment(p, q, 0.01);
+        assert!(clear(Vec2::new(-1.0, 1.02), Vec2::new(3.0, 1.02)));
+        assert!(
+            !clear(Vec2::new(-1.0, 1.005), Vec2::new(3.0, 1.005)),
+            "within the margin"
+        );
+        assert!(!clear(Vec2::new(-1.0, 0.0), Vec2::new(3.0, 0.0)), "through");
+        assert!(!clear(Vec2::new(0.5, 0.0), Vec2::new(1.5, 0.5)), "inside");
+        // Past a corner, off the bounding circle's quick test.
+        assert!(clear(Vec2::new(-1.0, 2.0), Vec2::new(-0.5, 3.0)));
+        assert!(
+            !clear(Vec2::new(-1.0, 1.0), Vec2::new(0.0, 1.0)),
+            "touching the corner"
+        );
     }
 
     #[test]
