@@ -1,6 +1,13 @@
-//! `templar reproduce --quick` end to end in a fresh folder: every artefact, every summary key.
+//! `templar reproduce` end to end in a fresh folder: every artefact, every summary key.
+//!
+//! The run is the smallest whole pipeline (`tiny.toml`), not `--quick`: the same stages and
+//! artefacts at about a quarter of the CPU.
 
 use std::process::Command;
+
+/// The spec of the run, and its number of test worlds.
+const TINY: &str = include_str!("tiny.toml");
+const WORLDS: u64 = 12;
 
 const ARTEFACTS: &[&str] = &[
     "contexts.json",
@@ -44,11 +51,15 @@ const AGENT_KEYS: &[&str] = &[
 ];
 
 #[test]
-fn reproduce_quick_writes_every_artefact_and_summary_key() {
+fn reproduce_writes_every_artefact_and_summary_key() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
+    let config = dir.path().join("tiny.toml");
+    std::fs::write(&config, TINY).unwrap();
     let output = Command::new(env!("CARGO_BIN_EXE_templar"))
-        .args(["reproduce", "--quick", "--quiet", "--seed", "3", "--out"])
+        .arg("--config")
+        .arg(&config)
+        .args(["reproduce", "--quiet", "--seed", "3", "--out"])
         .arg(&out)
         .output()
         .unwrap();
@@ -103,7 +114,7 @@ fn reproduce_quick_writes_every_artefact_and_summary_key() {
         for key in AGENT_KEYS {
             assert!(row.get(*key).is_some(), "agents.{name}.{key}");
         }
-        assert_eq!(row["episodes"], 40, "{name}");
+        assert_eq!(row["episodes"], WORLDS, "{name}");
     }
     for stage in [
         "explore",
@@ -117,7 +128,7 @@ fn reproduce_quick_writes_every_artefact_and_summary_key() {
     }
     // One line per (world, agent), nothing machine-dependent in it.
     let episodes = std::fs::read_to_string(out.join("episodes.jsonl")).unwrap();
-    assert_eq!(episodes.lines().count(), 40 * agents.len());
+    assert_eq!(episodes.lines().count(), WORLDS as usize * agents.len());
     assert!(!episodes.contains("_us"));
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("<svg") && html.contains("fig5-histogram.svg"));

@@ -23,10 +23,15 @@ fn assert_ok(out: &Output) {
     );
 }
 
-/// `eval --quick` of seed `seed` into `out`, sharded if `shard` is given.
+/// Test worlds of every evaluation here (a third of `--quick`'s 40: each of three shards still
+/// gets four).
+const WORLDS: &str = "12";
+
+/// `eval --quick --worlds 12` of seed `seed` into `out`, sharded if `shard` is given.
 fn eval(dir: &Path, seed: &str, shard: Option<&str>, out: &str) {
     let mut args = vec![
-        "eval", "--quick", "--quiet", "--seed", seed, "--agents", AGENTS, "--out", out,
+        "eval", "--quick", "--quiet", "--seed", seed, "--agents", AGENTS, "--worlds", WORLDS,
+        "--out", out,
     ];
     if let Some(shard) = shard {
         args.extend(["--shard", shard]);

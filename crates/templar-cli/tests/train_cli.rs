@@ -3,6 +3,9 @@
 
 use std::process::Command;
 
+/// The smallest whole pipeline (see `tiny.toml`): the same stages as `--quick`, less CPU.
+const TINY: &str = include_str!("tiny.toml");
+
 fn templar(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_templar"))
         .args(args)
@@ -15,8 +18,11 @@ fn train_then_show_round_trips_the_library() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("library.json");
     let out_str = out.to_str().unwrap();
+    let config = dir.path().join("tiny.toml");
+    std::fs::write(&config, TINY).unwrap();
+    let config = config.to_str().unwrap();
     let trained = templar(&[
-        "train", "--quick", "--quiet", "--seed", "3", "--out", out_str,
+        "--config", config, "train", "--quiet", "--seed", "3", "--out", out_str,
     ]);
     assert!(
         trained.status.success(),
@@ -48,7 +54,7 @@ fn train_then_show_round_trips_the_library() {
     // A second run refuses to overwrite, and leaves the file as it was.
     let before = std::fs::read(&out).unwrap();
     let again = templar(&[
-        "train", "--quick", "--quiet", "--seed", "3", "--out", out_str,
+        "--config", config, "train", "--quiet", "--seed", "3", "--out", out_str,
     ]);
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
