@@ -1,4 +1,4 @@
-//! One 32-ray scan in a 12-gon with 15 obstacle discs (target: <= 2 us).
+//! One 32-ray scan in a 12-gon with 15 obstacle discs (target, issue 12: <= 1 us).
 #![allow(missing_docs)] // criterion_group! generates undocumented public functions
 
 use criterion::{BenchmarkId, Criterion, black_box, criterion_group, criterion_main};

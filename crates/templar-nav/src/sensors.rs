@@ -12,7 +12,8 @@
 //! walk and its dispatch per ray cost more than testing 12 segments outright. So [`RangeSensor::scan`]
 //! tests every wall segment and every disc in closed form, with the direction-independent part
 //! of each test (the segment's `t` numerator, the disc's `|m|^2 - r^2`) computed once per scan
-//! into stack arrays: about 2 us. The parry path is kept as [`RangeSensor::scan_parry`], the
+//! into stack arrays: about 2 us. Walls and discs out of the sensor's range (most of them: the
+//! range is 2 m) are dropped first, since they cannot lower a reading. The parry path is kept as [`RangeSensor::scan_parry`], the
 //! reference the fast path is tested against (and both against an independent brute force in
 //! `tests/sensors_brute_force.rs`).
 
@@ -22,9 +23,17 @@ use parry2d::shape::Polyline;
 
 use crate::spec::NavSpec;
 
+use crate::geometry;
+use crate::world::{Disc, World};
+
 /// Walls and discs are processed in stack chunks of this many per scan.
 const CHUNK: usize = 16;
-use crate::world::{Disc, World};
+
+/// A wall or disc is out of range when it is farther than `range x SLACK + SLACK_ABSOLUTE`:
+/// the slack is far above the rounding of the distances (a few ulps), so a skipped one could
+/// only have produced hits beyond the range.
+const SLACK: f32 = 1.0 + 1e-4;
+const SLACK_ABSOLUTE: f32 = 1e-4;
 
 /// A range sensor ring built for one world's walls.
 #[derive(Clone)]
@@ -90,6 +99,8 @@ impl RangeSensor {
         let rays = self.directions.len().min(out.len());
         let (directions, out) = (&self.directions[..rays], &mut out[..rays]);
         out.fill(range);
+        let reach = range * SLACK + SLACK_ABSOLUTE;
+        let reach_squared = reach * reach;
         // Per scan, not per ray: the parts of each test that do not depend on the direction,
         // in fixed-size stack chunks so the scan never allocates.
         for (starts, edges) in self
@@ -100,12 +111,19 @@ impl RangeSensor {
             let mut to_start = [Vec2::ZERO; CHUNK];
             let mut t_numerator = [0.0f32; CHUNK];
             let mut edge = [Vec2::ZERO; CHUNK];
-            for k in 0..starts.len() {
-                to_start[k] = starts[k] - position;
-                t_numerator[k] = to_start[k].perp_dot(edges[k]);
-                edge[k] = edges[k];
+            let mut n = 0;
+            for (&start, &along) in starts.iter().zip(edges) {
+                // A wall out of range cannot lower any reading (its hits are farther than the
+                // range every reading starts at): skipped, the same readings bit for bit.
+                let q = geometry::closest_point_on_segment(position, start, start + along);
+                if q.distance_squared(position) > reach_squared {
+                    continue;
+                }
+                to_start[n] = start - position;
+                t_numerator[n] = to_start[n].perp_dot(along);
+                edge[n] = along;
+                n += 1;
             }
-            let n = starts.len();
             for (direction, best) in directions.iter().zip(out.iter_mut()) {
                 for k in 0..n {
                     let denominator = direction.perp_dot(edge[k]);
@@ -121,18 +139,25 @@ impl RangeSensor {
         for discs in obstacles.chunks(CHUNK) {
             let mut m = [Vec2::ZERO; CHUNK];
             let mut c = [0.0f32; CHUNK];
-            let mut inside = false;
-            for (k, disc) in discs.iter().enumerate() {
-                m[k] = position - disc.center;
-                c[k] = m[k].length_squared() - disc.radius * disc.radius;
-                inside |= c[k] <= 0.0;
+            let mut n = 0;
+            for disc in discs {
+                let offset = position - disc.center;
+                let square = offset.length_squared();
+                let c_disc = square - disc.radius * disc.radius;
+                if c_disc <= 0.0 {
+                    // Every ray starts inside an obstacle: all read 0.
+                    out.fill(0.0);
+                    return;
+                }
+                // Out of range, as for the walls.
+                let reach = (range + disc.radius) * SLACK + SLACK_ABSOLUTE;
+                if square > reach * reach {
+                    continue;
+                }
+                m[n] = offset;
+                c[n] = c_disc;
+                n += 1;
             }
-            if inside {
-                // Every ray starts inside an obstacle: all read 0.
-                out.fill(0.0);
-                return;
-            }
-            let n = discs.len();
             for (direction, best) in directions.iter().zip(out.iter_mut()) {
                 for k in 0..n {
                     let b = m[k].dot(*direction);
