@@ -23,6 +23,7 @@ __all__ = [
     "evaluate",
     "explore",
     "fit_contexts",
+    "merge",
     "rust_step_seconds",
     "train",
 ]
@@ -136,6 +137,8 @@ class GridCore:
         """Starts an episode in world ``world_seed``."""
     def step(self, a: int) -> tuple[_Float32Array, float, bool, bool, dict[str, Any]]:
         """One step of action ``a``."""
+    def render(self, cell: int) -> npt.NDArray[np.uint8] | None:
+        """The frame, ``cell`` pixels per cell."""
 
 @final
 class VectorCore:

@@ -25,6 +25,11 @@ Info
     ``world_seed``, ``step``, ``step_cap``, ``optimal_length`` (``L*``, BFS in the snapshot),
     ``collisions``, ``success``, ``position``, ``goal`` (cells), ``static_distance``.
 
+Rendering
+    ``render_mode="rgb_array"``: ``render()`` gives ``(height * render_cell, width * render_cell,
+    3)`` uint8, North up: walls dark, the cells visited blue, the goal green, the obstacles red,
+    the agent dark blue.
+
 Worlds
     ``reset(seed=s)`` plays world ``episode_world_seed(s, 0)`` and each later ``reset()`` the
     next one drawn from ``s``; ``options={"world": n}`` plays world ``n``.
@@ -38,7 +43,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from . import _core
+from . import _core, errors
 
 __all__ = ["GridEnv"]
 
@@ -50,13 +55,27 @@ class GridEnv(gymnasium.Env[Any, Any]):
         spec: a dict of templar-grid's ``GridSpec`` schema (``map``, ``agent``, ``eval``...).
         reward: any of ``progress``, ``collision``, ``goal``, ``step``.
         max_steps: replaces the step cap.
+        render_mode: ``None`` or ``"rgb_array"``.
+        render_cell: pixels per cell side in a frame (1 to 64).
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, spec: dict[str, Any] | None = None, reward: dict[str, float] | None = None, max_steps: int | None = None) -> None:
-        self._kwargs = dict(spec=spec, reward=reward, max_steps=max_steps)
+    def __init__(
+        self,
+        spec: dict[str, Any] | None = None,
+        reward: dict[str, float] | None = None,
+        max_steps: int | None = None,
+        render_mode: str | None = None,
+        render_cell: int = 8,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            message = f'render_mode must be None or "rgb_array", not {render_mode!r}'
+            raise errors.SpecError(message, "render_mode")
+        self._kwargs = dict(spec=spec, reward=reward, max_steps=max_steps, render_mode=render_mode, render_cell=render_cell)
         self._core = _core.GridCore(spec, reward, max_steps)
+        self.render_mode = render_mode
+        self.render_cell = render_cell
         self.observation_space = spaces.Box(0.0, 1.0, (25,), dtype=np.float32)
         self.action_space = spaces.Discrete(5)
         self._base: int | None = None
@@ -83,6 +102,13 @@ class GridEnv(gymnasium.Env[Any, Any]):
         out = self._core.step(int(action))
         self._actions.append(int(action))
         return out
+
+    def render(self) -> np.ndarray[Any, Any] | None:
+        """The frame (``render_mode="rgb_array"``): walls, the cells visited, the goal, the
+        obstacles now and the agent."""
+        if self.render_mode != "rgb_array":
+            return None
+        return self._core.render(self.render_cell)
 
     def __getstate__(self) -> dict[str, Any]:
         # The world follows from its seed and the slip from the world: replaying the actions

@@ -89,3 +89,34 @@ def test_bad_specs_name_the_field() -> None:
     assert "rooms" in str(unknown.value)
     with pytest.raises(templar.errors.SpecError, match="max_steps"):
         GridEnv(max_steps=0)
+
+
+def test_the_frame_shows_the_grid() -> None:
+    env = gymnasium.make("templar/Grid-v0", render_mode="rgb_array", render_cell=4).unwrapped
+    assert isinstance(env, GridEnv)
+    check_env(env, skip_render_check=False)
+    _, info = env.reset(seed=2)
+    rng = np.random.default_rng(0)
+    visited = [tuple(info["position"])]
+    for _ in range(20):
+        _, _, terminated, truncated, info = env.step(int(rng.integers(4)))
+        visited.append(tuple(info["position"]))
+        if terminated or truncated:
+            break
+    frame = env.render()
+    assert frame is not None and frame.dtype == np.uint8 and frame.shape[2] == 3
+    height = frame.shape[0] // 4
+
+    def pixel(cell: tuple[int, int]) -> tuple[int, ...]:
+        x, y = cell
+        return tuple(int(v) for v in frame[(height - 1 - y) * 4 + 1, x * 4 + 1])
+
+    assert pixel(tuple(info["position"])) == (30, 60, 160), "the agent"
+    assert pixel(tuple(info["goal"])) == (40, 160, 70), "the goal"
+    assert (60, 60, 60) in {tuple(int(v) for v in px) for px in frame.reshape(-1, 3)}, "walls"
+    earlier = [c for c in visited[:-1] if c != visited[-1]]
+    assert earlier and any(pixel(c) == (40, 90, 200) for c in earlier), "the cells visited"
+    assert np.array_equal(pickle.loads(pickle.dumps(env)).render(), frame)
+    assert GridEnv().render() is None
+    with pytest.raises(templar.errors.SpecError, match="render_mode"):
+        GridEnv(render_mode="human")

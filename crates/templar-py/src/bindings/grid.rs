@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use templar_grid::agent::{ACTIONS, Sim};
@@ -23,6 +23,8 @@ struct Running {
     optimal: Option<usize>,
     cap: usize,
     collisions: usize,
+    /// The agent's cells so far, the start first.
+    trajectory: Vec<Cell>,
 }
 
 impl Running {
@@ -114,6 +116,7 @@ impl GridCore {
             optimal,
             cap,
             collisions: 0,
+            trajectory: vec![start],
         };
         let out = (observe(py, &run), info(py, &run)?);
         self.run = Some(run);
@@ -160,6 +163,7 @@ impl GridCore {
         let before = run.distance();
         let collided = run.sim.step(action).collided();
         run.collisions += usize::from(collided);
+        run.trajectory.push(run.sim.agent());
         let after = run.distance();
         let progress = if before.is_finite() && after.is_finite() {
             before - after
@@ -171,6 +175,75 @@ impl GridCore {
         let r = reward.of(progress, collided, terminated);
         Ok((observe(py, run), r, terminated, truncated, info(py, run)?))
     }
+
+    /// The frame of the episode (`render_mode="rgb_array"`): `cell` pixels per cell,
+    /// `(height * cell, width * cell, 3)` uint8, North up; None before the first reset.
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        cell: usize,
+    ) -> PyResult<Option<Bound<'py, PyArray3<u8>>>> {
+        let Some(run) = &self.run else {
+            return Ok(None);
+        };
+        let cell = cell.clamp(1, 64);
+        let map = &run.sim.world().map;
+        let (w, h) = (map.width(), map.height());
+        let pixels = grid_frame(run, cell);
+        Ok(Some(PyArray1::from_vec(py, pixels).reshape([
+            h * cell,
+            w * cell,
+            3,
+        ])?))
+    }
+}
+
+/// Colours of a grid frame (the navigation frame's for obstacles, agent and trajectory).
+const FREE: [u8; 3] = [245, 245, 245];
+const WALL: [u8; 3] = [60, 60, 60];
+const TRAJECTORY: [u8; 3] = [40, 90, 200];
+const GOAL: [u8; 3] = [40, 160, 70];
+const OBSTACLE: [u8; 3] = [200, 60, 50];
+const AGENT: [u8; 3] = [30, 60, 160];
+
+/// The RGB pixels of `run`'s world: walls, the cells visited, the goal, the obstacles now and
+/// the agent (later layers over earlier ones), `cell` pixels a side, top row the highest y.
+fn grid_frame(run: &Running, cell: usize) -> Vec<u8> {
+    let world = run.sim.world();
+    let (w, h) = (world.map.width(), world.map.height());
+    let mut colour: Vec<[u8; 3]> = (0..w * h)
+        .map(|i| {
+            let c = ((i % w) as i32, (i / w) as i32);
+            if world.map.is_wall(c) { WALL } else { FREE }
+        })
+        .collect();
+    let mut set = |c: Cell, rgb: [u8; 3]| {
+        if let (Ok(x), Ok(y)) = (usize::try_from(c.0), usize::try_from(c.1))
+            && x < w
+            && y < h
+        {
+            colour[y * w + x] = rgb;
+        }
+    };
+    for &c in &run.trajectory {
+        set(c, TRAJECTORY);
+    }
+    set(world.goal, GOAL);
+    for &c in run.sim.obstacles().cells() {
+        set(c, OBSTACLE);
+    }
+    set(run.sim.agent(), AGENT);
+    let mut pixels = Vec::with_capacity(w * h * cell * cell * 3);
+    for row in (0..h).rev() {
+        for _ in 0..cell {
+            for x in 0..w {
+                for _ in 0..cell {
+                    pixels.extend_from_slice(&colour[row * w + x]);
+                }
+            }
+        }
+    }
+    pixels
 }
 
 fn observe<'py>(py: Python<'py>, run: &Running) -> Bound<'py, PyArray1<f32>> {
