@@ -5,9 +5,10 @@
 //! collision pays [`crate::training::COLLISION_PENALTY`] and ends the rollout. So at a danger
 //! state a member's `Q_i(s, a)` falls well below its best where the move tends to collide (a
 //! collision forgoes about 2 in return: the penalty, and the progress and bonus of continuing).
-//! The agent takes the move maximising the simplex's learned value plus a weight times its
-//! progress along the plan's desired direction: what was learned says which moves are safe, the
-//! plan says which of the safe ones to prefer.
+//! The agent takes the move maximising the learned values of the capabilities applicable in
+//! the context (whatever their predicates, they share the danger states) plus a weight times
+//! its progress along the plan's desired direction: what was learned says which moves are safe,
+//! the plan says which of the safe ones to prefer.
 
 use templar::policy::TabularPolicy;
 

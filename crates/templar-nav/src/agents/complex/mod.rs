@@ -57,8 +57,8 @@
 //!    radius beside the move (dropping the cone first, then the clearance, if nothing is left).
 //!    At a near danger (the fine state is a danger state of [`crate::motion`]) the learned
 //!    values decide instead (`danger_progress_weight`, `danger.rs`): the move maximising the
-//!    simplex's weighted action value plus a weight times its progress along the desired
-//!    direction.
+//!    applicable capabilities' weighted action values plus a weight times its progress along
+//!    the desired direction.
 //! 4. Replanning: the universal plan gives a direction everywhere, so an unexpected context (the
 //!    identified landmark differs from the place's predicted one; counted) simply re-derives the
 //!    choice from the current context. When the agent stays blocked (moves less than a quarter
@@ -77,6 +77,7 @@ use serde::{Deserialize, Serialize};
 use templar::complex::choose_simplex;
 use templar::context::Identification;
 use templar::library::CapabilityLibrary;
+use templar::policy::TabularPolicy;
 
 pub use places::{MAX_CELLS_PER_SIDE, Place, PlaceModel, direction_predicates, direction_vector};
 pub use safety::{CLOSING_BRIDGE_STEPS, CLOSING_NOISE, SAFETY_LEVELS, SIDE_MARGIN};
@@ -149,12 +150,12 @@ pub struct ComplexParams {
     /// at the danger state act (as the capability agent's option of the same name).
     pub learned_in_danger: bool,
     /// At a near danger, the learned values decide instead of the rule filters (cone, clearance,
-    /// dodge): the move maximising the simplex's weighted action value at the danger state plus
-    /// this weight times its progress (the cosine to the desired direction) is taken (see
-    /// `danger.rs`); `None`: the rules act in danger too. 0.45 by the baselines' tuning rule
-    /// (1000 validation worlds, paper library, with `learned_in_danger`; collision-free %,
-    /// median path error %): 0.1: 53.4, 14.5; 0.2: 49.1, 8.9; 0.4: 43.0, 5.3; 0.45: 41.2, 4.6;
-    /// 0.6: 38.6, 3.4; `None`: 31.6, 3.2 (and the blend's argmax over every action, no progress
+    /// dodge) and the fallback: the move maximising the applicable capabilities' weighted action
+    /// value at the danger state plus this weight times its progress (the cosine to the desired
+    /// direction) is taken (see `danger.rs`); `None`: the rules act in danger too. 0.6 by the
+    /// baselines' tuning rule (1000 validation worlds, paper library, with `learned_in_danger`;
+    /// collision-free %, median path error %): 0.5: 46.9, 6.6; 0.55: 44.4, 5.5; 0.6: 43.2, 4.6;
+    /// 0.7: 40.9, 3.4; `None`: 31.6, 3.2 (the simplex's blend over every action, no progress
     /// term: 65.0, 26.9).
     pub danger_progress_weight: Option<f32>,
     /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
@@ -220,7 +221,7 @@ impl Default for ComplexParams {
             dodge_retreat: false,
             retreat_speed: 1.0,
             learned_in_danger: true,
-            danger_progress_weight: Some(0.45),
+            danger_progress_weight: Some(0.6),
             wait_for_obstacles: true,
             unfiltered_when_cornered: false,
         }
@@ -303,6 +304,43 @@ impl ComplexAgent {
     /// What the last step did (see [`Execution`]).
     pub fn execution(&self) -> Execution {
         self.execution
+    }
+
+    /// At a near danger, the learned move (`danger.rs`) rated by every capability applicable in
+    /// context `id`, each weighted by `1 - delta`: whatever its predicate, each policy learned at
+    /// this danger state which moves collide (pooled, 43.2% collision-free / 4.6% median error
+    /// on 1000 validation worlds at weight 0.6, vs the simplex along `desired` alone: 41.2% /
+    /// 4.6% at its best weight, 0.45). `None` when no capability applies.
+    fn learned_danger_move(
+        &mut self,
+        library: &CapabilityLibrary,
+        id: &Identification,
+        ranges: &[f32],
+        desired: Vec2,
+        weight: f32,
+    ) -> Option<Action> {
+        let group = library.contexts.group();
+        let mut applicable: Vec<usize> = (0..PREDICATES)
+            .filter_map(|p| library.capabilities.serving(id, p, group))
+            .collect();
+        applicable.sort_unstable();
+        applicable.dedup();
+        let members: Vec<(&TabularPolicy, f32)> = applicable
+            .iter()
+            .filter_map(|&c| library.capabilities.get(c))
+            .map(|c| (&c.policy, (1.0 - c.delta()) as f32))
+            .collect();
+        // The members share the landmark, so their policies have the same states.
+        let states = members.first()?.0.states();
+        let class = self.motion.class(group, id.element);
+        let state = motion::fine_state(&library.contexts, id, ranges, class, states).ok()?;
+        let progress = |a: usize| {
+            heading_vector(world_action(group, id.element, a).unwrap_or(WAIT)).dot(desired)
+        };
+        let a = danger::learned_move(&members, state, weight, progress)?;
+        self.memo.chosen.extend(applicable);
+        self.execution.learned_move = true;
+        Some(command(library, id, a))
     }
 
     fn track_blocking(&mut self, position: Vec2) {
@@ -425,6 +463,13 @@ impl Controller for ComplexAgent {
             self.stats.unfamiliar_steps += 1;
         }
         let desired = self.desired(percept, &id);
+        if near_danger
+            && let Some(weight) = self.params.danger_progress_weight
+            && let Some(action) =
+                self.learned_danger_move(&library, &id, percept.ranges, desired, weight)
+        {
+            return action;
+        }
         let group = library.contexts.group();
         // (capability, weight w_i (1 - delta_i)) of the applicable capabilities along `desired`.
         let mut candidates: Vec<(usize, f32)> = Vec::with_capacity(2);
@@ -472,16 +517,6 @@ impl Controller for ComplexAgent {
             self.execution.dodging = true;
         }
         self.execution.waiting_only = allowed.iter().enumerate().all(|(a, &ok)| ok == (a == WAIT));
-        if near_danger && let Some(weight) = self.params.danger_progress_weight {
-            let progress = |a: usize| {
-                let world = world_action(group, id.element, a).unwrap_or(WAIT);
-                heading_vector(world).dot(desired)
-            };
-            if let Some(a) = danger::learned_move(&members, state, weight, progress) {
-                self.execution.learned_move = true;
-                return command(&library, &id, a);
-            }
-        }
         if self.execution.waiting_only && self.params.unfiltered_when_cornered {
             // Cornered: the rules leave only waiting; the policies' danger state decides.
             allowed = [true; ACTIONS];
