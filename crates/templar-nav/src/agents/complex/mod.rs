@@ -133,7 +133,9 @@ pub struct ComplexParams {
     pub closing_margin_steps: f32,
     /// Margin (metres) beyond the radius plus two obstacle steps within which a reading puts the
     /// agent in danger: it then never waits, and moves along a heading that keeps clear of what
-    /// it sees over the next steps (see [`ComplexAgent`]); `None`: no dodging.
+    /// it sees over the next steps (see [`ComplexAgent`]); `None` (the default): no dodging.
+    /// With `danger_progress_weight` the learned move acts first wherever this rule would (a
+    /// reading within 0.41 m is a near danger), so 0.08 and `None` give identical episodes.
     pub dodge_margin: Option<f32>,
     /// Whether only an approaching obstacle point (positive closing speed) puts the agent in
     /// danger; otherwise any obstacle point within the danger distance does.
@@ -160,12 +162,11 @@ pub struct ComplexParams {
     pub danger_progress_weight: Option<f32>,
     /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
     /// headings stay at the strictest safety level (so that only waiting may be left, letting
-    /// the obstacle pass); otherwise they relax as they do beside walls. On by default, by the
-    /// rule the baselines are tuned by (most collision-free episodes with success >= 99% and
-    /// median path error <= 5%, on validation worlds): with the danger-state paper library on
-    /// 400 validation worlds, on: 31.8% collision-free, median error 3.2%, 9.65 struck steps per
-    /// episode; off: 34.7%, 5.4%, 2.31. Off, the agent is struck far less often, but its detours
-    /// cost more than the path-error bound allows.
+    /// the obstacle pass); otherwise they relax as they do beside walls. Off by default since
+    /// the learned values act at a near danger (1000 validation worlds, danger-state paper
+    /// library, progress weight 0.6; collision-free %, median path error %): off 43.1, 4.35;
+    /// on 43.2, 4.6. Before (rules in danger too), on: 31.6, 3.2, 9.9 struck steps per episode;
+    /// off: 35.1, 5.4, 2.65, over the path-error bound.
     pub wait_for_obstacles: bool,
 
     /// Whether, when the admissible headings (and the dodge) leave only waiting, the blend
@@ -187,7 +188,8 @@ impl ComplexParams {
     /// The agent behind the shield (`complex+shield`): [`Self::from_spec`] without its own
     /// clearance filter, dodge and waiting for obstacles, which fight the shield's velocity
     /// obstacle (it waits or turns away where the shield would pass), and without the learned
-    /// danger response (1000 validation worlds: 84.7% collision-free, median error 13.7%, vs
+    /// danger response (1000 validation worlds, its first version, the move of most progress
+    /// among those rated within 0.22 of the best: 84.7% collision-free, median error 13.7%, vs
     /// 84.3%, 8.6% without). On 200 training worlds (paper-default library)
     /// they cost median path error 23.9% vs 13.2% at the same 86.0% collision-free
     /// (BENCHMARKS.md).
@@ -216,13 +218,13 @@ impl Default for ComplexParams {
             cone_degrees: Some(90.0),
             clearance: Some(0.3),
             closing_margin_steps: 2.5,
-            dodge_margin: Some(0.08),
+            dodge_margin: None,
             dodge_closing_only: true,
             dodge_retreat: false,
             retreat_speed: 1.0,
             learned_in_danger: true,
             danger_progress_weight: Some(0.6),
-            wait_for_obstacles: true,
+            wait_for_obstacles: false,
             unfiltered_when_cornered: false,
         }
     }
