@@ -60,15 +60,24 @@ impl Simulation {
     /// seed to make rollouts in the same world independent. `start` is not checked: a start
     /// inside a wall simply gets every move blocked.
     pub fn new(spec: &NavSpec, world: &World, start: Vec2, seed: u64) -> Self {
-        Self::with_obstacles(spec, world, ObstacleSim::new(world, spec), start, seed)
+        let obstacles = ObstacleSim::new(world, spec);
+        Self::assemble(
+            spec,
+            world,
+            obstacles,
+            RangeSensor::new(world, spec),
+            start,
+            seed,
+        )
     }
 
-    /// [`Simulation::new`] with `world`'s obstacles in the state `obstacles` (e.g. a later time
-    /// of their walk: [`RecordedWorld`]).
-    pub fn with_obstacles(
+    /// [`Simulation::new`] with `world`'s obstacles in the state `obstacles` (a later time of
+    /// their walk) and `world`'s sensor built already.
+    fn assemble(
         spec: &NavSpec,
         world: &World,
         obstacles: ObstacleSim,
+        sensor: RangeSensor,
         start: Vec2,
         seed: u64,
     ) -> Self {
@@ -84,7 +93,7 @@ impl Simulation {
             boundary: world.boundary.clone(),
             obstacles,
             dynamics: Dynamics::new(&noise_world, spec),
-            sensor: RangeSensor::new(world, spec),
+            sensor,
             position: start,
         }
     }
@@ -152,27 +161,36 @@ impl Simulation {
     }
 }
 
-/// A world with its obstacles' walk recorded over the first steps, for many simulations that
-/// start at those obstacle times (training rollouts): [`RecordedWorld::simulation`] clones the
-/// obstacles' state instead of walking them there from t = 0, with the same result.
+/// A world with its obstacles' walk recorded over the first steps and its sensor built, for
+/// many simulations that start at those obstacle times (training rollouts):
+/// [`RecordedWorld::simulation`] clones both instead of walking the obstacles there from t = 0
+/// and building the sensor again, with the same result.
 #[derive(Debug, Clone)]
 pub struct RecordedWorld {
     /// The world.
     pub world: World,
     walk: ObstacleWalk,
+    sensor: RangeSensor,
 }
 
 impl RecordedWorld {
-    /// `world` with its obstacles' walk over `steps` steps recorded.
+    /// `world` with its obstacles' walk over `steps` steps recorded (`spec` is the one every
+    /// [`RecordedWorld::simulation`] is given).
     pub fn new(world: World, spec: &NavSpec, steps: usize) -> Self {
         let walk = ObstacleWalk::record(&world, spec, steps);
-        Self { world, walk }
+        let sensor = RangeSensor::new(&world, spec);
+        Self {
+            world,
+            walk,
+            sensor,
+        }
     }
 
     /// `Simulation::new(spec, &self.world, start, seed)` after
     /// [`Simulation::advance_obstacles`]`(time)`.
     pub fn simulation(&self, spec: &NavSpec, start: Vec2, time: usize, seed: u64) -> Simulation {
-        Simulation::with_obstacles(spec, &self.world, self.walk.at(time), start, seed)
+        let (obstacles, sensor) = (self.walk.at(time), self.sensor.clone());
+        Simulation::assemble(spec, &self.world, obstacles, sensor, start, seed)
     }
 }
 
