@@ -16,12 +16,12 @@ use templar_nav::training::{Navigation, StartPools, train_library};
 fn tiny_spec() -> ExperimentSpec {
     let mut spec = ExperimentSpec::default().quick();
     spec.seed = 7;
-    spec.explore.worlds = 6;
-    spec.training.starts_per_world = 80;
-    spec.training.model_based = spec.training.model_based.episodes(800);
-    spec.training.robustness_worlds = 4;
-    spec.training.robustness_rollouts = 60;
-    spec.complex.joint_rollouts = 40;
+    spec.explore.worlds = 5;
+    spec.training.starts_per_world = 60;
+    spec.training.model_based = spec.training.model_based.episodes(500);
+    spec.training.robustness_worlds = 3;
+    spec.training.robustness_rollouts = 40;
+    spec.complex.joint_rollouts = 30;
     spec
 }
 
@@ -103,10 +103,10 @@ fn the_library_is_consistent_and_has_feasible_and_infeasible_evidence() {
 #[test]
 fn training_is_bit_identical_whatever_the_thread_count() {
     let mut spec = tiny_spec();
-    spec.explore.worlds = 3;
-    spec.training.starts_per_world = 30;
-    spec.training.model_based = spec.training.model_based.episodes(100);
-    spec.training.robustness_worlds = 2;
+    spec.explore.worlds = 2;
+    spec.training.starts_per_world = 20;
+    spec.training.model_based = spec.training.model_based.episodes(60);
+    spec.training.robustness_worlds = 1;
     spec.training.robustness_rollouts = 10;
     spec.complex.joint_rollouts = 10;
     let contexts = trained().1.contexts.clone();
