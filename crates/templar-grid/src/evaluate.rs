@@ -153,6 +153,19 @@ impl Guidance {
     }
 }
 
+/// One step of an episode, for traces ([`run_episode_traced`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TracedStep {
+    /// The agent's cell before the step.
+    pub cell: Cell,
+    /// The action taken.
+    pub action: usize,
+    /// The world predicates of the option that chose it (empty: the guidance or the plan).
+    pub option: Vec<usize>,
+    /// Whether the step collided.
+    pub collided: bool,
+}
+
 /// Runs `agent` from the world's start for at most `max_steps` steps.
 pub fn run_episode(
     spec: &GridSpec,
@@ -161,6 +174,19 @@ pub fn run_episode(
     index: usize,
     agent: AgentKind,
     max_steps: usize,
+) -> Result<Episode, EvalError> {
+    run_episode_traced(spec, library, world, index, agent, max_steps, &mut |_| {})
+}
+
+/// [`run_episode`], handing every step to `trace`.
+pub fn run_episode_traced(
+    spec: &GridSpec,
+    library: &CapabilityLibrary,
+    world: &World,
+    index: usize,
+    agent: AgentKind,
+    max_steps: usize,
+    trace: &mut dyn FnMut(TracedStep),
 ) -> Result<Episode, EvalError> {
     let guidance = Guidance::new(world);
     let plan = match agent {
@@ -202,6 +228,15 @@ pub fn run_episode(
         waits += usize::from(action == WAIT);
         let collided = sim.step(action).collided();
         collisions += usize::from(collided);
+        trace(TracedStep {
+            cell,
+            action,
+            option: running
+                .as_ref()
+                .map(|(run, _)| run.predicates())
+                .unwrap_or_default(),
+            collided,
+        });
         // The option's episode ends as in training (rollout::judge).
         if let Some((run, from)) = &running {
             let moved = (sim.agent().0 - from.0, sim.agent().1 - from.1);
