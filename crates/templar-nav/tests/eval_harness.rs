@@ -192,34 +192,8 @@ fn summary_has_every_row_and_its_intervals() {
     if let (Some(m), Some([lo, hi])) = (dwa.mean_path_error, dwa.mean_path_error_ci) {
         assert!(lo <= m && m <= hi, "{lo} {m} {hi}");
     }
+    // Every key of an agent's row: templar-cli's reproduce_cli test, on the written file.
     let json: serde_json::Value = serde_json::to_value(&summary).unwrap();
-    for key in [
-        "episodes",
-        "success_rate",
-        "success_rate_ci",
-        "collision_free_rate",
-        "no_blocked_move_rate",
-        "no_blocked_move_rate_ci",
-        "mean_struck_steps",
-        "mean_wall_steps",
-        "mean_obstacle_steps",
-        "collision_free_rate_avoidable",
-        "collision_free_rate_avoidable_ci",
-        "mean_contacts",
-        "mean_contacts_ci",
-        "mean_min_clearance",
-        "mean_min_clearance_ci",
-        "mean_time_to_goal",
-        "mean_time_to_goal_ci",
-        "median_path_error",
-        "mean_path_error",
-        "p90_path_error",
-        "mean_steps",
-        "mean_decision_us",
-        "unfamiliar_rate",
-    ] {
-        assert!(json["agents"]["dwa"].get(key).is_some(), "missing {key}");
-    }
     for key in [
         "gng",
         "landmarks",
