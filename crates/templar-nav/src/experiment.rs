@@ -176,8 +176,8 @@ impl<'de> Deserialize<'de> for Renamed {
     fn deserialize<D: Deserializer<'de>>(_: D) -> Result<Self, D::Error> {
         Err(D::Error::custom(
             "training.learner is renamed training.model_based (fields: episodes, gamma, \
-             epsilon_start, epsilon_end, initial_q, sweeps, replan_every; the step cap is \
-             training.step_budget)",
+             epsilon_start, epsilon_end, initial_q, sweeps, replan_every, settled_solve; the step \
+             cap is training.step_budget)",
         ))
     }
 }

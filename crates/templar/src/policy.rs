@@ -637,6 +637,10 @@ pub struct ModelBasedParams {
     pub sweeps: u32,
     /// Replan after this many rollouts (>= 1).
     pub replan_every: u64,
+    /// Solve the model once more after the last rollout with the untried pairs settled (worth
+    /// the worst tried pair of their state) instead of optimistic, so that the optimism that
+    /// drove exploration does not leak into the executed values.
+    pub settled_solve: bool,
 }
 
 impl Default for ModelBasedParams {
@@ -649,6 +653,7 @@ impl Default for ModelBasedParams {
             initial_q: 1.0,
             sweeps: 50,
             replan_every: 5,
+            settled_solve: true,
         }
     }
 }
@@ -721,41 +726,78 @@ impl EmpiricalModel {
     }
 
     /// Gauss-Seidel value iteration in place on `q`, over the visited states in ascending
-    /// order (the rows of the others stay `initial`, as `q` was created).
-    fn solve(&self, q: &mut TabularPolicy, gamma: f32, initial: f32, sweeps: u32) {
-        let mut value = vec![initial; q.states];
-        for &s in &self.visited {
-            value[s] = q
-                .values(s)
-                .iter()
-                .copied()
-                .fold(f32::NEG_INFINITY, f32::max);
+    /// order (the rows of the others stay as `q` has them). `untried` says what the pairs
+    /// without experience are worth.
+    fn solve(&self, q: &mut TabularPolicy, gamma: f32, untried: Untried, sweeps: u32) {
+        let mut value = vec![untried.unknown(); q.states];
+        if let Untried::Optimistic(_) = untried {
+            for &s in &self.visited {
+                value[s] = q
+                    .values(s)
+                    .iter()
+                    .copied()
+                    .fold(f32::NEG_INFINITY, f32::max);
+            }
         }
         for _ in 0..sweeps {
             let mut change = 0.0f32;
             for &s in &self.visited {
+                let (mut best, mut worst) = (f32::NEG_INFINITY, f32::INFINITY);
                 for a in 0..self.actions {
                     let i = s * self.actions + a;
                     let n = self.visits[i];
                     q.q[i] = if n == 0 {
-                        initial
+                        match untried {
+                            Untried::Optimistic(initial) => initial,
+                            // Set below, once the tried pairs are known.
+                            Untried::Settled => continue,
+                        }
                     } else {
                         let expected: f32 =
                             self.next[i].iter().map(|&(t, c)| c as f32 * value[t]).sum();
                         (self.reward_sum[i] + gamma * expected) / n as f32
                     };
+                    best = best.max(q.q[i]);
+                    worst = worst.min(q.q[i]);
                 }
-                let v = q
-                    .values(s)
-                    .iter()
-                    .copied()
-                    .fold(f32::NEG_INFINITY, f32::max);
-                change = change.max((v - value[s]).abs());
-                value[s] = v;
+                if let Untried::Settled = untried {
+                    for a in 0..self.actions {
+                        if self.visits[s * self.actions + a] == 0 {
+                            q.q[s * self.actions + a] = worst;
+                        }
+                    }
+                }
+                change = change.max((best - value[s]).abs());
+                value[s] = best;
             }
             if change < 1e-5 {
                 break;
             }
+        }
+    }
+}
+
+/// What value iteration makes of the pairs without experience.
+#[derive(Clone, Copy, Debug)]
+enum Untried {
+    /// Worth the given value, like every state never acted in (R-max style optimism, which
+    /// drives exploration).
+    Optimistic(f32),
+    /// Worth the worst tried pair of their state, so they never raise its value; a state never
+    /// acted in is worth [`SETTLED_UNKNOWN`]. The executed policy's values: no optimism leaks
+    /// from rarely visited states into the values of the states that lead to them.
+    Settled,
+}
+
+/// The value of a state never acted in, once learning is over: a rollout that stops there
+/// without reward or penalty.
+const SETTLED_UNKNOWN: f32 = 0.0;
+
+impl Untried {
+    fn unknown(self) -> f32 {
+        match self {
+            Untried::Optimistic(initial) => initial,
+            Untried::Settled => SETTLED_UNKNOWN,
         }
     }
 }
@@ -775,10 +817,18 @@ impl PolicyLearner for ModelBased {
             learner: self,
         };
         let stats = experience(&schedule, task, rng, &mut policy, &mut planner)?;
-        planner.solve(&mut policy);
+        if self.params.settled_solve {
+            planner.solve_settled(&mut policy);
+        } else {
+            planner.solve(&mut policy);
+        }
         Ok(Learned { policy, stats })
     }
 }
+
+/// The final settled solve starts from scratch, so it gets this many times the sweeps of a
+/// replanning (it stops early once the values no longer change).
+const SETTLED_SWEEPS_FACTOR: u32 = 4;
 
 /// Model-based learning from the shared rollouts: record every transition, and re-solve the
 /// empirical model every `replan_every` rollouts so exploitation follows the current model.
@@ -790,7 +840,16 @@ struct ModelPlanner<'a> {
 impl ModelPlanner<'_> {
     fn solve(&self, policy: &mut TabularPolicy) {
         let l = &self.learner.params;
-        self.model.solve(policy, l.gamma, l.initial_q, l.sweeps);
+        self.model
+            .solve(policy, l.gamma, Untried::Optimistic(l.initial_q), l.sweeps);
+    }
+
+    /// The final solve without optimism ([`Untried::Settled`]), from scratch and with more
+    /// sweeps: values start at [`SETTLED_UNKNOWN`], not at the optimistic ones.
+    fn solve_settled(&self, policy: &mut TabularPolicy) {
+        let l = &self.learner.params;
+        let sweeps = l.sweeps.saturating_mul(SETTLED_SWEEPS_FACTOR);
+        self.model.solve(policy, l.gamma, Untried::Settled, sweeps);
     }
 }
 
@@ -944,6 +1003,35 @@ mod tests {
         let flat = TabularPolicy::from_table(1, 3, vec![0.5; 3]).unwrap();
         assert_eq!(blend_among(&[(&flat, 1.0)], 0, &[false; 3]), Some(0));
         assert_eq!(blend_among(&[(&flat, 1.0)], 0, &[]), None);
+    }
+
+    #[test]
+    fn the_settled_solve_keeps_untried_optimism_out_of_the_values() {
+        // State 0, action 0 leads to state 1 (reward 0); in state 1 only action 0 was tried and
+        // it collided (reward -1, terminal); state 2 was reached but never acted in.
+        let mut model = EmpiricalModel::new(3, 2);
+        let step = |state, reward, done| Step {
+            state,
+            reward,
+            done,
+            success: false,
+        };
+        model.record(0, 0, &step(1, 0.0, false));
+        model.record(1, 0, &step(1, -1.0, true));
+        model.record(0, 1, &step(2, 0.0, false));
+        let mut q = TabularPolicy::new(3, 2, 1.0).unwrap();
+        model.solve(&mut q, 0.5, Untried::Optimistic(1.0), 50);
+        // Optimism: state 1's untried action is worth 1, so reaching it looks good.
+        assert_eq!(q.values(1), &[-1.0, 1.0]);
+        assert_eq!(q.values(0), &[0.5, 0.5]);
+        let mut q = TabularPolicy::new(3, 2, 1.0).unwrap();
+        model.solve(&mut q, 0.5, Untried::Settled, 200);
+        // Settled: state 1 is worth its only tried action, the unknown state 2 is worth 0.
+        assert_eq!(q.values(1), &[-1.0, -1.0]);
+        assert_eq!(q.values(0), &[-0.5, 0.0]);
+        assert_eq!(q.greedy(0), 1);
+        // The never-acted-in row is left for the caller's prior.
+        assert_eq!(q.values(2), &[1.0, 1.0]);
     }
 
     #[test]
