@@ -110,6 +110,20 @@ fn main() {
     if let Some(bound) = std::env::var("ADMIT").ok().and_then(|v| v.parse().ok()) {
         spec.complex.admission_lower_bound = bound;
     }
+    // NOSETTLE=1: the learner ends without the settled solve (values keep the optimism).
+    if std::env::var("NOSETTLE").is_ok() {
+        spec.training.model_based.settled_solve = false;
+    }
+    if let Some(seed) = std::env::var("SEED").ok().and_then(|v| v.parse().ok()) {
+        spec.seed = seed;
+    }
+    if let Some(gamma) = std::env::var("GAMMA").ok().and_then(|v| v.parse().ok()) {
+        spec.training.model_based.gamma = gamma;
+    }
+    // FEASIBLE=min_success: the feasibility bound of the trained library.
+    if let Some(bound) = std::env::var("FEASIBLE").ok().and_then(|v| v.parse().ok()) {
+        spec.training.feasibility_min_success = bound;
+    }
     if let Some(episodes) = std::env::var("EPISODES").ok().and_then(|v| v.parse().ok()) {
         spec.training.model_based = spec.training.model_based.episodes(episodes);
     }
@@ -168,6 +182,14 @@ fn main() {
     // CAP_BLIND: the final capability and the fallback act in danger too (as before).
     if std::env::var("CAP_BLIND").is_ok() {
         capability_params.learned_in_danger = false;
+    }
+    // CAP_DANGER_FALLBACK=min_cos: with no capability serving the guidance at a near danger,
+    // the best-valued capability within that cosine of the guidance acts instead of the walk.
+    if let Some(c) = std::env::var("CAP_DANGER_FALLBACK")
+        .ok()
+        .and_then(|v| v.parse::<f32>().ok())
+    {
+        capability_params.learned_fallback_in_danger = Some(c);
     }
     if let Some(w) = std::env::var("CAP_WATCHDOG")
         .ok()

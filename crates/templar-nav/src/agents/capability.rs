@@ -48,6 +48,13 @@
 //! acts. (Handing over at every danger, or also instead of the guidance fallback, or lifting
 //! `forward_only` in danger, gained less and cost more path length: BENCHMARKS.md.)
 //!
+//! `learned_fallback_in_danger` (off): at a near danger where no capability serves the
+//! guidance, the landmark's capability whose policy values the danger state highest acts
+//! instead of the blind guidance walk. On the paper library it changed nothing measurable
+//! (400 validation worlds, 3 seeds); on libraries learned with a collision penalty of -3 or -4
+//! it bought about 8 points of collision-free episodes for about 16 of median path error
+//! (issue 11 note).
+//!
 //! Unfamiliar observations (`d >= tau`) still use the closest context and are counted in
 //! [`ControllerStats::unfamiliar_steps`]. Nothing is learned on test worlds unless a
 //! [`LifelongLearner`] is attached.
@@ -59,6 +66,7 @@ use serde::{Deserialize, Serialize};
 use templar::capability::world_action;
 use templar::context::{DomainMismatch, Identification};
 use templar::library::CapabilityLibrary;
+use templar::policy::TabularPolicy;
 use thiserror::Error;
 
 use crate::actions::command as action_command;
@@ -112,6 +120,11 @@ pub struct CapabilityParams {
     /// With a near danger perceived, let the capabilities act instead of the final capability (see
     /// the module docs).
     pub learned_in_danger: bool,
+    /// With a near danger perceived and no capability serving the guidance, execute the
+    /// landmark's capability whose policy values the danger state highest, among those whose
+    /// world predicate makes at least this cosine with the guidance, instead of walking the
+    /// guidance blind (see the module docs); `None`: walk it.
+    pub learned_fallback_in_danger: Option<f32>,
 }
 
 impl Default for CapabilityParams {
@@ -123,6 +136,7 @@ impl Default for CapabilityParams {
             forward_only: true,
             watchdog_steps: Some(40),
             learned_in_danger: true,
+            learned_fallback_in_danger: None,
         }
     }
 }
@@ -138,6 +152,10 @@ pub struct AgentCounters {
     /// Steps on which no applicable capability scored positive, so the agent headed along the
     /// guidance directly.
     pub fallback_steps: u64,
+    /// Steps at a near danger where no capability served the guidance, so the best-valued
+    /// capability of the landmark acted (`learned_fallback_in_danger`).
+    #[serde(default)]
+    pub danger_fallback_steps: u64,
     /// Steps driven by a blend of two or more capabilities (complex agent only).
     pub simplex_steps: u64,
     /// Replans after being blocked (complex agent only).
@@ -464,6 +482,15 @@ impl CapabilityAgent {
             Some(chosen) => chosen,
             None => {
                 let Some((p, c)) = self.choose(&id, guidance) else {
+                    if let Some(min_cos) = self.params.learned_fallback_in_danger
+                        && in_danger
+                        && let Some((p, c)) =
+                            self.best_valued(&id, percept.ranges, guidance, min_cos)
+                    {
+                        self.counters.danger_fallback_steps += 1;
+                        self.commitment = None;
+                        return self.execute(&id, c, p, percept.ranges, guidance);
+                    }
                     self.counters.fallback_steps += 1;
                     return self.guided(guidance);
                 };
@@ -476,26 +503,82 @@ impl CapabilityAgent {
                 (c, p)
             }
         };
-        self.memo.chosen.push(capability);
         if let Some(commitment) = self.commitment.as_mut() {
             commitment.steps += 1;
         }
+        self.execute(&id, capability, predicate, percept.ranges, guidance)
+    }
+
+    /// The fine state of `policy` at this observation; `None` (a library inconsistency) if
+    /// it falls outside the policy.
+    fn fine_state(
+        &self,
+        id: &Identification,
+        ranges: &[f32],
+        policy: &TabularPolicy,
+    ) -> Option<usize> {
+        let class = self.motion.class(self.library.contexts.group(), id.element);
+        motion::fine_state(&self.library.contexts, id, ranges, class, policy.states())
+            .ok()
+            .filter(|&s| s < policy.states())
+    }
+
+    /// The capability of the landmark whose policy values the current (danger) state highest,
+    /// with its world predicate, among those whose predicate makes at least `min_cos` with the
+    /// guidance: at a near danger the learned values say which policy gets out of it best.
+    fn best_valued(
+        &self,
+        id: &Identification,
+        ranges: &[f32],
+        guidance: Vec2,
+        min_cos: f32,
+    ) -> Option<(usize, usize)> {
+        let group = self.library.contexts.group();
+        let mut best: Option<(usize, usize, f32)> = None;
+        for p in 0..PREDICATES {
+            if predicate_vector(p).dot(guidance) < min_cos {
+                continue;
+            }
+            let Some(c) = self.library.capabilities.serving(id, p, group) else {
+                continue;
+            };
+            let Some(policy) = self.library.capabilities.get(c).map(|c| &c.policy) else {
+                continue;
+            };
+            let Some(state) = self.fine_state(id, ranges, policy) else {
+                continue;
+            };
+            let value = policy
+                .values(state)
+                .iter()
+                .copied()
+                .fold(f32::NEG_INFINITY, f32::max);
+            if best.is_none_or(|(_, _, b)| value > b) {
+                best = Some((p, c, value));
+            }
+        }
+        best.map(|(p, c, _)| (p, c))
+    }
+
+    /// Executes `capability` (serving world predicate `predicate`) at this observation: its
+    /// best action among those neither masked as stuck nor (with `forward_only`) against the
+    /// predicate.
+    fn execute(
+        &mut self,
+        id: &Identification,
+        capability: usize,
+        predicate: usize,
+        ranges: &[f32],
+        guidance: Vec2,
+    ) -> Action {
+        self.memo.chosen.push(capability);
         let Some(policy) = self.library.capabilities.get(capability).map(|c| &c.policy) else {
             self.counters.fallback_steps += 1;
             return self.guided(guidance);
         };
         // The identification is the library's and the policy its landmark's, so the state is in
         // range; were it not, the guidance is followed (counted) rather than a made-up state.
-        let class = self.motion.class(self.library.contexts.group(), id.element);
-        let Some(state) = motion::fine_state(
-            &self.library.contexts,
-            &id,
-            percept.ranges,
-            class,
-            policy.states(),
-        )
-        .ok()
-        .filter(|&s| s < policy.states()) else {
+        let Some(state) = self.fine_state(id, ranges, policy) else {
             debug_assert!(false, "fine state outside the capability's policy");
             self.counters.fallback_steps += 1;
             return self.guided(guidance);
@@ -516,7 +599,7 @@ impl CapabilityAgent {
             // `allowed` has an entry per action, so the blend has a best one.
             blend_among(&[(policy, 1.0)], state, &allowed).unwrap_or(WAIT)
         };
-        command(&self.library, &id, canonical)
+        command(&self.library, id, canonical)
     }
 
     fn observe_lifelong(&mut self, ranges: &[f32], id: &Identification) {
