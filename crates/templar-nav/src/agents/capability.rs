@@ -362,15 +362,30 @@ impl CapabilityAgent {
     /// The best world predicate served in context `id`, with its capability, if any scores
     /// positive.
     fn choose(&self, id: &Identification, guidance: Vec2) -> Option<(usize, usize)> {
+        self.best_served(id, |p, c| {
+            let s = self.score(c, p, guidance);
+            (s > 0.0).then_some(s)
+        })
+    }
+
+    /// The world predicate served in context `id`, with its capability, of highest
+    /// `rate(predicate, capability)` among those rated (`Some`); ties to the lowest predicate.
+    fn best_served(
+        &self,
+        id: &Identification,
+        rate: impl Fn(usize, usize) -> Option<f32>,
+    ) -> Option<(usize, usize)> {
         let group = self.library.contexts.group();
         let mut best: Option<(usize, usize, f32)> = None;
         for p in 0..PREDICATES {
             let Some(c) = self.library.capabilities.serving(id, p, group) else {
                 continue;
             };
-            let s = self.score(c, p, guidance);
-            if s > 0.0 && best.is_none_or(|(_, _, b)| s > b) {
-                best = Some((p, c, s));
+            let Some(r) = rate(p, c) else {
+                continue;
+            };
+            if best.is_none_or(|(_, _, b)| r > b) {
+                best = Some((p, c, r));
             }
         }
         best.map(|(p, c, _)| (p, c))
@@ -533,31 +548,20 @@ impl CapabilityAgent {
         guidance: Vec2,
         min_cos: f32,
     ) -> Option<(usize, usize)> {
-        let group = self.library.contexts.group();
-        let mut best: Option<(usize, usize, f32)> = None;
-        for p in 0..PREDICATES {
+        self.best_served(id, |p, c| {
             if predicate_vector(p).dot(guidance) < min_cos {
-                continue;
+                return None;
             }
-            let Some(c) = self.library.capabilities.serving(id, p, group) else {
-                continue;
-            };
-            let Some(policy) = self.library.capabilities.get(c).map(|c| &c.policy) else {
-                continue;
-            };
-            let Some(state) = self.fine_state(id, ranges, policy) else {
-                continue;
-            };
-            let value = policy
-                .values(state)
-                .iter()
-                .copied()
-                .fold(f32::NEG_INFINITY, f32::max);
-            if best.is_none_or(|(_, _, b)| value > b) {
-                best = Some((p, c, value));
-            }
-        }
-        best.map(|(p, c, _)| (p, c))
+            let policy = &self.library.capabilities.get(c)?.policy;
+            let state = self.fine_state(id, ranges, policy)?;
+            Some(
+                policy
+                    .values(state)
+                    .iter()
+                    .copied()
+                    .fold(f32::NEG_INFINITY, f32::max),
+            )
+        })
     }
 
     /// Executes `capability` (serving world predicate `predicate`) at this observation: its
