@@ -231,7 +231,7 @@ mod tests {
         };
         let sensor = RangeSensor::new(&corridor, &spec);
         let mut shield = Shield::new(Box::new(StraightWalk::east()), &spec).unwrap();
-        assert_eq!(shield.name(), "east+shield");
+        assert_eq!(shield.name(), "straight+shield");
         shield.reset(&corridor, 1);
         let mut action = None;
         for t in 0..2 {
