@@ -7,8 +7,12 @@
 //! the evaluation's 200) or in `N` validation worlds (the training population from index
 //! 2^20, which neither exploration nor training reaches).
 
+use std::collections::HashMap;
+
 use templar::library::CapabilityLibrary;
 use templar_grid::evaluate::{AgentKind, Episode, run_episode, run_episode_traced};
+use templar_grid::map::Cell;
+use templar_grid::plan::Snapshot;
 use templar_grid::spec::GridSpec;
 use templar_grid::streams::{Population, world_seed};
 use templar_grid::world::World;
@@ -33,6 +37,8 @@ fn main() {
         other => panic!("unknown kind {other}"),
     };
     let mut rows: Vec<[Episode; 3]> = Vec::with_capacity(n);
+    // [capability, guided] x [guidance step, option step]: steps away from the goal.
+    let mut away = [[0usize; 2]; 2];
     for index in 0..n {
         let world = World::generate(
             &spec.map,
@@ -42,6 +48,32 @@ fn main() {
         let cap = spec.eval.step_factor * world.optimal_length().unwrap_or(0).max(1);
         let run = |agent| run_episode(&spec, &library, &world, index, agent, cap).expect("run");
         let row = AgentKind::ALL.map(run);
+        // Steps that moved away from the goal on the static map, by who chose them.
+        let none = Default::default();
+        let snapshot = Snapshot {
+            map: &world.map,
+            occupied: &none,
+        };
+        let distance: HashMap<Cell, usize> =
+            snapshot.distances_from(world.goal).into_iter().collect();
+        for (k, agent) in [AgentKind::Capability, AgentKind::Guided]
+            .into_iter()
+            .enumerate()
+        {
+            let mut steps = Vec::new();
+            run_episode_traced(&spec, &library, &world, index, agent, cap, &mut |s| {
+                steps.push(s)
+            })
+            .expect("run");
+            for pair in steps.windows(2) {
+                let (from, to) = (distance.get(&pair[0].cell), distance.get(&pair[1].cell));
+                if let (Some(a), Some(b)) = (from, to)
+                    && b > a
+                {
+                    away[k][usize::from(!pair[0].option.is_empty())] += 1;
+                }
+            }
+        }
         if std::env::var("TRACE").is_ok() && !row[0].success {
             let cap = row[0].steps;
             let mut steps = Vec::new();
@@ -127,4 +159,10 @@ fn main() {
             steps - waits - collisions
         );
     }
+    println!(
+        "steps away from the goal (static BFS distance up), per episode: capability {:.2} in options + {:.2} guided; guided agent {:.2}",
+        away[0][1] as f64 / n as f64,
+        away[0][0] as f64 / n as f64,
+        away[1][0] as f64 / n as f64
+    );
 }
