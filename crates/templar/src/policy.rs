@@ -639,8 +639,14 @@ pub struct ModelBasedParams {
     pub replan_every: u64,
     /// Solve the model once more after the last rollout with the untried pairs settled (worth
     /// the worst tried pair of their state) instead of optimistic, so that the optimism that
-    /// drove exploration does not leak into the executed values.
+    /// drove exploration does not leak into the executed values. Written only when off, so
+    /// that files written before the field existed re-serialise (and checksum) unchanged.
+    #[serde(skip_serializing_if = "is_on")]
     pub settled_solve: bool,
+}
+
+fn is_on(flag: &bool) -> bool {
+    *flag
 }
 
 impl Default for ModelBasedParams {
@@ -1032,6 +1038,24 @@ mod tests {
         assert_eq!(q.greedy(0), 1);
         // The never-acted-in row is left for the caller's prior.
         assert_eq!(q.values(2), &[1.0, 1.0]);
+    }
+
+    #[test]
+    fn the_settled_solve_is_written_only_when_off() {
+        let on = ModelBasedParams::default();
+        let json = serde_json::to_string(&on).unwrap();
+        assert!(!json.contains("settled_solve"), "{json}");
+        assert_eq!(serde_json::from_str::<ModelBasedParams>(&json).unwrap(), on);
+        let off = ModelBasedParams {
+            settled_solve: false,
+            ..on
+        };
+        let json = serde_json::to_string(&off).unwrap();
+        assert!(json.contains(r#""settled_solve":false"#), "{json}");
+        assert_eq!(
+            serde_json::from_str::<ModelBasedParams>(&json).unwrap(),
+            off
+        );
     }
 
     #[test]
