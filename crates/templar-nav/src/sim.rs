@@ -22,6 +22,8 @@
 //! assert!(outcome.moved.length() <= 2.0 * spec.agent.step_length);
 //! ```
 
+use std::sync::Arc;
+
 use glam::Vec2;
 
 use crate::actions::Action;
@@ -164,21 +166,22 @@ impl Simulation {
 /// A world with its obstacles' walk recorded over the first steps and its sensor built, for
 /// many simulations that start at those obstacle times (training rollouts):
 /// [`RecordedWorld::simulation`] clones both instead of walking the obstacles there from t = 0
-/// and building the sensor again, with the same result.
+/// and building the sensor again, with the same result. The walk and the sensor are shared, so
+/// a clone (each ablation takes the main run's worlds) does not copy them.
 #[derive(Debug, Clone)]
 pub struct RecordedWorld {
     /// The world.
     pub world: World,
-    walk: ObstacleWalk,
-    sensor: RangeSensor,
+    walk: Arc<ObstacleWalk>,
+    sensor: Arc<RangeSensor>,
 }
 
 impl RecordedWorld {
     /// `world` with its obstacles' walk over `steps` steps recorded (`spec` is the one every
     /// [`RecordedWorld::simulation`] is given).
     pub fn new(world: World, spec: &NavSpec, steps: usize) -> Self {
-        let walk = ObstacleWalk::record(&world, spec, steps);
-        let sensor = RangeSensor::new(&world, spec);
+        let walk = Arc::new(ObstacleWalk::record(&world, spec, steps));
+        let sensor = Arc::new(RangeSensor::new(&world, spec));
         Self {
             world,
             walk,
@@ -189,7 +192,7 @@ impl RecordedWorld {
     /// `Simulation::new(spec, &self.world, start, seed)` after
     /// [`Simulation::advance_obstacles`]`(time)`.
     pub fn simulation(&self, spec: &NavSpec, start: Vec2, time: usize, seed: u64) -> Simulation {
-        let (obstacles, sensor) = (self.walk.at(time), self.sensor.clone());
+        let (obstacles, sensor) = (self.walk.at(time), RangeSensor::clone(&self.sensor));
         Simulation::assemble(spec, &self.world, obstacles, sensor, start, seed)
     }
 }

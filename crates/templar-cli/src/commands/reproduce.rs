@@ -367,6 +367,15 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
         }
     }
 
+    // The recorded worlds (their obstacle walks and sensors) and the main run's observations
+    // are training's alone: freed before the evaluation, which holds every agent's episodes.
+    drop(worlds);
+    let Learned {
+        observations,
+        perception,
+        ..
+    } = main;
+    drop(observations);
     let mut agents = Vec::new();
     let mut names = spec.eval.agents.clone();
     if !names.iter().any(|n| n == "capability-no-delta") {
@@ -392,7 +401,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
     }
     let evaluation = run_evaluation(spec, &agents, quiet)?;
     stages.insert("evaluate".into(), evaluation.seconds);
-    let stats = &main.perception.stats;
+    let stats = &perception.stats;
     let pipeline = PipelineSummary {
         gng: Some(GngSummary {
             nodes: stats.nodes,
