@@ -1,8 +1,10 @@
 //! `replan`: the privileged any-angle replanning baseline.
 //!
-//! Every step it plans the exact shortest path of its disc from where it is to the goal with
-//! every obstacle *where it is now* (frozen), and walks the first leg at full speed, slowing
-//! down only to stop on the goal. It knows the obstacles' positions but not their future, so it
+//! It plans the exact shortest path of its disc from where it is to the goal with every
+//! obstacle *where it is now* (frozen), and walks the first leg at full speed, slowing down only
+//! to stop on the goal. Every step it checks that plan against the obstacles where they are
+//! then, and plans again only when an obstacle has moved into a remaining leg (or the goal has
+//! come into sight). It knows the obstacles' positions but not their future, so it
 //! is the "plan on the current snapshot, replan as it changes" robot, the natural upper
 //! reference for what a reactive agent with perfect perception could do.
 //!
@@ -67,6 +69,10 @@ const SEARCH_DELTA: f32 = 0.1;
 /// rounding.
 const IN_SIGHT_MARGIN: f32 = 1e-3;
 
+/// How deep (metres) a kept path may cut into a shape before it is planned again: the mesh's
+/// snapping and `f32` rounding, far below the clearance.
+const PASS_MARGIN: f32 = 1e-3;
+
 /// Steps of obstacle motion the planner keeps clear of.
 const REACH_STEPS: f32 = 2.0;
 
@@ -94,6 +100,20 @@ impl Replan {
     /// The shortest path from `position` to `goal` with `obstacles` frozen where they are, on
     /// the walls triangulation prepared by `reset`; `None` before `reset` or if disconnected.
     pub fn plan(&self, position: Vec2, goal: Vec2, obstacles: &[Disc]) -> Option<Path> {
+        self.plan_from(position, goal, obstacles, None)
+    }
+
+    /// [`Replan::plan`], keeping `previous` (the last step's path) while it is still valid: its
+    /// remaining legs from `position` pass through no wall's or obstacle's shape now. Only a
+    /// path the obstacles have moved into is planned again (the issue-12 rule "replan when the
+    /// path is invalidated"); the goal in sight still takes the straight leg.
+    fn plan_from(
+        &self,
+        position: Vec2,
+        goal: Vec2,
+        obstacles: &[Disc],
+        previous: Option<&Path>,
+    ) -> Option<Path> {
         let walls = self.walls.as_ref()?;
         let shapes =
             obstacle_shapes_with(obstacles, self.agent_radius + CLEARANCE, REPLAN_SIDES).ok()?;
@@ -117,6 +137,9 @@ impl Replan {
                 length: position.distance(goal),
             });
         }
+        if let Some(kept) = previous.and_then(|path| self.still_valid(path, position, &shapes)) {
+            return Some(kept);
+        }
         let mesh = walls.free.without(&shapes).mesh().ok()??;
         // The circumscribed shapes are slightly larger than the true forbidden region and the
         // dynamics are noisy, so the agent may stand just outside the mesh: plan from the
@@ -132,6 +155,34 @@ impl Replan {
             path.points.insert(0, position);
         }
         Some(path)
+    }
+
+    /// `path` from `position` on: its corners within a step of `position` dropped (the agent
+    /// is there, within the dynamics' noise), `None` if a remaining leg passes through a shape
+    /// (grazing an edge or touching a corner, as shortest paths do, is allowed).
+    fn still_valid(&self, path: &Path, position: Vec2, obstacles: &[ConvexShape]) -> Option<Path> {
+        let walls = self.walls.as_ref()?;
+        let (&goal, corners) = path.points.split_last()?;
+        let ahead = corners
+            .iter()
+            .skip(1)
+            .skip_while(|c| c.distance(position) <= self.step_length);
+        let points: Vec<Vec2> = std::iter::once(position)
+            .chain(ahead.copied())
+            .chain(std::iter::once(goal))
+            .collect();
+        let blocked = |p: Vec2, q: Vec2| {
+            walls
+                .shapes
+                .iter()
+                .chain(obstacles)
+                .any(|s| s.blocks(p, q, PASS_MARGIN))
+        };
+        if points.windows(2).any(|leg| blocked(leg[0], leg[1])) {
+            return None;
+        }
+        let length = points.windows(2).map(|leg| leg[0].distance(leg[1])).sum();
+        Some(Path { points, length })
     }
 
     fn heading_toward(&self, position: Vec2, target: Vec2, goal: Vec2) -> Action {
@@ -183,8 +234,9 @@ impl Controller for Replan {
                 radius: disc.radius + REACH_STEPS * velocities.get(i).map_or(0.0, |v| v.length()),
             }));
         let grown = std::mem::take(&mut self.grown);
+        let previous = self.last_path.take();
         self.last_path = self
-            .plan(position, percept.goal, &grown)
+            .plan_from(position, percept.goal, &grown, previous.as_ref())
             .or_else(|| self.plan(position, percept.goal, obstacles));
         self.grown = grown;
         if let Some(path) = &self.last_path {
@@ -278,6 +330,61 @@ mod tests {
             "{action:?} vs [{low}, {high}]"
         );
         assert!(replan.last_path().unwrap().length > 8.0);
+    }
+
+    #[test]
+    fn a_path_is_kept_until_an_obstacle_moves_into_it() {
+        let world = world();
+        let mut replan = Replan::new(&AgentSpec::default());
+        replan.reset(&world, 0);
+        let velocities = [Vec2::ZERO];
+        let act = |replan: &mut Replan, position: Vec2, center: Vec2| {
+            let obstacles = [Disc {
+                center,
+                radius: 1.0,
+            }];
+            let privileged = Privileged {
+                obstacles: &obstacles,
+                velocities: &velocities,
+            };
+            replan.act(&percept(position, world.goal), Some(&privileged));
+            replan.last_path().unwrap().points.clone()
+        };
+        let first = act(&mut replan, world.start, Vec2::new(5.0, 5.0));
+        assert!(first.len() > 2, "a detour: {first:?}");
+        // One step along the first leg, the obstacle a little further off the path: the
+        // corners ahead are the same (a fresh plan would hug the moved obstacle instead).
+        let step = world.start + (first[1] - world.start).normalize() * 0.2;
+        let away = Vec2::new(5.0, 5.0) + (world.start - first[1]).normalize() * 0.1;
+        let kept = act(&mut replan, step, away);
+        assert_eq!(kept[0], step);
+        assert_eq!(&kept[1..], &first[1..]);
+        let mut fresh = Replan::new(&AgentSpec::default());
+        fresh.reset(&world, 0);
+        let replanned = act(&mut fresh, step, away);
+        assert_ne!(
+            &replanned[1..],
+            &first[1..],
+            "the moved obstacle changes a fresh plan"
+        );
+        // The obstacle steps onto the first leg's corner: planned again, around it.
+        let onto = first[1];
+        let moved = act(&mut replan, step, onto);
+        assert_ne!(&moved[1..], &first[1..]);
+        let shapes = obstacle_shapes_with(
+            &[Disc {
+                center: onto,
+                radius: 1.0,
+            }],
+            AgentSpec::default().radius + CLEARANCE,
+            REPLAN_SIDES,
+        )
+        .unwrap();
+        assert!(
+            moved
+                .windows(2)
+                .all(|leg| !shapes[0].blocks(leg[0], leg[1], PASS_MARGIN))
+        );
     }
 
     #[test]
