@@ -95,10 +95,45 @@ impl RangeSensor {
     /// skipped) with the normalised readings from `position` among the walls and `obstacles`.
     /// A ray starting inside an obstacle reads 0.
     pub fn scan(&self, position: Vec2, obstacles: &[Disc], out: &mut [f32]) {
-        let range = self.max_range;
         let rays = self.directions.len().min(out.len());
-        let (directions, out) = (&self.directions[..rays], &mut out[..rays]);
-        out.fill(range);
+        let out = &mut out[..rays];
+        out.fill(self.max_range);
+        self.cast_walls(position, out);
+        if self.cast_discs(position, obstacles, out) {
+            out.fill(0.0);
+            return;
+        }
+        self.normalise(out);
+    }
+
+    /// [`RangeSensor::scan`] into `out` and the walls-alone scan (`scan` with no obstacles)
+    /// into `walls`, from one pass over the walls: the same readings bit for bit as the two
+    /// scans (the walls' minimum is taken first either way), for motion perception.
+    pub fn scan_with_walls(
+        &self,
+        position: Vec2,
+        obstacles: &[Disc],
+        out: &mut [f32],
+        walls: &mut [f32],
+    ) {
+        let rays = self.directions.len().min(out.len()).min(walls.len());
+        let (out, walls) = (&mut out[..rays], &mut walls[..rays]);
+        out.fill(self.max_range);
+        self.cast_walls(position, out);
+        walls.copy_from_slice(out);
+        self.normalise(walls);
+        if self.cast_discs(position, obstacles, out) {
+            out.fill(0.0);
+            return;
+        }
+        self.normalise(out);
+    }
+
+    /// Lowers each of `out`'s distances (one per ray, from the first ray) to the nearest wall
+    /// hit along its ray.
+    fn cast_walls(&self, position: Vec2, out: &mut [f32]) {
+        let range = self.max_range;
+        let directions = &self.directions[..out.len()];
         let reach = range * SLACK + SLACK_ABSOLUTE;
         let reach_squared = reach * reach;
         // Per scan, not per ray: the parts of each test that do not depend on the direction,
@@ -136,6 +171,13 @@ impl RangeSensor {
                 }
             }
         }
+    }
+
+    /// Lowers `out`'s distances to the nearest disc hit; `true` (and `out` unfinished) when
+    /// `position` is inside an obstacle, where every ray reads 0.
+    fn cast_discs(&self, position: Vec2, obstacles: &[Disc], out: &mut [f32]) -> bool {
+        let range = self.max_range;
+        let directions = &self.directions[..out.len()];
         for discs in obstacles.chunks(CHUNK) {
             let mut m = [Vec2::ZERO; CHUNK];
             let mut c = [0.0f32; CHUNK];
@@ -146,8 +188,7 @@ impl RangeSensor {
                 let c_disc = square - disc.radius * disc.radius;
                 if c_disc <= 0.0 {
                     // Every ray starts inside an obstacle: all read 0.
-                    out.fill(0.0);
-                    return;
+                    return true;
                 }
                 // Out of range, as for the walls.
                 let reach = (range + disc.radius) * SLACK + SLACK_ABSOLUTE;
@@ -169,7 +210,12 @@ impl RangeSensor {
                 }
             }
         }
-        let inverse = 1.0 / range;
+        false
+    }
+
+    /// Distances to readings in [0, 1].
+    fn normalise(&self, out: &mut [f32]) {
+        let inverse = 1.0 / self.max_range;
         for reading in out.iter_mut() {
             *reading = (*reading * inverse).clamp(0.0, 1.0);
         }
@@ -251,6 +297,59 @@ mod tests {
         assert!((r[0] - 0.25).abs() < 1e-5, "{r:?}");
         let r = sensor.scan_vec(Vec2::new(2.1, 1.0), &[disc]);
         assert!(r.iter().all(|&x| x == 0.0));
+    }
+
+    #[test]
+    fn one_pass_gives_both_scans_bit_for_bit() {
+        let boundary = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(6.0, 0.0),
+            Vec2::new(6.0, 3.0),
+            Vec2::new(3.0, 3.0),
+            Vec2::new(3.0, 6.0),
+            Vec2::new(0.0, 6.0),
+        ];
+        let sensor = RangeSensor::with_rays(&boundary, 32, 2.0);
+        let discs = [
+            Disc {
+                center: Vec2::new(2.0, 1.0),
+                radius: 0.5,
+            },
+            Disc {
+                center: Vec2::new(1.0, 4.0),
+                radius: 0.3,
+            },
+        ];
+        let (mut inside, mut near) = (0, 0);
+        // Positions on a grid over the room: some inside a disc (all zeros with obstacles),
+        // most with a disc or a wall in range.
+        for i in 0..25 {
+            for j in 0..25 {
+                let at = Vec2::new(0.1 + 0.23 * i as f32, 0.1 + 0.23 * j as f32);
+                let (mut both, mut walls) = ([0.0f32; 32], [0.0f32; 32]);
+                sensor.scan_with_walls(at, &discs, &mut both, &mut walls);
+                let full = sensor.scan_vec(at, &discs);
+                let bare = sensor.scan_vec(at, &[]);
+                assert_eq!(full.map_bits(), both.map_bits(), "at {at}");
+                assert_eq!(bare.map_bits(), walls.map_bits(), "at {at}");
+                inside += usize::from(full.iter().all(|&r| r == 0.0));
+                near += usize::from(full != bare);
+            }
+        }
+        assert!(
+            inside > 0 && near > inside,
+            "{inside} inside, {near} seeing a disc"
+        );
+    }
+
+    trait Bits {
+        fn map_bits(&self) -> Vec<u32>;
+    }
+
+    impl Bits for [f32] {
+        fn map_bits(&self) -> Vec<u32> {
+            self.iter().map(|r| r.to_bits()).collect()
+        }
     }
 
     #[test]

@@ -117,6 +117,13 @@ impl Simulation {
         self.sensor.scan(self.position, &[], out);
     }
 
+    /// [`Simulation::observe`] into `ranges` and [`Simulation::observe_walls`] into `walls`,
+    /// from one pass over the walls (the same readings).
+    pub fn observe_with_walls(&self, ranges: &mut [f32], walls: &mut [f32]) {
+        self.sensor
+            .scan_with_walls(self.position, self.obstacles.discs(), ranges, walls);
+    }
+
     /// Moves the obstacles one step, then the agent by `action` with the hidden noise.
     pub fn step(&mut self, action: Action) -> StepOutcome {
         self.obstacles.step();

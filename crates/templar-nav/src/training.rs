@@ -159,8 +159,8 @@ impl train::Rollout for NavRollout {
         landmark: usize,
         element: usize,
     ) -> Result<usize, ContextError> {
-        self.sim.observe(&mut self.ranges);
-        self.sim.observe_walls(&mut self.walls);
+        self.sim
+            .observe_with_walls(&mut self.ranges, &mut self.walls);
         self.motion.observe(
             &self.ranges,
             &self.walls,
