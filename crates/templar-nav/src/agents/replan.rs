@@ -137,7 +137,9 @@ impl Replan {
                 length: position.distance(goal),
             });
         }
-        if let Some(kept) = previous.and_then(|path| self.still_valid(path, position, &shapes)) {
+        if let Some(kept) =
+            previous.and_then(|path| self.still_valid(walls, path, position, &shapes))
+        {
             return Some(kept);
         }
         let mesh = walls.free.without(&shapes).mesh().ok()??;
@@ -160,8 +162,13 @@ impl Replan {
     /// `path` from `position` on: its corners within a step of `position` dropped (the agent
     /// is there, within the dynamics' noise), `None` if a remaining leg passes through a shape
     /// (grazing an edge or touching a corner, as shortest paths do, is allowed).
-    fn still_valid(&self, path: &Path, position: Vec2, obstacles: &[ConvexShape]) -> Option<Path> {
-        let walls = self.walls.as_ref()?;
+    fn still_valid(
+        &self,
+        walls: &Walls,
+        path: &Path,
+        position: Vec2,
+        obstacles: &[ConvexShape],
+    ) -> Option<Path> {
         let (&goal, corners) = path.points.split_last()?;
         let ahead = corners
             .iter()
