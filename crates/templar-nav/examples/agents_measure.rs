@@ -138,6 +138,14 @@ fn main() {
         if std::env::var("NOMOTION").is_ok() {
             domain = domain.without_motion();
         }
+        // LAYOUT=octant|drift|contact|full: the danger states' layout (motion::DangerLayout;
+        // octant = session 4's octant x near).
+        if let Some(layout) = std::env::var("LAYOUT")
+            .ok()
+            .and_then(|v| templar_nav::motion::DangerLayout::named(&v))
+        {
+            domain = domain.with_layout(layout);
+        }
         let trained = train_library(&domain, &perception.contexts, &()).expect("train");
         trained.library.save(&path, false).expect("save");
         eprintln!("trained in {:.1} s", clock.elapsed().as_secs_f64());

@@ -20,12 +20,22 @@
 //! an online agent: the same code, so training and execution see the same state) and reports the
 //! **motion class** of the nearest *danger*: an obstacle approaching within [`DANGER_RANGE`], or
 //! any obstacle (approaching or not: own moves into slow or receding discs collide too) within
-//! [`NEAR_RANGE`]. Class 0 is no danger; else `1 + 2 k + near` for the canonical octant `k`
-//! ([`SECTORS`]) of the danger ray and `near` = whether it reads within [`NEAR_RANGE`] (contact
-//! within about two steps).
+//! [`NEAR_RANGE`]. Class 0 is no danger; else `1 + (RANGES k + range) DRIFTS + drift` for the
+//! canonical octant `k` ([`SECTORS`]) of the danger ray, its `range` bin (0 beyond
+//! [`NEAR_RANGE`], 1 near: contact within about two steps, 2 within [`CONTACT_RANGE`]: contact
+//! within a step), and the danger's [`Drift`]: whether it moves counter-clockwise or clockwise
+//! around the agent, or neither (head-on, receding, or seen for the first time). An obstacle
+//! approaching from the East and moving North calls for the opposite dodge of one moving South:
+//! the octant alone averages both. The drift is the obstacle's own lateral speed (world frame:
+//! the agent's displacement is taken out, so a static disc passed by does not drift), estimated
+//! from the disc's centre in the previous and current scan ([`lateral_speed`]); a reflection of
+//! the symmetry group swaps its two directions.
 //!
 //! A capability's fine state ([`fine_state`]) is its landmark's fine unit when there is no
-//! danger, and one of [`DANGER_STATES`] states after the units otherwise: `units + class - 1`.
+//! danger, and one of its danger states after the units otherwise. A [`DangerLayout`] says how
+//! finely the danger states resolve the class (range bins, drift or not); the number of danger
+//! states of a policy tells its layout, so libraries of session 4 ([`DangerLayout::OCTANT`]:
+//! octant x near, 16 states) keep their meaning.
 //! The danger states are shared by all fine units of the landmark, so that what a capability
 //! learns about getting out of an obstacle's way in one place holds in every place of its
 //! context: the per-unit alternative (`class * units + unit`) split the same experience over
@@ -37,16 +47,124 @@ use templar::symmetry::SymmetryGroup;
 
 /// Canonical sectors a danger is placed in (octants, 0 centred on East, counter-clockwise).
 pub const SECTORS: usize = 8;
-/// Motion classes: none, or one per (sector, near or not).
-pub const MOTION_CLASSES: usize = 1 + 2 * SECTORS;
+/// Range bins of a danger: beyond [`NEAR_RANGE`], near, within [`CONTACT_RANGE`].
+pub const RANGES: usize = 3;
+/// Lateral drift classes of a danger ([`Drift`]).
+pub const DRIFTS: usize = 3;
+/// Motion classes: none, or one per (sector, range bin, drift).
+pub const MOTION_CLASSES: usize = 1 + SECTORS * RANGES * DRIFTS;
+
+/// Which parts of the motion class a policy's danger states resolve: `ranges` range bins (2:
+/// near or not, 3: and within [`CONTACT_RANGE`]) and `drifts` (1: none, 3: [`Drift`]), for
+/// each of the [`SECTORS`] octants.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DangerLayout {
+    /// Range bins (2 or 3).
+    pub ranges: usize,
+    /// Drift classes (1 or 3).
+    pub drifts: usize,
+}
+
+impl DangerLayout {
+    /// Octant x near (session 4: 16 states).
+    pub const OCTANT: Self = Self {
+        ranges: 2,
+        drifts: 1,
+    };
+    /// Octant x near x drift (48 states).
+    pub const DRIFT: Self = Self {
+        ranges: 2,
+        drifts: DRIFTS,
+    };
+    /// Octant x range bin (24 states).
+    pub const CONTACT: Self = Self {
+        ranges: RANGES,
+        drifts: 1,
+    };
+    /// Octant x range bin x drift (72 states).
+    pub const FULL: Self = Self {
+        ranges: RANGES,
+        drifts: DRIFTS,
+    };
+    /// Every layout; their state counts differ, so a count names one.
+    pub const ALL: [Self; 4] = [Self::OCTANT, Self::DRIFT, Self::CONTACT, Self::FULL];
+
+    /// The danger states it adds to a landmark's units.
+    pub const fn states(self) -> usize {
+        SECTORS * self.ranges * self.drifts
+    }
+
+    /// The layout of `states` danger states, if any.
+    pub fn of_states(states: usize) -> Option<Self> {
+        Self::ALL.into_iter().find(|l| l.states() == states)
+    }
+
+    /// The layout named `octant`, `drift`, `contact` or `full`.
+    pub fn named(name: &str) -> Option<Self> {
+        let names = ["octant", "drift", "contact", "full"];
+        names.iter().position(|&n| n == name).map(|i| Self::ALL[i])
+    }
+
+    /// The danger state (from 0) of motion class `class` (`None` for 0, no danger, or out of
+    /// range): the contact bin folds into near, the drift into none, where not resolved.
+    pub fn state(self, class: usize) -> Option<usize> {
+        let c = class.checked_sub(1).filter(|&c| c < MOTION_CLASSES - 1)?;
+        let drift = if self.drifts > 1 { c % DRIFTS } else { 0 };
+        let range = ((c / DRIFTS) % RANGES).min(self.ranges.max(1) - 1);
+        let sector = c / (DRIFTS * RANGES);
+        Some((sector * self.ranges + range) * self.drifts + drift)
+    }
+}
+
+/// The layout new libraries are trained with: octant x range bin. Measured on validation
+/// worlds (BENCHMARKS.md, issue 11 session 5), the contact bin lifts the complex agent's
+/// collision-free rate on three training seeds; the drift did not help either agent at this
+/// training budget and stays a measurable layout.
+pub const DEFAULT_LAYOUT: DangerLayout = DangerLayout::CONTACT;
 /// Fine states a capability adds to its landmark's units for the danger classes.
-pub const DANGER_STATES: usize = MOTION_CLASSES - 1;
+pub const DANGER_STATES: usize = DEFAULT_LAYOUT.states();
+
+/// How a danger moves across the agent's view between two scans.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Drift {
+    /// Less lateral speed than [`MotionParams::drift_speed`], or not tracked.
+    #[default]
+    None = 0,
+    /// Counter-clockwise around the agent (to the left, seen from the agent).
+    CounterClockwise = 1,
+    /// Clockwise around the agent.
+    Clockwise = 2,
+}
+
+impl Drift {
+    /// The drift of a lateral speed (positive = counter-clockwise) beyond `threshold`.
+    pub fn of(lateral: f32, threshold: f32) -> Self {
+        if lateral > threshold {
+            Self::CounterClockwise
+        } else if lateral < -threshold {
+            Self::Clockwise
+        } else {
+            Self::None
+        }
+    }
+
+    /// The drift seen in a mirror (a reflection reverses the sense of rotation).
+    pub fn mirrored(self) -> Self {
+        match self {
+            Self::None => Self::None,
+            Self::CounterClockwise => Self::Clockwise,
+            Self::Clockwise => Self::CounterClockwise,
+        }
+    }
+}
 /// Largest reading (metres, from the agent's centre) at which an approaching obstacle is a
 /// danger: about four steps of the fastest closing (agent and obstacle head-on).
 pub const DANGER_RANGE: f32 = 1.0;
 /// Largest reading at which any obstacle is a danger, and a danger counts as near: the gap to a
 /// disc read there is at most 0.35 m, closed within about two steps head-on.
 pub const NEAR_RANGE: f32 = 0.5;
+/// Largest reading at which a danger is in the contact bin: a gap of at most 0.15 m, one step.
+pub const CONTACT_RANGE: f32 = 0.3;
 
 /// The tunables of [`estimate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,6 +174,9 @@ pub struct MotionParams {
     pub obstacle_gap: f32,
     /// Least closing speed (metres per step) for an obstacle to count as approaching.
     pub approach_speed: f32,
+    /// Least lateral speed (metres per step) of a danger's centre for it to drift (obstacles
+    /// walk at up to 0.6 x the agent's 0.15 m per step).
+    pub drift_speed: f32,
 }
 
 impl Default for MotionParams {
@@ -63,6 +184,7 @@ impl Default for MotionParams {
         Self {
             obstacle_gap: 0.02,
             approach_speed: 0.02,
+            drift_speed: 0.03,
         }
     }
 }
@@ -173,11 +295,105 @@ pub fn canonical_sector(
     (sectors > 0).then(|| ((image * sectors + rays / 2) / rays) % sectors)
 }
 
+/// Whether group element `g` reverses the sense of rotation of the ray ring (a reflection):
+/// the image of the ray after ray 0 is the ray before the image of ray 0.
+pub fn reflects(group: &SymmetryGroup, g: usize) -> bool {
+    let Some(element) = group.element(g) else {
+        return false;
+    };
+    let rays = element.observation.len();
+    match (element.observation.map(0), element.observation.map(1)) {
+        (Some(a), Some(b)) if rays > 2 => (a + rays - b) % rays == 1,
+        _ => false,
+    }
+}
+
+/// Whether ray `i` of `scan` reads an obstacle (shorter than `walls` by `gap` metres).
+fn is_obstacle(scan: &[f32], walls: &[f32], i: usize, max_range: f32, gap: f32) -> bool {
+    matches!((scan.get(i), walls.get(i)), (Some(r), Some(w)) if (w - r) * max_range >= gap)
+}
+
+/// The centre of the disc that ray `ray` of `scan` (taken at `position`, `walls` its walls-only
+/// scan) reads, if it reads an obstacle: the ray of least reading reached from `ray` along the
+/// obstacle, refined to the parabola through it and its neighbours (bearing and curvature;
+/// a disc of radius `R` at centre distance `D` reads `r(phi) ~ D - R + D r / (2 R) phi^2`, so
+/// `R = r^2 / (r'' - r)`), or its nearest point when a neighbour misses the obstacle.
+pub fn disc_centre(
+    scan: &[f32],
+    walls: &[f32],
+    position: Vec2,
+    ray: usize,
+    max_range: f32,
+    params: &MotionParams,
+) -> Option<Vec2> {
+    let n = scan.len();
+    let obstacle = |i: usize| is_obstacle(scan, walls, i, max_range, params.obstacle_gap);
+    if n < 3 || !obstacle(ray) {
+        return None;
+    }
+    let (before, after) = (|i: usize| (i + n - 1) % n, |i: usize| (i + 1) % n);
+    let mut i = ray;
+    for _ in 0..n {
+        let next = [before(i), after(i)]
+            .into_iter()
+            .filter(|&j| obstacle(j) && scan[j] < scan[i])
+            .min_by(|&a, &b| scan[a].total_cmp(&scan[b]));
+        match next {
+            Some(j) => i = j,
+            None => break,
+        }
+    }
+    let step = std::f32::consts::TAU / n as f32;
+    let r0 = scan[i] * max_range;
+    let (mut offset, mut radius) = (0.0, 0.0);
+    if obstacle(before(i)) && obstacle(after(i)) {
+        let (rm, rp) = (scan[before(i)] * max_range, scan[after(i)] * max_range);
+        let curvature = rm - 2.0 * r0 + rp;
+        if curvature > 1e-6 {
+            offset = (0.5 * (rm - rp) / curvature).clamp(-0.5, 0.5);
+            let second = curvature / (step * step);
+            if second > r0 {
+                radius = (r0 * r0 / (second - r0)).min(max_range);
+            }
+        }
+    }
+    let direction = Vec2::from_angle(step * (i as f32 + offset));
+    Some(position + direction * (r0 + radius))
+}
+
+/// The lateral speed (metres per step, positive = counter-clockwise around the agent) of the
+/// obstacle that ray `ray` of the `current` scan (at `position`) reads, from its centre
+/// ([`disc_centre`]) now and in the `previous` scan (at `previous_position`, found from the
+/// same ray or up to two rays either side), across the current bearing of the centre. `None`
+/// if the ray reads no obstacle or the previous scan saw none there.
+pub fn lateral_speed(
+    previous: (&[f32], &[f32], Vec2),
+    current: (&[f32], &[f32], Vec2),
+    ray: usize,
+    max_range: f32,
+    params: &MotionParams,
+) -> Option<f32> {
+    let (scan, walls, position) = current;
+    let now = disc_centre(scan, walls, position, ray, max_range, params)?;
+    let (old_scan, old_walls, old_position) = previous;
+    let n = old_scan.len();
+    if n == 0 {
+        return None;
+    }
+    let seen = [0, 1, n - 1, 2, n - 2]
+        .into_iter()
+        .map(|d| (ray + d) % n)
+        .find(|&i| is_obstacle(old_scan, old_walls, i, max_range, params.obstacle_gap))?;
+    let before = disc_centre(old_scan, old_walls, old_position, seen, max_range, params)?;
+    let bearing = (now - position).normalize_or_zero();
+    Some(bearing.perp_dot(now - before))
+}
+
 /// The fine state of observation `o` identified as `id`, with motion class `class`, in a policy
-/// of `states` states: the nearest fine unit of `id`'s landmark (of `units`) without danger,
-/// `units + class - 1` with one; the unit when the policy has no danger states (a library
-/// learned without motion, or with the per-unit quadrant classes of before, which then act as
-/// without motion).
+/// of `states` states: the nearest fine unit of `id`'s landmark (of `units`) without danger;
+/// with one, `units` + its danger state in the [`DangerLayout`] of `states - units` danger
+/// states; the unit when no layout has that many (a library learned without motion, or with
+/// another layout, which then acts as without motion).
 pub fn fine_state(
     contexts: &ContextSet,
     id: &Identification,
@@ -190,8 +406,11 @@ pub fn fine_state(
         .landmarks()
         .get(id.landmark)
         .map_or(1, |l| l.fine.len().max(1));
-    let danger = (1..MOTION_CLASSES).contains(&class) && states == units + DANGER_STATES;
-    Ok(if danger { units + class - 1 } else { unit })
+    let danger = states
+        .checked_sub(units)
+        .and_then(DangerLayout::of_states)
+        .and_then(|layout| layout.state(class));
+    Ok(danger.map_or(unit, |d| units + d))
 }
 
 /// One agent's scan history, for its motion class (see the module docs).
@@ -199,9 +418,11 @@ pub fn fine_state(
 pub struct MotionTracker {
     params: MotionParams,
     previous: Vec<f32>,
+    previous_walls: Vec<f32>,
     previous_position: Option<Vec2>,
     danger: Option<usize>,
     danger_range: f32,
+    drift: Drift,
 }
 
 impl MotionTracker {
@@ -216,15 +437,18 @@ impl MotionTracker {
     /// Forgets the history (a new episode or rollout).
     pub fn reset(&mut self) {
         self.previous.clear();
+        self.previous_walls.clear();
         self.previous_position = None;
         self.danger = None;
         self.danger_range = f32::INFINITY;
+        self.drift = Drift::None;
     }
 
     /// Takes the scan `ranges` (normalised by `max_range`) made at `position`, with `walls_only`
     /// the walls-only scan there, and returns the danger ray (see the module docs): the nearer
     /// of the nearest obstacle approaching within [`DANGER_RANGE`] (none on the first scan) and
-    /// the nearest obstacle within [`NEAR_RANGE`].
+    /// the nearest obstacle within [`NEAR_RANGE`]; its [`Drift`] is tracked from the previous
+    /// scan.
     pub fn observe(
         &mut self,
         ranges: &[f32],
@@ -252,8 +476,23 @@ impl MotionTracker {
             (a, n) => a.or(n),
         };
         self.danger_range = self.danger.map_or(f32::INFINITY, reading);
+        let lateral = self
+            .danger
+            .zip(self.previous_position)
+            .and_then(|(ray, before)| {
+                lateral_speed(
+                    (&self.previous, &self.previous_walls, before),
+                    (ranges, walls_only, position),
+                    ray,
+                    max_range,
+                    &self.params,
+                )
+            });
+        self.drift = lateral.map_or(Drift::None, |v| Drift::of(v, self.params.drift_speed));
         self.previous.clear();
         self.previous.extend_from_slice(ranges);
+        self.previous_walls.clear();
+        self.previous_walls.extend_from_slice(walls_only);
         self.previous_position = Some(position);
         self.danger
     }
@@ -268,13 +507,28 @@ impl MotionTracker {
         self.danger.is_some() && self.danger_range <= NEAR_RANGE
     }
 
+    /// The last danger's drift, in the world's frame.
+    pub fn drift(&self) -> Drift {
+        self.drift
+    }
+
     /// The motion class of the last scan read through group element `g`: 0, or
-    /// `1 + 2 k + near` for the canonical octant `k` of the danger ray (see the module docs).
+    /// `1 + (RANGES k + range) DRIFTS + drift` for the canonical octant `k` of the danger ray,
+    /// its range bin and its drift, mirrored if `g` reflects (see the module docs).
     pub fn class(&self, group: &SymmetryGroup, g: usize) -> usize {
-        let near = usize::from(self.danger_range <= NEAR_RANGE);
+        let range = if self.danger_range <= CONTACT_RANGE {
+            2
+        } else {
+            usize::from(self.danger_range <= NEAR_RANGE)
+        };
+        let drift = if reflects(group, g) {
+            self.drift.mirrored()
+        } else {
+            self.drift
+        };
         self.danger
             .and_then(|ray| canonical_sector(group, g, ray, SECTORS))
-            .map_or(0, |k| 1 + 2 * k + near)
+            .map_or(0, |k| 1 + (RANGES * k + range) * DRIFTS + drift as usize)
     }
 }
 
@@ -344,8 +598,9 @@ mod tests {
         let group = square_ring(32).unwrap();
         let rot90 = group.find("rot90").unwrap();
         let mut tracker = MotionTracker::default();
-        // No history and 0.7 m away: no danger. Then closing to 0.61 m: approaching East,
-        // not near (class 1 + 2 x 0 + 0); North (octant 2: class 5) after a quarter turn.
+        // No history and 0.7 m away: no danger. Then closing to 0.61 m head-on: approaching
+        // East, not near, no drift (class 1 + (3 x 0 + 0) x 3 + 0); North (octant 2: class 19)
+        // after a quarter turn.
         assert_eq!(tracker.observe(&scan(6.0), &walls, agent, max_range), None);
         assert_eq!(tracker.class(&group, 0), 0);
         assert_eq!(
@@ -353,26 +608,101 @@ mod tests {
             Some(0)
         );
         assert_eq!(tracker.class(&group, 0), 1);
-        assert_eq!(tracker.class(&group, rot90), 5);
+        assert_eq!(tracker.class(&group, rot90), 19);
+        assert_eq!(tracker.drift(), Drift::None);
         assert!(!tracker.near_danger());
-        // Within the near range: near (class 2), even on a first scan and standing still.
+        // Within the near range: near (class 4), even on a first scan and standing still.
         tracker.reset();
         assert_eq!(
             tracker.observe(&scan(5.75), &walls, agent, max_range),
             Some(0)
         );
-        assert_eq!(tracker.class(&group, 0), 2);
+        assert_eq!(tracker.class(&group, 0), 4);
         assert!(tracker.near_danger());
         assert_eq!(
             tracker.observe(&scan(5.75), &walls, agent, max_range),
             Some(0)
         );
-        assert_eq!(tracker.class(&group, rot90), 6);
+        assert_eq!(tracker.class(&group, rot90), 22);
+        // Within the contact range: range bin 2 (class 7).
+        tracker.observe(&scan(5.55), &walls, agent, max_range);
+        assert_eq!(tracker.class(&group, 0), 7);
         // The same approach beyond the danger range sets no class.
         tracker.reset();
         tracker.observe(&scan(6.5), &walls, agent, max_range);
         assert_eq!(tracker.observe(&scan(6.41), &walls, agent, max_range), None);
         assert_eq!(tracker.class(&group, 0), 0);
+    }
+
+    /// The scan of `discs` and the walls-only scan from `agent` in a room (walls 5 m away).
+    fn scans_at(agent: Vec2, discs: &[Disc]) -> (Vec<f32>, Vec<f32>) {
+        let spec = NavSpec::default();
+        let world = World::test_room(3, vec![], Vec2::new(5.0, 5.0), Vec2::new(5.0, 5.0));
+        let sensor = RangeSensor::new(&world, &spec);
+        (sensor.scan_vec(agent, discs), sensor.scan_vec(agent, &[]))
+    }
+
+    /// The tracker after a disc of radius 0.3 m crossed 0.7 m East of a waiting agent from
+    /// `y0` to `y1` (one step, m).
+    fn crossing(y0: f32, y1: f32) -> MotionTracker {
+        let max_range = NavSpec::default().sensors.max_range;
+        let agent = Vec2::new(5.0, 5.0);
+        let mut tracker = MotionTracker::default();
+        for y in [y0, y1] {
+            let disc = Disc {
+                center: Vec2::new(5.7, y),
+                radius: 0.3,
+            };
+            let (scan, walls) = scans_at(agent, &[disc]);
+            tracker.observe(&scan, &walls, agent, max_range);
+        }
+        tracker
+    }
+
+    #[test]
+    fn a_disc_crossing_either_way_drifts_either_way_and_a_mirror_swaps_them() {
+        let group = square_ring(32).unwrap();
+        let identity = group.find("identity").unwrap();
+        let rot90 = group.find("rot90").unwrap();
+        let mirror = (0..group.len())
+            .find(|&g| reflects(&group, g) && canonical_class(&group, g, 0) == Some(0))
+            .expect("the reflection that keeps East");
+        assert!(!reflects(&group, identity) && !reflects(&group, rot90));
+        // South to North (counter-clockwise seen from the agent) and back, 0.08 m per step.
+        let north = crossing(4.96, 5.04);
+        let south = crossing(5.04, 4.96);
+        assert_eq!(north.drift(), Drift::CounterClockwise);
+        assert_eq!(south.drift(), Drift::Clockwise);
+        // Both East and near: the same octant state, drift apart (1 + (3 x 0 + 1) x 3 + d).
+        assert_eq!(north.class(&group, identity), 5);
+        assert_eq!(south.class(&group, identity), 6);
+        // A quarter turn keeps the sense of rotation; the mirror that keeps East swaps it.
+        assert_eq!(
+            north.class(&group, rot90),
+            1 + (RANGES * 2 + 1) * DRIFTS + 1
+        );
+        assert_eq!(north.class(&group, mirror), south.class(&group, identity));
+        assert_eq!(south.class(&group, mirror), north.class(&group, identity));
+        // Standing still, or passed by the agent while it stands still: no drift.
+        assert_eq!(crossing(5.0, 5.0).drift(), Drift::None);
+        assert_eq!(crossing(5.0, 5.0).class(&group, identity), 4);
+    }
+
+    #[test]
+    fn a_static_disc_the_agent_walks_past_does_not_drift() {
+        let max_range = NavSpec::default().sensors.max_range;
+        let disc = Disc {
+            center: Vec2::new(5.7, 5.1),
+            radius: 0.3,
+        };
+        let mut tracker = MotionTracker::default();
+        for y in [4.85, 5.0] {
+            let agent = Vec2::new(5.0, y);
+            let (scan, walls) = scans_at(agent, &[disc]);
+            tracker.observe(&scan, &walls, agent, max_range);
+        }
+        assert!(tracker.near_danger());
+        assert_eq!(tracker.drift(), Drift::None);
     }
 
     #[test]
@@ -395,23 +725,29 @@ mod tests {
         .unwrap();
         let id = contexts.identify(&o).unwrap();
         let unit = contexts.fine_state(&id, &o).unwrap();
-        let with_danger = 2 + DANGER_STATES;
-        assert_eq!(
-            fine_state(&contexts, &id, &o, 0, with_danger).unwrap(),
-            unit
-        );
-        assert_eq!(fine_state(&contexts, &id, &o, 1, with_danger).unwrap(), 2);
-        assert_eq!(
-            fine_state(&contexts, &id, &o, MOTION_CLASSES - 1, with_danger).unwrap(),
-            with_danger - 1
-        );
+        let state = |class: usize, states: usize| fine_state(&contexts, &id, &o, class, states);
+        let last = MOTION_CLASSES - 1;
+        let with_danger = 2 + DangerLayout::DRIFT.states();
+        assert_eq!(state(0, with_danger).unwrap(), unit);
+        assert_eq!(state(1, with_danger).unwrap(), 2);
+        assert_eq!(state(last, with_danger).unwrap(), with_danger - 1);
+        // The layout without drift reads the class's octant and nearness: classes 1..=3 (East,
+        // not near, any drift) are its first state, 4 its second.
+        let octants = 2 + DangerLayout::OCTANT.states();
+        assert_eq!(state(3, octants).unwrap(), 2);
+        assert_eq!(state(4, octants).unwrap(), 3);
+        assert_eq!(state(last, octants).unwrap(), octants - 1);
+        // Class 7 (East, within contact range): its own state with range bins, near without.
+        let contact = 2 + DangerLayout::CONTACT.states();
+        assert_eq!(state(7, contact).unwrap(), 4);
+        assert_eq!(state(7, octants).unwrap(), 3);
+        let full = 2 + DangerLayout::FULL.states();
+        assert_eq!(state(7, full).unwrap(), 8);
+        assert_eq!(state(last, full).unwrap(), full - 1);
         // Without danger states (or another layout), or a class out of range: the unit.
-        assert_eq!(fine_state(&contexts, &id, &o, 3, 2).unwrap(), unit);
-        assert_eq!(fine_state(&contexts, &id, &o, 3, 10).unwrap(), unit);
-        assert_eq!(
-            fine_state(&contexts, &id, &o, MOTION_CLASSES, with_danger).unwrap(),
-            unit
-        );
+        assert_eq!(state(3, 2).unwrap(), unit);
+        assert_eq!(state(3, 10).unwrap(), unit);
+        assert_eq!(state(MOTION_CLASSES, with_danger).unwrap(), unit);
     }
 
     #[test]

@@ -98,6 +98,13 @@ impl Navigation {
         self
     }
 
+    /// The domain whose danger states have `layout` (instead of [`motion::DEFAULT_LAYOUT`]):
+    /// the measurement baselines of each part of the motion class.
+    pub fn with_layout(mut self, layout: motion::DangerLayout) -> Self {
+        self.danger_states = layout.states();
+        self
+    }
+
     /// The predicates' parameters.
     pub fn goals(&self) -> Goals {
         self.goals
