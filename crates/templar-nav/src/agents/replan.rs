@@ -11,7 +11,7 @@
 //! Cost: the walls' free space (the boundary minus bands and corner discs, see
 //! [`crate::planning`]) is computed once in `reset`; when the goal is in sight (the straight
 //! leg clears every shape) that leg is the plan and no mesh is built; otherwise each step
-//! subtracts the current obstacles' circumscribed polygons, triangulates, bakes and queries (see
+//! subtracts the current obstacles' circumscribed polygons, triangulates and queries (see
 //! `benches/planning.rs` for the measured cost per step). No mesh is built for a start or goal
 //! deeper inside an obstacle's shape than polyanya searches: it would find no path.
 //!
@@ -142,16 +142,16 @@ impl Replan {
         {
             return Some(kept);
         }
-        let mesh = walls.free.without(&shapes).mesh().ok()??;
+        let mut mesh = walls.free.without(&shapes).mesh().ok()??;
         // The circumscribed shapes are slightly larger than the true forbidden region and the
         // dynamics are noisy, so the agent may stand just outside the mesh: plan from the
         // closest mesh point then (the first leg still starts at `position`).
         let from = if mesh.point_in_mesh(position) {
             position
         } else {
-            mesh.get_closest_point(position)?.position()
+            mesh.closest_point(position)?
         };
-        let mut path = mesh_path(&mesh, from, goal)?;
+        let mut path = mesh_path(&mut mesh, from, goal)?;
         if from != position {
             path.length += from.distance(position);
             path.points.insert(0, position);
@@ -411,13 +411,13 @@ mod tests {
                 REPLAN_SIDES,
             )
             .unwrap();
-            let mesh = walls.free.without(&shapes).mesh().unwrap().unwrap();
+            let mut mesh = walls.free.without(&shapes).mesh().unwrap().unwrap();
             for k in 0..8 {
                 let position = world.start.lerp(world.goal, k as f32 / 8.0);
                 checked += 1;
                 if walls.in_sight(position, world.goal, &shapes) {
                     in_sight += 1;
-                    let path = mesh_path(&mesh, position, world.goal).unwrap();
+                    let path = mesh_path(&mut mesh, position, world.goal).unwrap();
                     assert_eq!(
                         path.points,
                         vec![position, world.goal],

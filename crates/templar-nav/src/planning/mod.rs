@@ -61,7 +61,7 @@ use polyanya::Mesh;
 use thiserror::Error;
 
 use crate::scene::{Disc, World};
-pub(crate) use navmesh::FreeSpace;
+pub(crate) use navmesh::{FreeSpace, Navmesh};
 use shapes::{ConvexShape, counter_clockwise, polygon_contains, wall_shapes};
 
 /// Why a plan could not be computed (as opposed to "no path exists", which is `None`).
@@ -165,7 +165,7 @@ pub(crate) fn walls_free_space(boundary: &[Vec2], agent_radius: f32, sides: usiz
 }
 
 /// The shortest path on `mesh`, start and goal included.
-pub(crate) fn mesh_path(mesh: &Mesh, from: Vec2, to: Vec2) -> Option<Path> {
+pub(crate) fn mesh_path(mesh: &mut Navmesh, from: Vec2, to: Vec2) -> Option<Path> {
     let found = mesh.path(from, to)?;
     let mut points = Vec::with_capacity(found.path.len() + 1);
     points.push(from);
@@ -180,6 +180,11 @@ pub(crate) fn mesh_path(mesh: &Mesh, from: Vec2, to: Vec2) -> Option<Path> {
 /// agent's centre, checked: the start and goal must be free and inside it. The mesh `L*` is
 /// planned on ([`optimal_path`]).
 pub fn snapshot_mesh(world: &World, agent_radius: f32) -> Result<Mesh, PlanError> {
+    checked_mesh(snapshot_free_space(world, agent_radius)?, world).map(Navmesh::into_mesh)
+}
+
+/// The free space of the stationary snapshot, with the start and goal checked free.
+fn snapshot_free_space(world: &World, agent_radius: f32) -> Result<FreeSpace, PlanError> {
     let boundary = checked_boundary(world, agent_radius)?;
     let mut shapes = wall_shapes(&boundary, agent_radius);
     shapes.extend(obstacle_shapes(&world.obstacles, agent_radius)?);
@@ -189,9 +194,12 @@ pub fn snapshot_mesh(world: &World, agent_radius: f32) -> Result<Mesh, PlanError
     if !is_free(&boundary, &shapes, world.goal) {
         return Err(PlanError::GoalBlocked(world.goal));
     }
-    let mesh = FreeSpace::new(&boundary, &shapes)
-        .mesh()?
-        .ok_or(PlanError::StartBlocked(world.start))?;
+    Ok(FreeSpace::new(&boundary, &shapes))
+}
+
+/// The navmesh of `free`, checked: the start and goal must be inside it.
+fn checked_mesh(free: FreeSpace, world: &World) -> Result<Navmesh, PlanError> {
+    let mut mesh = free.mesh()?.ok_or(PlanError::StartBlocked(world.start))?;
     if !mesh.point_in_mesh(world.start) {
         return Err(PlanError::StartBlocked(world.start));
     }
@@ -214,9 +222,15 @@ pub fn snapshot_mesh(world: &World, agent_radius: f32) -> Result<Mesh, PlanError
 /// shapes ([`Guidance::snapshot`], independent of the mesh) decides, so a wrong `L*` is never
 /// returned silently.
 pub fn optimal_path(world: &World, agent_radius: f32) -> Result<Option<Path>, PlanError> {
-    let mesh = snapshot_mesh(world, agent_radius)?;
-    let forward = mesh_path(&mesh, world.start, world.goal);
-    let backward = mesh_path(&mesh, world.goal, world.start);
+    let free = snapshot_free_space(world, agent_radius)?;
+    // Start and goal in different parts of the free space: no mesh can join them (about a
+    // fifth of the draws `World::generate` plans are rejected so).
+    if free.separates(world.start, world.goal) {
+        return Ok(None);
+    }
+    let mut mesh = checked_mesh(free, world)?;
+    let forward = mesh_path(&mut mesh, world.start, world.goal);
+    let backward = mesh_path(&mut mesh, world.goal, world.start);
     match (forward, backward) {
         (Some(f), Some(b)) if (f.length - b.length).abs() <= AGREEMENT * f.length.max(b.length) => {
             Ok(Some(f))
@@ -241,10 +255,10 @@ pub fn static_path(world: &World, agent_radius: f32) -> Result<Option<Path>, Pla
     if !is_free(&boundary, &shapes, world.goal) {
         return Err(PlanError::GoalBlocked(world.goal));
     }
-    let Some(mesh) = walls_free_space(&boundary, agent_radius, CIRCLE_SIDES).mesh()? else {
+    let Some(mut mesh) = walls_free_space(&boundary, agent_radius, CIRCLE_SIDES).mesh()? else {
         return Err(PlanError::StartBlocked(world.start));
     };
-    Ok(mesh_path(&mesh, world.start, world.goal))
+    Ok(mesh_path(&mut mesh, world.start, world.goal))
 }
 
 #[cfg(test)]

@@ -15,15 +15,18 @@
 //!    i_overlay orients every ring with the free side on its left, so the face to the left of
 //!    a constraint is free, and the flood fill across unconstrained edges needs no
 //!    point-in-polygon test.
+//!
+//! The mesh is then queried through [`Navmesh`], which skips polyanya's polygon finder (see
+//! there) without changing any answer.
 
-use glam::Vec2;
+use glam::{DVec2, Vec2};
 use i_overlay::core::fill_rule::FillRule;
 use i_overlay::core::overlay::{IntOverlayOptions, Overlay, ShapeType};
 use i_overlay::core::overlay_rule::OverlayRule;
 use i_overlay::core::solver::Solver;
 use i_overlay::i_float::int::point::IntPoint;
 use i_overlay::i_shape::int::shape::{IntShape, IntShapes};
-use polyanya::{Layer, Mesh, Polygon, Vertex};
+use polyanya::{Coords, Layer, Mesh, Polygon, Vertex};
 use spade::handles::{FixedFaceHandle, FixedVertexHandle, InnerTag};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
@@ -34,6 +37,12 @@ use super::shapes::ConvexShape;
 /// steps, leaving 8x headroom below `2^24` (where `f32` stops representing integers exactly)
 /// for shapes added later that stick out of the boundary.
 const GRID_BITS: i32 = 21;
+
+/// How far (metres) inside a part of the free space a point must be for
+/// [`FreeSpace::separates`] to place it: far above `f64` rounding in grid units, and above the
+/// reach of polyanya's point location past a polygon's edge (its 1e-4 tolerance on cross
+/// products puts a point within about a centimetre of an edge on it).
+const SURELY_INSIDE: f32 = 0.02;
 
 /// Contours smaller than this many square grid steps are slivers and dropped.
 const SLIVER_AREA: u64 = 64;
@@ -121,13 +130,67 @@ impl FreeSpace {
         overlay.overlay(OverlayRule::Difference, FillRule::NonZero)
     }
 
-    /// The baked navmesh of the free space; `Ok(None)` if the free space is empty.
+    /// Whether `a` and `b` are surely in different connected parts of the free space: each is
+    /// inside one part, at least [`SURELY_INSIDE`] from its rings, and they are not the same.
+    ///
+    /// i_overlay's output is OGC-valid: each shape (an outer ring and its holes) is one
+    /// connected region, and two shapes touch at most at points, so no navmesh polygon
+    /// joins them. A draw whose start and goal are separated thus has no path, and it is known
+    /// before the triangulation (rejected draws are about a fifth of `World::generate`'s plans).
+    pub(crate) fn separates(&self, a: Vec2, b: Vec2) -> bool {
+        match (self.part_of(a), self.part_of(b)) {
+            (Some(i), Some(j)) => i != j,
+            _ => false,
+        }
+    }
+
+    /// The shape `point` is inside, `None` if it is in none or too close to a ring to say.
+    fn part_of(&self, point: Vec2) -> Option<usize> {
+        // In grid units, where the ring vertices are integers.
+        let p = point.as_dvec2() / f64::from(self.grid.step);
+        let margin = f64::from(SURELY_INSIDE / self.grid.step);
+        let mut part = None;
+        for (index, shape) in self.shapes.iter().enumerate() {
+            // Crossing parity over the outer ring and the holes.
+            let mut inside = false;
+            for ring in shape {
+                for (i, &q0) in ring.iter().enumerate() {
+                    let q1 = ring[(i + 1) % ring.len()];
+                    let (a, b) = (
+                        DVec2::new(f64::from(q0.x), f64::from(q0.y)),
+                        DVec2::new(f64::from(q1.x), f64::from(q1.y)),
+                    );
+                    if segment_distance(p, a, b) < margin {
+                        return None;
+                    }
+                    if (a.y > p.y) != (b.y > p.y)
+                        && p.x < a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y)
+                    {
+                        inside = !inside;
+                    }
+                }
+            }
+            if inside {
+                part = Some(index);
+            }
+        }
+        part
+    }
+
+    /// The navmesh of the free space; `Ok(None)` if the free space is empty.
     ///
     /// The error means the triangulation met a constraint conflict that clean input cannot
     /// have: it is reported (the property sweep in `bench/geometry_sweep.sh` counts them, and
     /// found none), never papered over.
-    pub(crate) fn mesh(&self) -> Result<Option<Mesh>, PlanError> {
-        let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+    pub(crate) fn mesh(&self) -> Result<Option<Navmesh>, PlanError> {
+        // Room for everything up front (Euler: about 3 edges and 2 faces per vertex): growing
+        // the arrays was a tenth of the triangulation. Capacity changes no handle.
+        let vertices = self.shapes.iter().flatten().map(Vec::len).sum::<usize>();
+        let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::with_capacity(
+            vertices,
+            3 * vertices,
+            2 * vertices,
+        );
         // All vertices first: a later insertion could split an existing constraint edge.
         let mut rings: Vec<Vec<FixedVertexHandle>> = Vec::new();
         for ring in self.shapes.iter().flatten() {
@@ -162,6 +225,17 @@ impl FreeSpace {
         let free = classify(&cdt, &free_left)?;
         Ok(build_mesh(&cdt, &free))
     }
+}
+
+/// The distance from `p` to the segment `a b`.
+fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let ab = b - a;
+    let t = if ab == DVec2::ZERO {
+        0.0
+    } else {
+        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+    };
+    p.distance(a + t * ab)
 }
 
 /// Whether each face (by index) is free: seeded from the constraint edges, flooded across
@@ -211,8 +285,11 @@ fn classify(
 
 /// The navmesh of the free faces (the layout of polyanya's own `Triangulation::as_layer`:
 /// triangles counter-clockwise, each vertex listing its polygons around it, `u32::MAX` for
-/// the outside), merged into convex polygons and baked.
-fn build_mesh(cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>, free: &[bool]) -> Option<Mesh> {
+/// the outside), merged into convex polygons, with its islands (connected components) found.
+fn build_mesh(
+    cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>,
+    free: &[bool],
+) -> Option<Navmesh> {
     let mut face_to_polygon = vec![u32::MAX; cdt.num_all_faces()];
     let mut polygons = Vec::new();
     for face in cdt.inner_faces() {
@@ -256,8 +333,99 @@ fn build_mesh(cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>, free: &[bool]
         ..Mesh::default()
     };
     mesh.merge_polygons();
-    mesh.bake();
-    Some(mesh)
+    mesh.layers[0].bake_islands_detection();
+    Some(Navmesh {
+        mesh,
+        baked: false,
+        located: Vec::new(),
+    })
+}
+
+/// A navmesh for a few queries.
+///
+/// Polyanya's `bake` builds an R-tree of the polygons' bounding boxes to find the polygon a
+/// query point is in; for the two to four queries `L*` or a `replan` step asks of a mesh, the
+/// tree costs more than it saves (a fifth of `optimal_path`). Here a point is located by a
+/// linear scan instead, and the search is handed that polygon. The answer is polyanya's own:
+/// the tree yields the polygons that contain the point and whose bounding box does; when that
+/// is exactly one polygon (a point inside it, not on an edge), the search starts from it either
+/// way. A point on an edge or a vertex is in several polygons, and which one the search starts
+/// from is the tree's order: then the mesh is baked and polyanya locates the point itself.
+#[derive(Debug, Clone)]
+pub(crate) struct Navmesh {
+    mesh: Mesh,
+    baked: bool,
+    /// Points located so far (`L*` asks for the start and the goal three times each).
+    located: Vec<(Vec2, Option<Coords>)>,
+}
+
+impl Navmesh {
+    /// The one polygon containing `point` (as the tree would find it), or `None` if there is
+    /// not exactly one.
+    fn locate(&mut self, point: Vec2) -> Option<Coords> {
+        if self.baked {
+            return None;
+        }
+        if let Some(&(_, known)) = self.located.iter().find(|(p, _)| *p == point) {
+            return known;
+        }
+        let found = self.scan(point);
+        self.located.push((point, found));
+        found
+    }
+
+    /// [`Navmesh::locate`] without the memo.
+    fn scan(&self, point: Vec2) -> Option<Coords> {
+        // Unbaked, this scans every polygon at the point itself first (its search step 0).
+        let found = self.mesh.get_closest_points(point);
+        let [only] = found[..] else {
+            return None;
+        };
+        let layer = &self.mesh.layers[0];
+        let polygon = &layer.polygons[only.polygon() as usize];
+        let (min, max) = polygon.vertices.iter().fold(
+            (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN)),
+            |(min, max), &v| {
+                let c = layer.vertices[v as usize].coords;
+                (min.min(c), max.max(c))
+            },
+        );
+        let in_box = point.cmpge(min).all() && point.cmple(max).all();
+        (only.position() == point && in_box).then_some(only)
+    }
+
+    /// Polyanya's own point location from here on.
+    fn bake(&mut self) -> &Mesh {
+        if !self.baked {
+            self.mesh.bake();
+            self.baked = true;
+        }
+        &self.mesh
+    }
+
+    /// Whether `point` is on the mesh (`Mesh::point_in_mesh`).
+    pub(crate) fn point_in_mesh(&mut self, point: Vec2) -> bool {
+        self.locate(point).is_some() || self.bake().point_in_mesh(point)
+    }
+
+    /// The shortest path (`Mesh::path`).
+    pub(crate) fn path(&mut self, from: Vec2, to: Vec2) -> Option<polyanya::Path> {
+        if let (Some(from), Some(to)) = (self.locate(from), self.locate(to)) {
+            return self.mesh.path(from, to);
+        }
+        self.bake().path(from, to)
+    }
+
+    /// The closest point of the mesh to `point` (`Mesh::get_closest_point`).
+    pub(crate) fn closest_point(&mut self, point: Vec2) -> Option<Vec2> {
+        Some(self.bake().get_closest_point(point)?.position())
+    }
+
+    /// The baked polyanya mesh.
+    pub(crate) fn into_mesh(mut self) -> Mesh {
+        self.bake();
+        self.mesh
+    }
 }
 
 #[cfg(test)]
@@ -296,7 +464,7 @@ mod tests {
             2,
             "one outer ring and one merged hole"
         );
-        let mesh = free.mesh().unwrap().unwrap();
+        let mut mesh = free.mesh().unwrap().unwrap();
         assert!(mesh.point_in_mesh(Vec2::new(1.0, 1.0)));
         assert!(!mesh.point_in_mesh(Vec2::new(4.5, 5.0)));
         assert!(!mesh.point_in_mesh(Vec2::new(11.0, 5.0)));
@@ -307,7 +475,13 @@ mod tests {
         let wall = ConvexShape::edge_band(Vec2::new(5.0, -1.0), Vec2::new(5.0, 11.0), 0.5).unwrap();
         let free = FreeSpace::new(&square(10.0), &[wall]);
         assert_eq!(free.shapes.len(), 2);
-        let mesh = free.mesh().unwrap().unwrap();
+        let (left, right) = (Vec2::new(2.0, 5.0), Vec2::new(8.0, 5.0));
+        assert!(free.separates(left, right));
+        assert!(!free.separates(left, Vec2::new(3.0, 1.0)));
+        // Within SURELY_INSIDE of the wall's band (4.5..5.5), or in it: not decided.
+        assert!(!free.separates(Vec2::new(4.49, 5.0), right));
+        assert!(!free.separates(Vec2::new(5.0, 5.0), right));
+        let mut mesh = free.mesh().unwrap().unwrap();
         assert!(mesh.point_in_mesh(Vec2::new(2.0, 5.0)));
         assert!(mesh.point_in_mesh(Vec2::new(8.0, 5.0)));
         assert!(
@@ -340,7 +514,7 @@ mod tests {
         .chain([ConvexShape::circumscribing(Vec2::new(7.0, 7.0), 0.0)])
         .collect();
         let free = FreeSpace::new(&square(10.0), &shapes);
-        let mesh = free.mesh().unwrap().unwrap();
+        let mut mesh = free.mesh().unwrap().unwrap();
         let path = mesh.path(Vec2::new(1.0, 2.0), Vec2::new(6.0, 2.0)).unwrap();
         assert!(path.length > 5.0, "{}", path.length);
     }
