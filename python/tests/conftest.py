@@ -17,8 +17,8 @@ TINY: dict[str, Any] = {
         "model_based": {"episodes": 80},
         "robustness_worlds": 2,
         "robustness_rollouts": 10,
+        "joint_rollouts": 10,
     },
-    "complex": {"joint_rollouts": 10},
     "eval": {"worlds": 2, "bootstrap": 10},
 }
 """A pipeline small enough for a unit test, of the TOML file's schema."""

@@ -22,7 +22,7 @@ def test_an_unknown_field_is_named() -> None:
 
 
 def test_out_of_range_values_have_the_toml_messages() -> None:
-    for table, field, value in [("sensors", "rays", 30), ("training", "cone_degrees", 120.0), ("world", "sides_min", 2)]:
+    for table, field, value in [("sensors", "rays", 30), ("goals", "cone_degrees", 120.0), ("world", "sides_min", 2)]:
         with pytest.raises(SpecError) as from_dict:
             templar.Spec({table: {field: value}})
         with pytest.raises(SpecError) as from_toml:

@@ -29,8 +29,8 @@ pub struct GlobalArgs {
     #[arg(long, global = true)]
     pub json: bool,
     /// A TOML file overriding the experiment spec (`seed` and the `[world]`, `[agent]`,
-    /// `[sensors]`, `[episode]`, `[explore]`, `[gng]`, `[contexts]`, `[training]`, `[complex]`,
-    /// `[eval]` tables); unset fields keep the paper's values.
+    /// `[sensors]`, `[episode]`, `[explore]`, `[gng]`, `[contexts]`, `[goals]`, `[training]`,
+    /// `[complex]`, `[eval]` tables); unset fields keep the paper's values.
     #[arg(long, global = true, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// The master seed: every random stream derives from it. Without it the config file's

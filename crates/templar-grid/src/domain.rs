@@ -7,10 +7,7 @@
 //! The core's shape ([`templar::train::Reward`], its default constants) without a progress
 //! term: a predicate asks for one cell, so progress is all or nothing (the success bonus).
 
-use templar::capability::Feasibility;
-use templar::complex::JointRule;
 use templar::context::ContextSet;
-use templar::robustness::Z_95;
 use templar::symmetry::square;
 use templar::train::{
     self, Domain, Outcome, Population, Progress, Sampled, TrainError, TrainParams, Trained,
@@ -62,27 +59,9 @@ impl Domain for Grid {
     type Rollout<'a> = Rollout<'a>;
     type Error = WorldError;
 
-    /// The budgets and rules of the pipeline, from the spec (feasibility and robustness share
-    /// `training.robustness_rollouts`).
     fn params(&self) -> TrainParams {
-        let t = &self.spec.training;
-        TrainParams {
-            seed: self.spec.seed,
-            training_instances: self.spec.explore.worlds,
-            robustness_instances: t.robustness_worlds,
-            starts_per_instance: t.starts_per_world,
-            step_budget: t.step_budget as u64,
-            learner: t.model_based,
-            rollouts: t.robustness_rollouts as u64,
-            feasibility: Feasibility {
-                min_success: f64::from(t.feasibility_min_success),
-            },
-            joint_rollouts: t.joint_rollouts as u64,
-            joint_rule: JointRule {
-                z: Z_95,
-                min_lower_bound: f64::from(t.admission_lower_bound),
-            },
-        }
+        let spec = &self.spec;
+        spec.training.params(spec.seed, spec.explore.worlds)
     }
 
     fn actions(&self) -> usize {

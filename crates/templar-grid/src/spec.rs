@@ -2,9 +2,10 @@
 
 use gng::GngParams;
 use gng::landmarks::LandmarkParams;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 use templar::perception::ContextParams;
 use templar::policy::ModelBasedParams;
+use templar::train::{TrainingSpec, TrainingSpecError};
 use thiserror::Error;
 
 /// A field of the spec is out of range.
@@ -20,9 +21,6 @@ pub enum SpecError {
         /// What would be accepted.
         accepted: &'static str,
     },
-    /// The learner's parameters are invalid.
-    #[error("training.model_based: {0}")]
-    Learner(String),
     /// The GNG parameters are invalid.
     #[error("gng: {0}")]
     Gng(#[from] gng::GngParamsError),
@@ -120,43 +118,26 @@ impl Default for ExploreSpec {
     }
 }
 
-/// Learning the capabilities, their robustness and the complex.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct TrainingSpec {
-    /// Steps a capability gets to move its one cell (slip and obstacles make it take more
-    /// than one).
-    pub step_budget: usize,
-    /// Candidate starts sampled per training world.
-    pub starts_per_world: usize,
-    /// The model-based learner of each capability (its step cap is `step_budget`).
-    pub model_based: ModelBasedParams,
-    /// A predicate whose learned success stays below this is infeasible in the landmark.
-    pub feasibility_min_success: f32,
-    /// Fresh worlds the robustness rollouts start in.
-    pub robustness_worlds: usize,
-    /// Rollouts per capability for delta (eq. 4) and for feasibility.
-    pub robustness_rollouts: usize,
-    /// Joint rollouts per candidate simplex.
-    pub joint_rollouts: usize,
-    /// A simplex enters the complex when the Wilson lower bound of its joint success is above
-    /// this.
-    pub admission_lower_bound: f32,
+/// The grid's training section: a step budget of 6 (a predicate asks for one cell; slip and
+/// obstacles make it take more than one move), fewer starts, learner episodes and rollouts than
+/// navigation's.
+pub fn training_defaults() -> TrainingSpec {
+    TrainingSpec {
+        step_budget: 6,
+        starts_per_world: 100,
+        model_based: ModelBasedParams::default().episodes(300),
+        feasibility_min_success: 0.3,
+        robustness_worlds: 10,
+        robustness_rollouts: 100,
+        flag_delta: 0.5,
+        joint_rollouts: 100,
+        admission_lower_bound: 0.5,
+    }
 }
 
-impl Default for TrainingSpec {
-    fn default() -> Self {
-        Self {
-            step_budget: 6,
-            starts_per_world: 100,
-            model_based: ModelBasedParams::default().episodes(300),
-            feasibility_min_success: 0.3,
-            robustness_worlds: 10,
-            robustness_rollouts: 100,
-            joint_rollouts: 100,
-            admission_lower_bound: 0.5,
-        }
-    }
+/// `[training]` over the grid's defaults.
+fn training_table<'de, D: Deserializer<'de>>(d: D) -> Result<TrainingSpec, D::Error> {
+    TrainingSpec::deserialize_over(d, &training_defaults(), &[])
 }
 
 /// The evaluation in fresh test worlds.
@@ -194,7 +175,8 @@ pub struct GridSpec {
     pub gng: GngParams,
     /// From GNG units to landmark contexts.
     pub contexts: ContextParams,
-    /// Capabilities, robustness and the complex.
+    /// Capabilities, robustness and the complex: the core's training section.
+    #[serde(deserialize_with = "training_table")]
     pub training: TrainingSpec,
     /// The evaluation.
     pub eval: EvalSpec,
@@ -221,7 +203,7 @@ impl Default for GridSpec {
                 tau_percentile: 0.99,
                 raw_units: false,
             },
-            training: TrainingSpec::default(),
+            training: training_defaults(),
             eval: EvalSpec::default(),
         }
     }
@@ -244,6 +226,16 @@ fn probability(name: &'static str, p: f32) -> Result<(), SpecError> {
         Ok(())
     } else {
         field(name, p, "0..=1")
+    }
+}
+
+impl From<TrainingSpecError> for SpecError {
+    fn from(e: TrainingSpecError) -> Self {
+        SpecError::Field {
+            field: e.field,
+            value: e.value,
+            accepted: e.accepted,
+        }
     }
 }
 
@@ -303,31 +295,7 @@ impl GridSpec {
         if self.eval.step_factor == 0 {
             return field("eval.step_factor", self.eval.step_factor, ">= 1");
         }
-        let t = &self.training;
-        if t.step_budget == 0 {
-            return field("training.step_budget", t.step_budget, ">= 1");
-        }
-        if t.starts_per_world == 0 {
-            return field("training.starts_per_world", t.starts_per_world, ">= 1");
-        }
-        if t.robustness_worlds == 0 {
-            return field("training.robustness_worlds", t.robustness_worlds, ">= 1");
-        }
-        if t.robustness_rollouts == 0 {
-            return field(
-                "training.robustness_rollouts",
-                t.robustness_rollouts,
-                ">= 1",
-            );
-        }
-        probability(
-            "training.feasibility_min_success",
-            t.feasibility_min_success,
-        )?;
-        probability("training.admission_lower_bound", t.admission_lower_bound)?;
-        if let Err(e) = t.model_based.check(t.step_budget as u64) {
-            return Err(SpecError::Learner(e.to_string()));
-        }
+        self.training.validate()?;
         Ok(())
     }
 }
@@ -339,6 +307,29 @@ mod tests {
     #[test]
     fn the_default_spec_is_valid() {
         GridSpec::default().validate().unwrap();
+    }
+
+    #[test]
+    fn a_partial_training_table_keeps_the_grids_defaults() {
+        let spec: GridSpec =
+            serde_json::from_str(r#"{"training": {"joint_rollouts": 7}}"#).unwrap();
+        assert_eq!(
+            spec.training,
+            TrainingSpec {
+                joint_rollouts: 7,
+                ..training_defaults()
+            }
+        );
+        let err = GridSpec {
+            training: TrainingSpec {
+                joint_rollouts: 0,
+                ..training_defaults()
+            },
+            ..GridSpec::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(err.to_string().contains("training.joint_rollouts"), "{err}");
     }
 
     #[test]

@@ -108,7 +108,7 @@ fn main() {
     };
     // Knobs for measuring on a library with more simplices than the quick defaults admit.
     if let Some(bound) = std::env::var("ADMIT").ok().and_then(|v| v.parse().ok()) {
-        spec.complex.admission_lower_bound = bound;
+        spec.training.admission_lower_bound = bound;
     }
     // NOSETTLE=1: the learner ends without the settled solve (values keep the optimism).
     if std::env::var("NOSETTLE").is_ok() {

@@ -4,12 +4,14 @@
 //! exploration steps, a GNG of up to 600 units, landmarks by persistence, four predicates per
 //! landmark, robustness from fresh worlds, evaluation on 1549 test worlds. A TOML file sets any
 //! field (`[world]`, `[agent]`, `[sensors]`, `[episode]`, `[explore]`, `[gng]`, `[contexts]`,
-//! `[training]`, `[complex]`, `[eval]`, and `seed` at the top); the whole spec is written into
+//! `[goals]`, `[training]` (the core's training section), `[complex]`,
+//! `[eval]`, and `seed` at the top); the whole spec is written into
 //! every result file, so every number can be traced to what produced it.
 
-use serde::de::{Deserializer, Error as _};
+use serde::de::Deserializer;
 use serde::{Deserialize, Serialize};
-use templar::policy::{LearnError, ModelBasedParams};
+use templar::train::spec::deserialize_table;
+use templar::train::{TrainingSpec, TrainingSpecError};
 use thiserror::Error;
 
 use crate::spec::{AgentSpec, EpisodeSpec, NavSpec, SensorSpec, SpecError, WorldSpec};
@@ -34,9 +36,14 @@ pub struct ExperimentSpec {
     pub gng: gng::GngParams,
     /// Landmarks, symmetry reduction and identification.
     pub contexts: ContextSpec,
-    /// The bag of goals, policy learning, feasibility and robustness.
+    /// The bag of goals.
+    pub goals: GoalSpec,
+    /// Policy learning, feasibility, robustness and the complex's joint evidence: the core's
+    /// training section.
+    #[serde(deserialize_with = "training_table")]
     pub training: TrainingSpec,
-    /// The capability complex (section 6).
+    /// The complex agent's planning (section 6).
+    #[serde(deserialize_with = "complex_table")]
     pub complex: ComplexSpec,
     /// The evaluation (Fig. 5).
     pub eval: EvalSpec,
@@ -53,6 +60,7 @@ impl Default for ExperimentSpec {
             explore: ExploreSpec::default(),
             gng: gng::GngParams::default(),
             contexts: ContextSpec::default(),
+            goals: GoalSpec::default(),
             training: TrainingSpec::default(),
             complex: ComplexSpec::default(),
             eval: EvalSpec::default(),
@@ -119,78 +127,32 @@ impl Default for ContextSpec {
     }
 }
 
-/// The bag of goals and how capabilities are learned and assessed.
+/// The bag of goals (`[goals]`): what a predicate asks for ([`crate::goals`]); its step budget
+/// is the training section's `step_budget`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct TrainingSpec {
+pub struct GoalSpec {
     /// Displacement D a predicate asks for along its direction (metres).
     pub displacement: f32,
     /// Half-angle of the cone around the predicate's direction the displacement must lie in
     /// (degrees); above 45 the predicates of adjacent directions can hold together.
     pub cone_degrees: f32,
-    /// Steps a capability gets to make its predicate true.
-    pub step_budget: usize,
-    /// Candidate start positions sampled per training world for the local tasks.
-    pub starts_per_world: usize,
-    /// The model-based learner of each capability's policy (its step cap is `step_budget`).
-    pub model_based: ModelBasedParams,
-    /// The old name of `model_based`: refused, naming the new one.
-    #[serde(default, skip_serializing)]
-    pub learner: Renamed,
-    /// A predicate whose learned success rate stays below this is infeasible in the landmark.
-    pub feasibility_min_success: f32,
-    /// Fresh worlds the robustness rollouts start in.
-    pub robustness_worlds: usize,
-    /// Rollouts per capability for delta (eq. 4); at least 100 for the paper's defaults.
-    pub robustness_rollouts: usize,
-    /// A capability with delta above this is flagged as needing a finer context.
-    pub flag_delta: f32,
 }
 
-impl Default for TrainingSpec {
+impl Default for GoalSpec {
     fn default() -> Self {
         Self {
             displacement: 1.0,
             cone_degrees: 67.5,
-            step_budget: 20,
-            starts_per_world: 200,
-            model_based: ModelBasedParams::default()
-                .episodes(3000)
-                .epsilon(0.5, 0.02),
-            learner: Renamed,
-            feasibility_min_success: 0.3,
-            robustness_worlds: 50,
-            robustness_rollouts: 200,
-            flag_delta: 0.5,
         }
     }
 }
 
-/// A config field that was renamed (`training.learner`, which configured the model-based
-/// learner under a Q-learning name): absent it is nothing, present it is refused with the new
-/// name.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Renamed;
-
-impl<'de> Deserialize<'de> for Renamed {
-    fn deserialize<D: Deserializer<'de>>(_: D) -> Result<Self, D::Error> {
-        Err(D::Error::custom(
-            "training.learner is renamed training.model_based (fields: episodes, gamma, \
-             epsilon_start, epsilon_end, initial_q, sweeps, replan_every, settled_solve; the step \
-             cap is training.step_budget)",
-        ))
-    }
-}
-
-/// Learning the capability complex.
+/// The capability complex agent's planning (`[complex]`; the complex's training is in the
+/// training section).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ComplexSpec {
-    /// Joint rollouts per candidate simplex.
-    pub joint_rollouts: usize,
-    /// A simplex enters the complex when the Wilson lower bound of its joint success is above
-    /// this.
-    pub admission_lower_bound: f32,
     /// Weight of `-ln(1 - delta)` against travel length in the planner's edge costs (metres).
     pub failure_weight: f32,
 }
@@ -198,11 +160,34 @@ pub struct ComplexSpec {
 impl Default for ComplexSpec {
     fn default() -> Self {
         Self {
-            joint_rollouts: 200,
-            admission_lower_bound: 0.5,
             failure_weight: 1.0,
         }
     }
+}
+
+/// `[training]` over the paper's defaults; the goals' fields moved to `[goals]`.
+fn training_table<'de, D: Deserializer<'de>>(d: D) -> Result<TrainingSpec, D::Error> {
+    TrainingSpec::deserialize_over(
+        d,
+        &TrainingSpec::default(),
+        &[
+            ("displacement", "goals.displacement"),
+            ("cone_degrees", "goals.cone_degrees"),
+        ],
+    )
+}
+
+/// `[complex]`; the complex's training moved to `[training]`.
+fn complex_table<'de, D: Deserializer<'de>>(d: D) -> Result<ComplexSpec, D::Error> {
+    deserialize_table(
+        d,
+        "complex",
+        &ComplexSpec::default(),
+        &[
+            ("joint_rollouts", "training.joint_rollouts"),
+            ("admission_lower_bound", "training.admission_lower_bound"),
+        ],
+    )
 }
 
 /// The evaluation on fresh test worlds (paper: 1549).
@@ -245,8 +230,6 @@ impl Default for EvalSpec {
 /// instead of aborting on a failed allocation.
 const MAX_WORLDS: usize = 100_000;
 const MAX_STEPS: usize = 1_000_000;
-const MAX_STARTS: usize = 100_000;
-const MAX_ROLLOUTS: usize = 1_000_000;
 const MAX_EVAL_WORLDS: usize = 1_000_000;
 const MAX_BOOTSTRAP: usize = 100_000;
 const MAX_GNG_NODES: usize = 100_000;
@@ -281,6 +264,16 @@ pub enum ExperimentError {
     Toml(String),
 }
 
+impl From<TrainingSpecError> for ExperimentError {
+    fn from(e: TrainingSpecError) -> Self {
+        ExperimentError::Field {
+            field: e.field,
+            value: e.value,
+            accepted: e.accepted,
+        }
+    }
+}
+
 impl ExperimentSpec {
     /// The domain part of the spec.
     pub fn nav(&self) -> NavSpec {
@@ -300,7 +293,7 @@ impl ExperimentSpec {
         self.training.model_based = self.training.model_based.episodes(600);
         self.training.robustness_worlds = 10;
         self.training.robustness_rollouts = 40;
-        self.complex.joint_rollouts = 40;
+        self.training.joint_rollouts = 40;
         self.eval.worlds = 40;
         self.eval.bootstrap = 200;
         self
@@ -327,7 +320,7 @@ impl ExperimentSpec {
         };
         // Sizes first, before anything is allocated from them: each count has a range and the
         // observation matrix (worlds x steps x rays floats) a memory cap.
-        let sizes: [(&'static str, usize, usize, &'static str); 11] = [
+        let sizes: [(&'static str, usize, usize, &'static str); 6] = [
             (
                 "explore.worlds",
                 self.explore.worlds,
@@ -338,36 +331,6 @@ impl ExperimentSpec {
                 "explore.steps",
                 self.explore.steps,
                 MAX_STEPS,
-                "1..=1000000",
-            ),
-            (
-                "training.step_budget",
-                self.training.step_budget,
-                MAX_STEPS,
-                "1..=1000000",
-            ),
-            (
-                "training.starts_per_world",
-                self.training.starts_per_world,
-                MAX_STARTS,
-                "1..=100000",
-            ),
-            (
-                "training.robustness_worlds",
-                self.training.robustness_worlds,
-                MAX_WORLDS,
-                "1..=100000",
-            ),
-            (
-                "training.robustness_rollouts",
-                self.training.robustness_rollouts,
-                MAX_ROLLOUTS,
-                "1..=1000000",
-            ),
-            (
-                "complex.joint_rollouts",
-                self.complex.joint_rollouts,
-                MAX_ROLLOUTS,
                 "1..=1000000",
             ),
             (
@@ -435,56 +398,15 @@ impl ExperimentSpec {
         if !(c.tau_percentile > 0.0 && c.tau_percentile <= 1.0) {
             return field("contexts.tau_percentile", &c.tau_percentile, "(0, 1]");
         }
-        let t = &self.training;
-        if !(t.displacement > 0.0 && t.displacement.is_finite()) {
-            return field("training.displacement", &t.displacement, "> 0, finite");
+        self.training.validate()?;
+        let g = &self.goals;
+        if !(g.displacement > 0.0 && g.displacement.is_finite()) {
+            return field("goals.displacement", &g.displacement, "> 0, finite");
         }
-        if !(t.cone_degrees > 0.0 && t.cone_degrees < 90.0) {
-            return field("training.cone_degrees", &t.cone_degrees, "(0, 90)");
-        }
-        if let Err(e) = t.model_based.check(t.step_budget as u64) {
-            let m = &t.model_based;
-            let (name, value, accepted): (_, &dyn std::fmt::Display, _) = match e {
-                LearnError::Episodes => ("training.model_based.episodes", &m.episodes, ">= 1"),
-                LearnError::Gamma(_) => ("training.model_based.gamma", &m.gamma, "0..=1"),
-                LearnError::EpsilonStart(_) => (
-                    "training.model_based.epsilon_start",
-                    &m.epsilon_start,
-                    "0..=1",
-                ),
-                LearnError::EpsilonEnd(_) => {
-                    ("training.model_based.epsilon_end", &m.epsilon_end, "0..=1")
-                }
-                LearnError::InitialQ(_) => {
-                    ("training.model_based.initial_q", &m.initial_q, "finite")
-                }
-                LearnError::Sweeps => ("training.model_based.sweeps", &m.sweeps, ">= 1"),
-                LearnError::ReplanEvery => {
-                    ("training.model_based.replan_every", &m.replan_every, ">= 1")
-                }
-                // Only the step cap is left, and `step_budget` was checked above.
-                _ => ("training.step_budget", &t.step_budget, ">= 1"),
-            };
-            return field(name, value, accepted);
-        }
-        if !(0.0..=1.0).contains(&t.feasibility_min_success) {
-            return field(
-                "training.feasibility_min_success",
-                &t.feasibility_min_success,
-                "0..=1",
-            );
-        }
-        if !(0.0..=1.0).contains(&t.flag_delta) {
-            return field("training.flag_delta", &t.flag_delta, "0..=1");
+        if !(g.cone_degrees > 0.0 && g.cone_degrees < 90.0) {
+            return field("goals.cone_degrees", &g.cone_degrees, "(0, 90)");
         }
         let x = &self.complex;
-        if !(0.0..1.0).contains(&x.admission_lower_bound) {
-            return field(
-                "complex.admission_lower_bound",
-                &x.admission_lower_bound,
-                "0..1",
-            );
-        }
         if !(x.failure_weight >= 0.0 && x.failure_weight.is_finite()) {
             return field("complex.failure_weight", &x.failure_weight, ">= 0, finite");
         }
@@ -541,8 +463,8 @@ mod tests {
             ),
             ("[eval]\nworlds = 2000000\n", "eval.worlds", "1..=1000000"),
             (
-                "[complex]\njoint_rollouts = 0\n",
-                "complex.joint_rollouts",
+                "[training]\njoint_rollouts = 0\n",
+                "training.joint_rollouts",
                 "1..=1000000",
             ),
             ("[eval]\nbootstrap = 5\n", "eval.bootstrap", "10..=100000"),
@@ -571,8 +493,8 @@ mod tests {
 
     #[test]
     fn a_bad_field_is_named() {
-        let err = ExperimentSpec::from_toml_str("[training]\ncone_degrees = 120.0\n").unwrap_err();
-        assert!(err.to_string().contains("training.cone_degrees"), "{err}");
+        let err = ExperimentSpec::from_toml_str("[goals]\ncone_degrees = 120.0\n").unwrap_err();
+        assert!(err.to_string().contains("goals.cone_degrees"), "{err}");
         let err = ExperimentSpec::from_toml_str("[explore]\nwrolds = 3\n").unwrap_err();
         assert!(err.to_string().contains("wrolds"), "{err}");
     }
@@ -585,6 +507,35 @@ mod tests {
         let spec =
             ExperimentSpec::from_toml_str("[training.model_based]\nepisodes = 10\n").unwrap();
         assert_eq!(spec.training.model_based.episodes, 10);
+    }
+
+    #[test]
+    fn moved_fields_are_refused_naming_their_new_place() {
+        for (toml, new) in [
+            (
+                "[complex]\njoint_rollouts = 10\n",
+                "training.joint_rollouts",
+            ),
+            (
+                "[complex]\nadmission_lower_bound = 0.4\n",
+                "training.admission_lower_bound",
+            ),
+            ("[training]\ndisplacement = 1.5\n", "goals.displacement"),
+            ("[training]\ncone_degrees = 60.0\n", "goals.cone_degrees"),
+        ] {
+            let err = ExperimentSpec::from_toml_str(toml).unwrap_err().to_string();
+            assert!(err.contains(&format!("moved to {new}")), "{toml}: {err}");
+        }
+        // A partial table keeps the paper's values of the rest.
+        let spec = ExperimentSpec::from_toml_str("[training]\njoint_rollouts = 10\n").unwrap();
+        assert_eq!(spec.training.joint_rollouts, 10);
+        assert_eq!(
+            spec.training,
+            TrainingSpec {
+                joint_rollouts: 10,
+                ..TrainingSpec::default()
+            }
+        );
     }
 
     #[test]

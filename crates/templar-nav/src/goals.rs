@@ -19,10 +19,11 @@
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::TrainingSpec;
+use crate::experiment::ExperimentSpec;
 use crate::ring::{PREDICATES, predicate_vector};
 
-/// The predicates' parameters, from [`TrainingSpec`].
+/// The predicates' parameters, from an [`ExperimentSpec`]'s `goals` and the training section's
+/// step budget.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Goals {
     /// Displacement `D` asked for along the predicate's direction (metres).
@@ -46,9 +47,10 @@ impl Goals {
         }
     }
 
-    /// The goals of a training spec.
-    pub fn from_spec(spec: &TrainingSpec) -> Self {
-        Self::new(spec.displacement, spec.cone_degrees, spec.step_budget)
+    /// The goals of a spec.
+    pub fn from_spec(spec: &ExperimentSpec) -> Self {
+        let g = &spec.goals;
+        Self::new(g.displacement, g.cone_degrees, spec.training.step_budget)
     }
 
     /// Progress of `displacement` along predicate `p`'s direction, in units of `D`.

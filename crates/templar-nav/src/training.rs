@@ -19,10 +19,7 @@ use glam::Vec2;
 use rand::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use templar::capability::Feasibility;
-use templar::complex::JointRule;
 use templar::context::{ContextError, ContextSet, Identification};
-use templar::robustness::Z_95;
 use templar::symmetry::square;
 use templar::train::{self, Domain, Moved, Outcome, Population, Sampled, TrainError, TrainParams};
 use thiserror::Error;
@@ -86,7 +83,7 @@ impl Navigation {
         Ok(Self {
             spec: spec.clone(),
             nav: spec.nav(),
-            goals: Goals::from_spec(&spec.training),
+            goals: Goals::from_spec(spec),
             danger_states: DANGER_STATES,
         })
     }
@@ -198,24 +195,8 @@ impl Domain for Navigation {
     type Error = WorldError;
 
     fn params(&self) -> TrainParams {
-        let (t, c) = (&self.spec.training, &self.spec.complex);
-        TrainParams {
-            seed: self.spec.seed,
-            training_instances: self.spec.explore.worlds,
-            robustness_instances: t.robustness_worlds,
-            starts_per_instance: t.starts_per_world,
-            step_budget: t.step_budget as u64,
-            learner: t.model_based,
-            rollouts: t.robustness_rollouts as u64,
-            feasibility: Feasibility {
-                min_success: f64::from(t.feasibility_min_success),
-            },
-            joint_rollouts: c.joint_rollouts as u64,
-            joint_rule: JointRule {
-                z: Z_95,
-                min_lower_bound: f64::from(c.admission_lower_bound),
-            },
-        }
+        let spec = &self.spec;
+        spec.training.params(spec.seed, spec.explore.worlds)
     }
 
     fn actions(&self) -> usize {

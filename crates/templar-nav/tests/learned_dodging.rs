@@ -38,7 +38,7 @@ fn spec() -> ExperimentSpec {
     spec.training.starts_per_world = 80;
     spec.training.model_based = spec.training.model_based.episodes(3000);
     spec.training.robustness_rollouts = 100;
-    spec.complex.joint_rollouts = 10;
+    spec.training.joint_rollouts = 10;
     spec
 }
 

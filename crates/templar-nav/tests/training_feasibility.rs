@@ -35,7 +35,7 @@ fn open_space_is_feasible_everywhere_and_a_corridor_not_into_its_walls() {
     spec.training.starts_per_world = 60;
     spec.training.model_based = spec.training.model_based.episodes(300);
     spec.training.robustness_rollouts = 30;
-    spec.complex.joint_rollouts = 20;
+    spec.training.joint_rollouts = 20;
     let open = rectangle(1, Vec2::splat(-10.0), Vec2::splat(10.0));
     let corridor = rectangle(2, Vec2::new(-6.0, -0.35), Vec2::new(6.0, 0.35));
     let raw = |ranges: Vec<f32>| RawLandmark {

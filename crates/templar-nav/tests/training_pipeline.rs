@@ -21,7 +21,7 @@ fn tiny_spec() -> ExperimentSpec {
     spec.training.model_based = spec.training.model_based.episodes(500);
     spec.training.robustness_worlds = 3;
     spec.training.robustness_rollouts = 40;
-    spec.complex.joint_rollouts = 30;
+    spec.training.joint_rollouts = 30;
     spec
 }
 
@@ -108,7 +108,7 @@ fn training_is_bit_identical_whatever_the_thread_count() {
     spec.training.model_based = spec.training.model_based.episodes(60);
     spec.training.robustness_worlds = 1;
     spec.training.robustness_rollouts = 10;
-    spec.complex.joint_rollouts = 10;
+    spec.training.joint_rollouts = 10;
     let contexts = trained().1.contexts.clone();
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()

@@ -78,7 +78,19 @@ mod tests {
         assert_eq!(err.field, "sensors.rays");
         let toml = ExperimentSpec::from_toml_str("[sensors]\nrays = 30\n").unwrap_err();
         assert_eq!(err.message, toml.to_string());
-        let err = parse_spec(r#"{"training": {"cone_degrees": 120.0}}"#).unwrap_err();
-        assert_eq!(err.field, "training.cone_degrees");
+        let err = parse_spec(r#"{"goals": {"cone_degrees": 120.0}}"#).unwrap_err();
+        assert_eq!(err.field, "goals.cone_degrees");
+    }
+
+    #[test]
+    fn a_field_of_the_training_section_is_named_with_its_path() {
+        let err = parse_spec(r#"{"training": {"step_budget": "six"}}"#).unwrap_err();
+        assert_eq!(err.field, "training.step_budget");
+        let err = parse_spec(r#"{"complex": {"joint_rollouts": 10}}"#).unwrap_err();
+        assert_eq!(err.field, "complex.joint_rollouts");
+        assert!(
+            err.message.contains("moved to training.joint_rollouts"),
+            "{err}"
+        );
     }
 }

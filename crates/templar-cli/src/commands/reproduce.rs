@@ -93,7 +93,7 @@ pub fn equal_experience(
     let episodes = scale(s.training.model_based.episodes as usize, 50);
     s.training.model_based = s.training.model_based.episodes(episodes as u64);
     s.training.robustness_rollouts = scale(s.training.robustness_rollouts, 20);
-    s.complex.joint_rollouts = scale(s.complex.joint_rollouts, 20);
+    s.training.joint_rollouts = scale(s.training.joint_rollouts, 20);
     s
 }
 

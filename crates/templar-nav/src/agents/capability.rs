@@ -308,7 +308,7 @@ impl CapabilityAgent {
             params,
             max_range: spec.sensors.max_range,
             step_length: spec.agent.step_length,
-            displacement: spec.training.displacement,
+            displacement: spec.goals.displacement,
             budget: spec.training.step_budget,
             commitment: None,
             stuck: StuckMemory::default(),

@@ -33,6 +33,7 @@ mod pipeline;
 mod pools;
 mod reward;
 mod settle;
+pub mod spec;
 mod task;
 
 use rand_chacha::ChaCha8Rng;
@@ -45,6 +46,7 @@ pub use pipeline::{
 pub use pools::{Start, StartPools};
 pub use reward::Reward;
 pub use settle::{VisitCounting, settle_untried};
+pub use spec::{TrainingSpec, TrainingSpecError};
 pub use task::{RolloutTask, run_rollouts};
 
 use crate::capability::{CapabilityError, Feasibility};
@@ -73,7 +75,8 @@ pub fn task_stream(seed: u64, purpose: u64, index: u64) -> ChaCha8Rng {
     stream(seed, mix(purpose, index), 0)
 }
 
-/// The budgets and rules of training; [`TrainParams::check`] validates them.
+/// The budgets and rules of training, from a domain's [`TrainingSpec`] ([`TrainingSpec::params`]);
+/// [`TrainParams::check`] validates them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrainParams {
     /// The master seed of every training stream.
