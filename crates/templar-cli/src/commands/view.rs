@@ -1,6 +1,7 @@
 //! `templar view`: replay agents' episodes in one world as a self-contained HTML page; and the
 //! viewers `reproduce` links from its report (Fig. 4's worlds, each agent's worst episodes).
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -122,25 +123,22 @@ pub fn run(env: &Env, args: &ViewArgs) -> Result<()> {
     Ok(())
 }
 
-/// The traced episodes of `agents` in test world `index`, with the world.
+/// The traced episodes of `agents` in a test world ([`eval::test_world`]); `None` when no
+/// agent ran (every one the reference row).
 fn traced(
     spec: &ExperimentSpec,
     agents: &[&AgentEntry],
-    index: usize,
-) -> Result<Option<(World, Vec<Traced>)>> {
-    let mut world = None;
+    world: &World,
+    plan: &WorldPlan,
+) -> Result<Option<Vec<Traced>>> {
     let mut episodes = Vec::new();
     for entry in agents {
-        let (w, record) = eval::sample_episode_with(spec, entry, index, &TRACED)?;
-        if let Some(mut record) = record {
+        if let Some(mut record) = eval::episode_in(spec, entry, world, plan, &TRACED)? {
             record.agent.clone_from(&entry.display_name);
             episodes.push((record, entry.library.clone()));
         }
-        world = Some(w);
     }
-    Ok(world
-        .filter(|_| !episodes.is_empty())
-        .map(|w| (w, episodes)))
+    Ok((!episodes.is_empty()).then_some(episodes))
 }
 
 /// An agent's episodes, worst first: failures, then by path error, then by collisions.
@@ -260,18 +258,35 @@ pub fn write_report_viewers(
         );
         pages.push((bin_page(&agent, bin, index), title, vec![*entry], index));
     }
-    let written = pages
+    // Many pages show the same world (Fig. 4's, and worlds several agents do worst in): each
+    // world is generated and planned once for all its pages, not once per page and agent.
+    let mut by_world: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+    for (page, (_, _, _, index)) in pages.iter().enumerate() {
+        by_world.entry(*index).or_default().push(page);
+    }
+    let per_world = by_world
         .par_iter()
-        .map(|(name, title, entries, index)| {
-            let Some((world, episodes)) = traced(spec, entries, *index)? else {
-                return Ok(false);
-            };
-            let title = format!("{title} (seed {})", world.seed);
-            let html = render(spec, &world, &episodes, &title)?;
-            write_atomic(&out.join(name), html.as_bytes(), Overwrite::Allow)?;
-            Ok(true)
+        .map(|(&index, members)| {
+            let (world, plan) = eval::test_world(spec, index)?;
+            members
+                .par_iter()
+                .map(|&page| {
+                    let (name, title, entries, _) = &pages[page];
+                    let Some(episodes) = traced(spec, entries, &world, &plan)? else {
+                        return Ok((page, false));
+                    };
+                    let title = format!("{title} (seed {})", world.seed);
+                    let html = render(spec, &world, &episodes, &title)?;
+                    write_atomic(&out.join(name), html.as_bytes(), Overwrite::Allow)?;
+                    Ok((page, true))
+                })
+                .collect::<Result<Vec<_>>>()
         })
-        .collect::<Result<Vec<bool>>>()?;
+        .collect::<Result<Vec<_>>>()?;
+    let mut written = vec![false; pages.len()];
+    for (page, done) in per_world.into_iter().flatten() {
+        written[page] = done;
+    }
     let mut viewers = Viewers::new();
     for ((name, _, entries, index), _) in pages.iter().zip(written).filter(|(_, w)| *w) {
         for entry in entries {

@@ -613,15 +613,27 @@ pub fn sample_episode_with(
     options: &EpisodeOptions,
 ) -> Result<(World, Option<EpisodeRecord>), EvalError> {
     let (world, plan) = test_world(spec, index)?;
+    let record = episode_in(spec, entry, &world, &plan, options)?;
+    Ok((world, record))
+}
+
+/// One episode of `entry` in a test world already generated and planned ([`test_world`]):
+/// several episodes of one world (the viewer's pages) share one generation. `None` for the
+/// reference row.
+pub fn episode_in(
+    spec: &ExperimentSpec,
+    entry: &AgentEntry,
+    world: &World,
+    plan: &WorldPlan,
+    options: &EpisodeOptions,
+) -> Result<Option<EpisodeRecord>, EvalError> {
     let controller = entry.controller(spec).map_err(|source| EvalError::Agent {
         name: entry.display_name.clone(),
         source,
     })?;
-    let Some(mut controller) = controller else {
-        return Ok((world, None));
-    };
-    let record = run_episode_with(&plan, &spec.nav(), &world, controller.as_mut(), options);
-    Ok((world, Some(record)))
+    Ok(controller.map(|mut controller| {
+        run_episode_with(plan, &spec.nav(), world, controller.as_mut(), options)
+    }))
 }
 
 #[cfg(test)]
