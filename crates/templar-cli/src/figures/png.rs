@@ -53,10 +53,33 @@ pub fn render(svg: &str, scale: f32) -> Result<tiny_skia::Pixmap> {
 }
 
 /// Renders an SVG document to PNG bytes, `scale` pixels per picture unit.
+///
+/// The bytes of tiny-skia's `encode_png` (its demultiplication, the same encoder settings)
+/// without its copy of the whole picture: the pixmap is ours, so it is demultiplied in place. A
+/// figure is up to 19 MB of pixels (Fig. 5 at 1440 x 3320), and the copies were part of
+/// `reproduce`'s peak memory.
 pub fn to_png(svg: &str, scale: f32) -> Result<Vec<u8>> {
-    render(svg, scale)?
-        .encode_png()
-        .context("PNG encoding failed")
+    let mut pixmap = render(svg, scale)?;
+    let (width, height) = (pixmap.width(), pixmap.height());
+    for pixel in pixmap.data_mut().chunks_exact_mut(4) {
+        // Always `Some`: a rendered pixmap holds premultiplied colours (each channel <= alpha).
+        if let Some(colour) =
+            tiny_skia::PremultipliedColorU8::from_rgba(pixel[0], pixel[1], pixel[2], pixel[3])
+        {
+            let c = colour.demultiply();
+            pixel.copy_from_slice(&[c.red(), c.green(), c.blue(), c.alpha()]);
+        }
+    }
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, width, height);
+    encoder.set_color(png::ColorType::Rgba);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().context("PNG encoding failed")?;
+    writer
+        .write_image_data(pixmap.data())
+        .context("PNG encoding failed")?;
+    writer.finish().context("PNG encoding failed")?;
+    Ok(bytes)
 }
 
 #[cfg(test)]
@@ -106,6 +129,21 @@ mod tests {
         // IHDR width and height, big-endian, at bytes 16..24.
         assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 20);
         assert_eq!(u32::from_be_bytes(png[20..24].try_into().unwrap()), 40);
+    }
+
+    #[test]
+    fn png_bytes_equal_tiny_skias_encoder() {
+        // No background: antialiased edges, translucent fills and text leave pixels whose
+        // alpha is neither 0 nor 255, which demultiplication changes.
+        let document = r#"<svg xmlns="http://www.w3.org/2000/svg" width="64" height="48">
+            <circle cx="40" cy="20" r="13.3" fill="steelblue" fill-opacity="0.35"/>
+            <text x="4" y="30" font-size="20" fill="rgb(200, 40, 90)" fill-opacity="0.6">Tp</text>
+            </svg>"#;
+        let pixmap = render(document, 1.5).unwrap();
+        let alpha = |p: &tiny_skia::PremultipliedColorU8| p.alpha();
+        assert!(pixmap.pixels().iter().map(alpha).any(|a| a > 0 && a < 255));
+        let expected = pixmap.encode_png().unwrap();
+        assert_eq!(to_png(document, 1.5).unwrap(), expected);
     }
 
     #[test]
