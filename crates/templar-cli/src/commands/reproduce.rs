@@ -9,6 +9,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use gng::GngModel;
+use rayon::prelude::*;
 use templar::library::CapabilityLibrary;
 use templar::train::{instances, train_in_instances};
 use templar_nav::agents::complex::{ComplexParams, PlaceModel};
@@ -159,12 +161,8 @@ impl Worlds {
     }
 }
 
-/// What one pipeline run learned.
-struct Learned {
-    observations: Observations,
-    perception: Perception,
-    library: CapabilityLibrary,
-}
+/// Stage times (seconds) by stage name.
+type Stages = BTreeMap<String, f64>;
 
 /// Whether the ablation `name` differs from the main run only in `contexts.*`: then exploration
 /// and the GNG fit (which depend on `explore.*`, `gng.*`, the domain and the seed alone) are the
@@ -173,51 +171,43 @@ pub fn reuses_network(name: &str) -> bool {
     matches!(name, "no-symmetry" | "raw-nodes")
 }
 
-/// Explore, perceive, train; stage times go into `stages` under `prefix`.
-///
-/// With `reference` (the main library's landmark count), a run that finds more contexts (the
-/// no-symmetry and raw-nodes ablations) gets the same total experience as the main run, spread
-/// over its contexts: per-capability learning episodes and rollouts shrink by the ratio of
-/// landmark counts (down to a floor). That keeps the ablation a comparison of representations at
-/// equal experience, and keeps `reproduce` affordable (raw GNG nodes are hundreds of contexts).
-fn learn(
+/// Explores the training worlds at random.
+fn explore(
     spec: &ExperimentSpec,
     prefix: &str,
     quiet: bool,
-    stages: &mut BTreeMap<String, f64>,
-    worlds: &Worlds,
-    reference: Option<usize>,
-    network: Option<&Learned>,
-) -> Result<Learned> {
-    let observations = match network {
-        Some(main) => main.observations.clone(),
-        None => {
-            let clock = Instant::now();
-            let bar = progress(
-                spec.explore.worlds as u64,
-                &format!("{prefix}explore"),
-                quiet,
-            );
-            let observations =
-                collect_observations(spec, &|| bar.inc(1)).context("exploration failed")?;
-            bar.finish_and_clear();
-            stages.insert(format!("{prefix}explore"), clock.elapsed().as_secs_f64());
-            observations
-        }
-    };
+    stages: &mut Stages,
+) -> Result<Observations> {
+    let clock = Instant::now();
+    let bar = progress(
+        spec.explore.worlds as u64,
+        &format!("{prefix}explore"),
+        quiet,
+    );
+    let observations = collect_observations(spec, &|| bar.inc(1)).context("exploration failed")?;
+    bar.finish_and_clear();
+    stages.insert(format!("{prefix}explore"), clock.elapsed().as_secs_f64());
+    Ok(observations)
+}
+
+/// The contexts of `observations`: from a GNG fitted to them, or from `network` (the main run's
+/// GNG, fitted to the same observations).
+fn perceive(
+    spec: &ExperimentSpec,
+    prefix: &str,
+    quiet: bool,
+    stages: &mut Stages,
+    observations: &Observations,
+    network: Option<&GngModel>,
+) -> Result<Perception> {
     let bar = progress(5, &format!("{prefix}perception"), quiet);
     let on_stage = |stage: &str| {
         bar.set_message(format!("{prefix}{stage}"));
         bar.inc(1);
     };
     let perception = match network {
-        Some(main) => contexts_from_model(
-            spec,
-            &observations,
-            main.perception.model.clone(),
-            &on_stage,
-        ),
-        None => learn_contexts_with(spec, &observations, &on_stage),
+        Some(model) => contexts_from_model(spec, observations, model.clone(), &on_stage),
+        None => learn_contexts_with(spec, observations, &on_stage),
     }
     .context("perception failed")?;
     bar.finish_and_clear();
@@ -231,6 +221,25 @@ fn learn(
         format!("{prefix}landmarks"),
         t.skeleton + t.landmarks + t.contexts,
     );
+    Ok(perception)
+}
+
+/// Trains the capabilities of `perception`'s contexts.
+///
+/// With `reference` (the main library's landmark count), a run that finds more contexts (the
+/// no-symmetry and raw-nodes ablations) gets the same total experience as the main run, spread
+/// over its contexts: per-capability learning episodes and rollouts shrink by the ratio of
+/// landmark counts (down to a floor). That keeps the ablation a comparison of representations at
+/// equal experience, and keeps `reproduce` affordable (raw GNG nodes are hundreds of contexts).
+fn train(
+    spec: &ExperimentSpec,
+    prefix: &str,
+    quiet: bool,
+    stages: &mut Stages,
+    worlds: &Worlds,
+    reference: Option<usize>,
+    perception: &Perception,
+) -> Result<CapabilityLibrary> {
     let bars = StageBars::new(quiet, prefix);
     let spec = &equal_experience(spec, reference, perception.contexts.len());
     let clock = Instant::now();
@@ -250,11 +259,49 @@ fn learn(
     ] {
         stages.insert(format!("{prefix}{}", stage_name(stage)), seconds);
     }
-    Ok(Learned {
-        observations,
-        perception,
-        library: trained.library,
-    })
+    Ok(trained.library)
+}
+
+/// The library of ablation `name`, its stage times under `{name}/`: exploring and fitting its
+/// own GNG unless it reuses the main run's `observations` and `main`'s network.
+fn learn_ablation(
+    spec: &ExperimentSpec,
+    name: &str,
+    quiet: bool,
+    worlds: &Worlds,
+    observations: &Observations,
+    main: &Perception,
+) -> (Result<CapabilityLibrary>, Stages) {
+    let mut stages = Stages::new();
+    let prefix = format!("{name}/");
+    let ablation = ablation_spec(spec, name);
+    let reference = Some(main.contexts.len());
+    let mut learn = || {
+        let perception = if reuses_network(name) {
+            perceive(
+                &ablation,
+                &prefix,
+                quiet,
+                &mut stages,
+                observations,
+                Some(&main.model),
+            )?
+        } else {
+            let own = explore(&ablation, &prefix, quiet, &mut stages)?;
+            perceive(&ablation, &prefix, quiet, &mut stages, &own, None)?
+        };
+        train(
+            &ablation,
+            &prefix,
+            quiet,
+            &mut stages,
+            worlds,
+            reference,
+            &perception,
+        )
+    };
+    let library = learn();
+    (library, stages)
 }
 
 /// Adds `entry` if its controller can be built; an agent not in this build is reported and
@@ -319,48 +366,60 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
     let clock = Instant::now();
     let worlds = Worlds::generate(spec)?;
     stages.insert("worlds".into(), clock.elapsed().as_secs_f64());
-    let main = learn(spec, "", quiet, &mut stages, &worlds, None, None)?;
-    let reference = Some(main.perception.contexts.len());
+    let observations = explore(spec, "", quiet, &mut stages)?;
+    let perception = perceive(spec, "", quiet, &mut stages, &observations, None)?;
     let contexts_file = ContextsFile {
         schema_version: SCHEMA_VERSION,
         kind: KIND.to_owned(),
         spec: spec.clone(),
-        stats: main.perception.stats.clone(),
-        model: main.perception.model.clone(),
-        contexts: main.perception.contexts.clone(),
+        stats: perception.stats.clone(),
+        model: perception.model.clone(),
+        contexts: perception.contexts.clone(),
     };
     // The result files (contexts and libraries) are written last, after every figure and the
     // summary (the order matters when the folder is written in place, see `StagedDir`).
     // `pending` holds them, checked, until then.
     let mut pending: Vec<(PathBuf, Vec<u8>)> =
         vec![(dir.join("contexts.json"), contexts_file.to_bytes()?)];
-    let gallery = draw_landmarks(
-        &main.perception.contexts,
-        &format!("Fig. 1: landmark contexts, seed {}", spec.seed),
-    );
-    write_svg(dir, "fig1-landmarks", &gallery)?;
-    pending.push(checked(&main.library, &dir.join("library.json"))?);
-    let library = Arc::new(main.library.clone());
-    write_library_figures(spec, &library, dir)?;
 
-    let mut ablations = Vec::new();
-    for name in ABLATIONS {
-        let ablation = ablation_spec(spec, name);
-        match learn(
-            &ablation,
-            &format!("{name}/"),
-            quiet,
-            &mut stages,
-            &worlds,
-            reference,
-            reuses_network(name).then_some(&main),
-        ) {
+    // The main library and the ablations' train side by side: the ablations need only the main
+    // run's contexts (their count, and the network two of them reuse), and each training is
+    // deterministic on its own, so the results do not depend on the overlap. It fills the core
+    // a single training leaves idle in its last pairs, its GNG fit and its figures.
+    let (main, ablations) = rayon::join(
+        || -> Result<_> {
+            let mut stages = Stages::new();
+            let gallery = draw_landmarks(
+                &perception.contexts,
+                &format!("Fig. 1: landmark contexts, seed {}", spec.seed),
+            );
+            write_svg(dir, "fig1-landmarks", &gallery)?;
+            let library = train(spec, "", quiet, &mut stages, &worlds, None, &perception)?;
+            let checked = checked(&library, &dir.join("library.json"))?;
+            let library = Arc::new(library);
+            write_library_figures(spec, &library, dir)?;
+            Ok((library, checked, stages))
+        },
+        || {
+            ABLATIONS
+                .par_iter()
+                .map(|name| learn_ablation(spec, name, quiet, &worlds, &observations, &perception))
+                .collect::<Vec<_>>()
+        },
+    );
+    let (library, main_library, main_stages) = main?;
+    stages.extend(main_stages);
+    pending.push(main_library);
+    let mut ablation_libraries = Vec::new();
+    for (name, (learned, ablation_stages)) in ABLATIONS.iter().zip(ablations) {
+        stages.extend(ablation_stages);
+        match learned {
             Ok(learned) => {
                 pending.push(checked(
-                    &learned.library,
+                    &learned,
                     &dir.join(format!("library-{name}.json")),
                 )?);
-                ablations.push((*name, Arc::new(learned.library)));
+                ablation_libraries.push((*name, Arc::new(learned)));
             }
             Err(e) if !quiet => eprintln!("templar: warning: ablation {name} failed: {e:#}"),
             Err(_) => {}
@@ -370,11 +429,6 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
     // The recorded worlds (their obstacle walks and sensors) and the main run's observations
     // are training's alone: freed before the evaluation, which holds every agent's episodes.
     drop(worlds);
-    let Learned {
-        observations,
-        perception,
-        ..
-    } = main;
     drop(observations);
     let mut agents = Vec::new();
     let mut names = spec.eval.agents.clone();
@@ -387,7 +441,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
             .then(|| Arc::clone(&library));
         push_entry(spec, &mut agents, AgentEntry::new(name, lib), quiet);
     }
-    for (name, lib) in &ablations {
+    for (name, lib) in &ablation_libraries {
         let display = format!("capability-{name}");
         push_entry(
             spec,
