@@ -323,6 +323,15 @@ impl Lanes {
     }
 }
 
+/// A yaw-rate sample of the window: `omega`, its turn per sub-step, and the heading every
+/// rollout starts from.
+#[derive(Debug, Clone, Copy)]
+struct Turn {
+    omega: f32,
+    turn: Vec2,
+    heading: Vec2,
+}
+
 fn wrap_angle(a: f32) -> f32 {
     let s = a.sin();
     let c = a.cos();
@@ -341,6 +350,8 @@ pub struct Dwa {
     /// The kept points as coordinate lanes, padded to a multiple of [`LANES`] (see
     /// [`Lanes`]).
     lanes: Lanes,
+    /// The yaw-rate samples of the last decision (kept for its allocation).
+    turns: Vec<Turn>,
     yaw: f32,
     speed: f32,
     yaw_rate: f32,
@@ -358,6 +369,7 @@ impl Dwa {
             directions: ray_directions(spec.sensors.rays),
             points: Vec::with_capacity(spec.sensors.rays),
             lanes: Lanes::default(),
+            turns: Vec::new(),
             yaw: 0.0,
             speed: 0.0,
             yaw_rate: 0.0,
@@ -370,12 +382,14 @@ impl Dwa {
     }
 
     /// Rolls `(v, omega)` out from `start`; returns the cost, or `None` if it collides.
+    /// `sample` holds `omega`'s turn per sub-step and the heading at the start, computed once
+    /// per decision rather than per sample (the same values).
     fn evaluate(
         &self,
         start: Vec2,
         target: Vec2,
         v: f32,
-        omega: f32,
+        sample: Turn,
         desired_speed: f32,
         collision_distance: f32,
     ) -> Option<f32> {
@@ -383,10 +397,10 @@ impl Dwa {
         let dt = 1.0 / p.sub_steps as f32;
         let n = (p.predict_time * p.sub_steps as f32).ceil().max(1.0) as usize;
         let mut pos = start;
-        let yaw = self.yaw + omega * dt * n as f32;
+        let yaw = self.yaw + sample.omega * dt * n as f32;
         // Rotating the heading vector by a fixed complex factor avoids trigonometry per sub-step.
-        let turn = Vec2::from_angle(omega * dt);
-        let mut heading = Vec2::from_angle(self.yaw);
+        let turn = sample.turn;
+        let mut heading = sample.heading;
         let mut min_sq = f32::INFINITY;
         let collision_sq = collision_distance * collision_distance;
         let check = !self.lanes.is_empty();
@@ -483,19 +497,32 @@ impl Controller for Dwa {
             .retain(|q| q.distance_squared(start) <= reach_sq);
         self.lanes.fill(&self.points);
 
+        // The yaw-rate samples' turns, shared by every speed sample.
+        let dt = 1.0 / p.sub_steps as f32;
+        let heading = Vec2::from_angle(self.yaw);
+        let mut turns = std::mem::take(&mut self.turns);
+        turns.clear();
+        turns.extend((0..p.yaw_rate_samples).map(|j| {
+            let omega = w_min + (w_max - w_min) * j as f32 / (p.yaw_rate_samples - 1) as f32;
+            Turn {
+                omega,
+                turn: Vec2::from_angle(omega * dt),
+                heading,
+            }
+        }));
         let mut best: Option<(f32, f32, f32)> = None;
         for i in 0..p.speed_samples {
             let v = v_min + (v_max - v_min) * i as f32 / (p.speed_samples - 1) as f32;
-            for j in 0..p.yaw_rate_samples {
-                let w = w_min + (w_max - w_min) * j as f32 / (p.yaw_rate_samples - 1) as f32;
+            for &sample in &turns {
                 if let Some(cost) =
-                    self.evaluate(start, target, v, w, desired_speed, collision_distance)
+                    self.evaluate(start, target, v, sample, desired_speed, collision_distance)
                     && best.is_none_or(|(c, _, _)| cost < c)
                 {
-                    best = Some((cost, v, w));
+                    best = Some((cost, v, sample.omega));
                 }
             }
         }
+        self.turns = turns;
         let (v, mut w) = match best {
             Some((_, v, w)) => (v, w),
             None => (0.0, -p.max_delta_yaw_rate),
