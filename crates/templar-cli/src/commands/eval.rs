@@ -86,6 +86,24 @@ fn fig4_entry(agents: &[AgentEntry]) -> Option<&AgentEntry> {
         .or_else(|| agents.iter().find(|a| !a.is_optimal()))
 }
 
+/// Fig. 4's panels: `entry`'s episodes (trajectory and obstacle traces) in the first
+/// [`FIG4_WORLDS`] test worlds that generate, with their indices.
+fn fig4_panels<'a>(
+    spec: &ExperimentSpec,
+    entry: &'a AgentEntry,
+) -> (&'a AgentEntry, Vec<(usize, Panel)>) {
+    let mut panels = Vec::new();
+    for index in 0..spec.eval.worlds {
+        if panels.len() == FIG4_WORLDS {
+            break;
+        }
+        if let Ok((world, Some(record))) = eval::sample_episode(spec, entry, index) {
+            panels.push((index, Panel { world, record }));
+        }
+    }
+    (entry, panels)
+}
+
 /// Runs the evaluation with a progress bar.
 pub fn run_evaluation(
     spec: &ExperimentSpec,
@@ -172,38 +190,53 @@ pub fn write_outputs(
     )?;
     let clock = Instant::now();
     let summary = eval::summarise(spec, evaluation, pipeline, stage_seconds.clone());
-    write_svg(
-        dir,
-        "fig5-histogram",
-        &draw_histogram(&summary, &evaluation.episodes),
-    )?;
-    let mut fig4_worlds = Vec::new();
-    if let Some(entry) = fig4_entry(agents) {
-        let mut panels = Vec::new();
-        for index in 0..spec.eval.worlds {
-            if panels.len() == FIG4_WORLDS {
-                break;
-            }
-            if let Ok((world, Some(record))) = eval::sample_episode(spec, entry, index) {
-                panels.push(Panel { world, record });
-                fig4_worlds.push(index);
-            }
-        }
-        let title = format!(
-            "Fig. 4: {} sample test worlds, {} agent (obstacle traces, trajectory, goal)",
-            panels.len(),
-            entry.display_name
-        );
-        write_document(dir, "fig4-worlds", &draw_worlds(&panels, &title))?;
-    }
-    stage_seconds.insert("figures".into(), clock.elapsed().as_secs_f64());
+    let fig4 = fig4_entry(agents).map(|entry| fig4_panels(spec, entry));
+    let fig4_worlds: Vec<usize> = fig4
+        .as_ref()
+        .map(|(_, panels)| panels.iter().map(|(index, _)| *index).collect())
+        .unwrap_or_default();
     let bins = bin_members(&summary, &evaluation.episodes);
+    // The figures are one core's work (resvg renders each picture on one thread); the viewers'
+    // pages, independent of them, keep the other core busy meanwhile.
+    let (figures, pages) = rayon::join(
+        || -> Result<f64> {
+            write_svg(
+                dir,
+                "fig5-histogram",
+                &draw_histogram(&summary, &evaluation.episodes),
+            )?;
+            if let Some((entry, panels)) = fig4 {
+                let panels: Vec<Panel> = panels.into_iter().map(|(_, panel)| panel).collect();
+                let title = format!(
+                    "Fig. 4: {} sample test worlds, {} agent (obstacle traces, trajectory, goal)",
+                    panels.len(),
+                    entry.display_name
+                );
+                write_document(dir, "fig4-worlds", &draw_worlds(&panels, &title))?;
+            }
+            Ok(clock.elapsed().as_secs_f64())
+        },
+        || -> Result<Option<(Viewers, f64)>> {
+            if !viewers {
+                return Ok(None);
+            }
+            let clock = Instant::now();
+            let pages = super::view::write_report_viewers(
+                dir,
+                spec,
+                agents,
+                evaluation,
+                &fig4_worlds,
+                &bins,
+            )?;
+            Ok(Some((pages, clock.elapsed().as_secs_f64())))
+        },
+    );
+    stage_seconds.insert("figures".into(), figures?);
     let mut viewer_pages = Viewers::new();
-    if viewers {
-        let clock = Instant::now();
-        viewer_pages =
-            super::view::write_report_viewers(dir, spec, agents, evaluation, &fig4_worlds, &bins)?;
-        stage_seconds.insert("viewers".into(), clock.elapsed().as_secs_f64());
+    if let Some((pages, seconds)) = pages? {
+        viewer_pages = pages;
+        stage_seconds.insert("viewers".into(), seconds);
     }
     write_atomic(
         &dir.join(BINS_PAGE),
