@@ -17,7 +17,22 @@ pub enum Overwrite {
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, then a rename,
 /// so a reader never sees a half-written file and a crash leaves the old one intact.
+///
+/// In a folder being staged ([`StagedDir`]) the file is written plainly: nobody sees the folder
+/// before it is swapped in whole, and it is synced once, whole, before that. A temporary file
+/// and two fsyncs per file made `reproduce`'s ~200 viewer pages wait on the disk (448 fsyncs,
+/// 5.5 ms each on this machine's disk, for `reproduce --quick`).
 pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: Overwrite) -> Result<()> {
+    if in_staging(path) {
+        if overwrite == Overwrite::Refuse && path.exists() {
+            bail!(
+                "{} exists already; not overwriting it (pass --force to replace it)",
+                path.display()
+            );
+        }
+        return std::fs::write(path, bytes)
+            .with_context(|| format!("cannot write {}", path.display()));
+    }
     match templar::library::write_atomic(path, bytes, overwrite == Overwrite::Allow) {
         Err(templar::library::LibraryError::Exists { .. }) => bail!(
             "{} exists already; not overwriting it (pass --force to replace it)",
@@ -38,6 +53,16 @@ pub fn prepare_dir(dir: &Path) -> Result<()> {
         .with_context(|| format!("cannot write into {}", dir.display()))?;
     templar::library::remove_stale_temporaries(dir);
     Ok(())
+}
+
+/// The staging folders being written ([`StagedDir::begin`] to its drop).
+static STAGING: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Whether `path` is inside a staging folder being written.
+fn in_staging(path: &Path) -> bool {
+    STAGING
+        .lock()
+        .is_ok_and(|folders| folders.iter().any(|folder| path.starts_with(folder)))
 }
 
 /// An output folder replaced whole (`reproduce`): the run writes into a staging folder beside
@@ -87,6 +112,9 @@ impl StagedDir {
                 .with_context(|| format!("cannot remove {}", path.display()))?;
         }
         std::fs::create_dir(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        if let Ok(mut folders) = STAGING.lock() {
+            folders.push(path.clone());
+        }
         Ok(Self {
             target: target.to_path_buf(),
             path,
@@ -108,7 +136,12 @@ impl StagedDir {
         if self.in_place() {
             return Ok(());
         }
-        use rustix::fs::{CWD, RenameFlags, renameat_with};
+        use rustix::fs::{CWD, RenameFlags, renameat_with, syncfs};
+        // Every file of the folder durable before it becomes the target (the files were
+        // written without their own fsync, see `write_atomic`): one sync of the file system.
+        let folder = std::fs::File::open(&self.path)
+            .with_context(|| format!("cannot open {}", self.path.display()))?;
+        syncfs(&folder).with_context(|| format!("cannot sync {}", self.path.display()))?;
         renameat_with(CWD, &self.path, CWD, &self.target, RenameFlags::EXCHANGE).with_context(
             || {
                 format!(
@@ -118,8 +151,26 @@ impl StagedDir {
                 )
             },
         )?;
+        // The exchange itself durable; the data is already safe, so a failure is not an error.
+        if let Some(parent) = self.target.parent()
+            && let Ok(d) = std::fs::File::open(if parent.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                parent
+            })
+        {
+            let _ = d.sync_all();
+        }
         std::fs::remove_dir_all(&self.path)
             .with_context(|| format!("cannot remove the old {}", self.path.display()))
+    }
+}
+
+impl Drop for StagedDir {
+    fn drop(&mut self) {
+        if let Ok(mut folders) = STAGING.lock() {
+            folders.retain(|folder| *folder != self.path);
+        }
     }
 }
 
@@ -332,6 +383,25 @@ mod tests {
             std::fs::read_to_string(out.join("notes.txt")).unwrap(),
             "the user's"
         );
+    }
+
+    #[test]
+    fn a_staged_folder_is_written_plainly_and_still_refuses_overwrites() {
+        let root = tempfile::tempdir().unwrap();
+        let out = root.path().join("run");
+        let staged = StagedDir::begin(&out).unwrap();
+        assert!(!staged.in_place());
+        let path = staged.path().join("library.json");
+        assert!(in_staging(&path));
+        write_atomic(&path, b"one", Overwrite::Refuse).unwrap();
+        let err = write_atomic(&path, b"two", Overwrite::Refuse).unwrap_err();
+        assert!(format!("{err:#}").contains("library.json"));
+        let staging = staged.path().to_path_buf();
+        staged.commit().unwrap();
+        assert_eq!(std::fs::read(out.join("library.json")).unwrap(), b"one");
+        // Once swapped in, the folder is written file by file again.
+        assert!(!in_staging(&staging.join("library.json")));
+        assert!(!in_staging(&out.join("library.json")));
     }
 
     #[test]
