@@ -456,6 +456,11 @@ fn complex_params(mut params: ComplexParams) -> ComplexParams {
     if std::env::var("NO_DANGER_WEIGHT").is_ok() {
         params.danger_progress_weight = None;
     }
+    // WALLS=reach (0: off): the swept disc of a chosen move clears the walls over that
+    // fraction of a step.
+    if let Some(r) = std::env::var("WALLS").ok().and_then(|v| v.parse().ok()) {
+        params.wall_reach = (r > 0.0).then_some(r);
+    }
     if let Some(b) = std::env::var("BLOCKED").ok().and_then(|v| v.parse().ok()) {
         params.blocked_steps = b;
     }

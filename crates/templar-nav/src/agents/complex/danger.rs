@@ -16,13 +16,15 @@ use crate::actions::WAIT;
 
 /// The canonical move (never [`WAIT`]: measured, waiting where an obstacle approaches gets the
 /// agent struck) maximising `sum_i w_i Q_i(state, a) / sum_i w_i + progress_weight *
-/// progress(a)` over `members` `(policy, w_i)`; a member without the state adds nothing. Ties to
-/// the lowest action; `None` without members.
+/// progress(a)` over `members` `(policy, w_i)` among the moves `open(a)` admits (every move if
+/// it admits none); a member without the state adds nothing. Ties to the lowest action; `None`
+/// without members.
 pub(super) fn learned_move(
     members: &[(&TabularPolicy, f32)],
     state: usize,
     progress_weight: f32,
     progress: impl Fn(usize) -> f32,
+    open: impl Fn(usize) -> bool,
 ) -> Option<usize> {
     let actions = members.first()?.0.actions();
     let total: f32 = members
@@ -37,14 +39,17 @@ pub(super) fn learned_move(
             .sum();
         learned / total + progress_weight * progress(a)
     };
-    let mut chosen: Option<(usize, f32)> = None;
-    for a in (0..actions).filter(|&a| a != WAIT) {
-        let s = score(a);
-        if chosen.is_none_or(|(_, best)| s > best) {
-            chosen = Some((a, s));
+    let best = |admit: &dyn Fn(usize) -> bool| {
+        let mut chosen: Option<(usize, f32)> = None;
+        for a in (0..actions).filter(|&a| a != WAIT && admit(a)) {
+            let s = score(a);
+            if chosen.is_none_or(|(_, best)| s > best) {
+                chosen = Some((a, s));
+            }
         }
-    }
-    chosen.map(|(a, _)| a)
+        chosen.map(|(a, _)| a)
+    };
+    best(&open).or_else(|| best(&|_| true))
 }
 
 #[cfg(test)]
@@ -69,9 +74,15 @@ mod tests {
         q[1] = 0.2;
         let p = policy(q);
         // 0: -0.5 + 0.45, 1: 0.2 + 0.405, 2: 1.0 + 0.36 (3: 1.0 + 0.315).
-        assert_eq!(learned_move(&[(&p, 1.0)], 0, 0.45, progress), Some(2));
+        assert_eq!(
+            learned_move(&[(&p, 1.0)], 0, 0.45, progress, |_| true),
+            Some(2)
+        );
         // Weighted ten times more, progress wins: 0: 9.5, 1: 9.2, 2: 9.0.
-        assert_eq!(learned_move(&[(&p, 1.0)], 0, 10.0, progress), Some(0));
+        assert_eq!(
+            learned_move(&[(&p, 1.0)], 0, 10.0, progress, |_| true),
+            Some(0)
+        );
     }
 
     #[test]
@@ -83,8 +94,28 @@ mod tests {
         north[5] = 1.0;
         let (e, n) = (policy(east), policy(north));
         let flat = |_: usize| 0.0;
-        assert_eq!(learned_move(&[(&e, 0.7), (&n, 0.3)], 0, 0.0, flat), Some(3));
-        assert_eq!(learned_move(&[(&e, 0.3), (&n, 0.7)], 0, 0.0, flat), Some(5));
-        assert_eq!(learned_move(&[], 0, 0.0, flat), None);
+        assert_eq!(
+            learned_move(&[(&e, 0.7), (&n, 0.3)], 0, 0.0, flat, |_| true),
+            Some(3)
+        );
+        assert_eq!(
+            learned_move(&[(&e, 0.3), (&n, 0.7)], 0, 0.0, flat, |_| true),
+            Some(5)
+        );
+        assert_eq!(learned_move(&[], 0, 0.0, flat, |_| true), None);
+    }
+
+    #[test]
+    fn a_closed_move_is_never_chosen_unless_every_move_is_closed() {
+        let mut q = [0.0; ACTIONS];
+        q[3] = 1.0;
+        q[4] = 0.5;
+        let p = policy(q);
+        let flat = |_: usize| 0.0;
+        assert_eq!(
+            learned_move(&[(&p, 1.0)], 0, 0.0, flat, |a| a != 3),
+            Some(4)
+        );
+        assert_eq!(learned_move(&[(&p, 1.0)], 0, 0.0, flat, |_| false), Some(3));
     }
 }

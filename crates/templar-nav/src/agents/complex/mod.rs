@@ -55,6 +55,8 @@
 //!    runs over the *admissible* canonical actions only: world heading within `cone_degrees` of
 //!    the desired direction, and, from the rays, nothing within `clearance` ahead nor within the
 //!    radius beside the move (dropping the cone first, then the clearance, if nothing is left).
+//!    Both the blend and the learned move below take only moves whose disc, swept over
+//!    `wall_reach` of a step, clears the static map's walls (unless none does).
 //!    At a near danger (the fine state is a danger state of [`crate::motion`]) the learned
 //!    values decide instead (`danger_progress_weight`, `danger.rs`): the move maximising the
 //!    applicable capabilities' weighted action values plus a weight times its progress along
@@ -160,6 +162,14 @@ pub struct ComplexParams {
     /// 0.7: 40.9, 3.4; `None`: 31.6, 3.2 (the simplex's blend over every action, no progress
     /// term: 65.0, 26.9).
     pub danger_progress_weight: Option<f32>,
+    /// Fraction of a step over which the disc swept by a move must clear the walls of the
+    /// static map for the learned move at a danger and the blend to choose it (map knowledge,
+    /// as the plan's edges: the danger states do not see walls, and the rays' clearance filter
+    /// misses walls between rays); `None`: no such filter. 1.0 (1000 validation worlds, paper
+    /// library, seeds 2012 / 2013; collision-free %, median path error %, wall contact steps
+    /// per episode): `None` 43.5, 4.3, 1.14 / 40.5, 4.1, 2.52; 1.0 44.5, 4.3, 0.25 / 42.1, 4.0,
+    /// 1.04 (BENCHMARKS.md, "The agents at a danger").
+    pub wall_reach: Option<f32>,
     /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
     /// headings stay at the strictest safety level (so that only waiting may be left, letting
     /// the obstacle pass); otherwise they relax as they do beside walls. Off by default since
@@ -224,6 +234,7 @@ impl Default for ComplexParams {
             retreat_speed: 1.0,
             learned_in_danger: true,
             danger_progress_weight: Some(0.6),
+            wall_reach: Some(1.0),
             wait_for_obstacles: false,
             unfiltered_when_cornered: false,
         }
@@ -318,6 +329,7 @@ impl ComplexAgent {
         library: &CapabilityLibrary,
         id: &Identification,
         ranges: &[f32],
+        position: Vec2,
         desired: Vec2,
         weight: f32,
     ) -> Option<Action> {
@@ -339,7 +351,8 @@ impl ComplexAgent {
         let progress = |a: usize| {
             heading_vector(world_action(group, id.element, a).unwrap_or(WAIT)).dot(desired)
         };
-        let a = danger::learned_move(&members, state, weight, progress)?;
+        let open = |a: usize| self.clear_of_walls(position, world_action(group, id.element, a));
+        let a = danger::learned_move(&members, state, weight, progress, open)?;
         self.memo.chosen.extend(applicable);
         self.execution.learned_move = true;
         Some(command(library, id, a))
@@ -467,8 +480,14 @@ impl Controller for ComplexAgent {
         let desired = self.desired(percept, &id);
         if near_danger
             && let Some(weight) = self.params.danger_progress_weight
-            && let Some(action) =
-                self.learned_danger_move(&library, &id, percept.ranges, desired, weight)
+            && let Some(action) = self.learned_danger_move(
+                &library,
+                &id,
+                percept.ranges,
+                percept.position,
+                desired,
+                weight,
+            )
         {
             return action;
         }
@@ -517,6 +536,13 @@ impl Controller for ComplexAgent {
         if let Some(clearances) = self.dodge_clearances(percept) {
             (allowed, retreat) = self.dodge(&clearances, &allowed, group, id.element, desired);
             self.execution.dodging = true;
+        }
+        // The walls of the static map, which the rays' clearance may miss between rays.
+        let open: [bool; ACTIONS] = std::array::from_fn(|a| {
+            allowed[a] && self.clear_of_walls(percept.position, world_action(group, id.element, a))
+        });
+        if open.iter().any(|&ok| ok) {
+            allowed = open;
         }
         self.execution.waiting_only = allowed.iter().enumerate().all(|(a, &ok)| ok == (a == WAIT));
         if self.execution.waiting_only && self.params.unfiltered_when_cornered {

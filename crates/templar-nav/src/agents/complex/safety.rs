@@ -1,5 +1,6 @@
 //! The complex agent's safety: how fast what each ray sees approaches, the headings safe at
-//! each safety level, the admissible canonical actions of the blend, and dodging in danger.
+//! each safety level, the admissible canonical actions of the blend, the moves the static map's
+//! walls leave open, and dodging in danger.
 //!
 //! Safety levels relax (no clearance, then half a step and the bare radius) within the cone
 //! first; near moving obstacles only once the agent counts as blocked. A wall point already
@@ -85,6 +86,21 @@ impl ComplexAgent {
             (percept.ranges[j] < 1.0)
                 .then(|| percept.position + direction(j) * percept.ranges[j] * max_range)
         }));
+    }
+
+    /// Whether a move along world action `world` from `position` keeps the disc swept over
+    /// `wall_reach` of a step clear of the static map's walls (map knowledge, as the
+    /// plan's edges); always with no reach set, for waiting, or before `reset`.
+    pub(super) fn clear_of_walls(&self, position: Vec2, world: Option<usize>) -> bool {
+        let world = world.unwrap_or(WAIT);
+        match (self.params.wall_reach, self.model.as_ref()) {
+            (Some(reach), Some(model)) if world < HEADINGS => {
+                let (radius, step) = (self.spec.agent.radius, self.spec.agent.step_length);
+                let end = position + heading_vector(world) * step * reach;
+                geometry::swept_disc_clear_of_walls(position, end, radius, &model.boundary)
+            }
+            _ => true,
+        }
     }
 
     /// The world headings safe at safety `level` (0: the clearance ahead and the margins
@@ -415,5 +431,36 @@ mod tests {
         for (a, &ok) in allowed.iter().enumerate() {
             assert_eq!(ok, a == WAIT, "action {a}");
         }
+    }
+
+    #[test]
+    fn a_move_whose_swept_disc_reaches_a_wall_is_closed_and_the_filter_can_be_off() {
+        use crate::episode::Controller;
+        use crate::world::World;
+
+        let (mut agent, spec) = agent();
+        let corner = |x: f32, y: f32| glam::Vec2::new(x, y);
+        let world = World {
+            seed: 0,
+            boundary: vec![
+                corner(0.0, 0.0),
+                corner(4.0, 0.0),
+                corner(4.0, 4.0),
+                corner(0.0, 4.0),
+            ],
+            obstacles: vec![],
+            start: corner(1.0, 2.0),
+            goal: corner(3.0, 2.0),
+        };
+        agent.reset(&world, 0);
+        // A gap of 0.1 m to the West wall, less than a step: West closed, East and North open.
+        let position = corner(spec.agent.radius + 0.1, 2.0);
+        let west = HEADINGS / 2;
+        assert!(!agent.clear_of_walls(position, Some(west)));
+        assert!(agent.clear_of_walls(position, Some(0)));
+        assert!(agent.clear_of_walls(position, Some(HEADINGS / 4)));
+        assert!(agent.clear_of_walls(position, Some(WAIT)));
+        agent.params.wall_reach = None;
+        assert!(agent.clear_of_walls(position, Some(west)));
     }
 }
