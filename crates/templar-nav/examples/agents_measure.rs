@@ -199,6 +199,14 @@ fn main() {
     {
         capability_params.learned_fallback_in_danger = Some(c);
     }
+    // CAP_WALLS=reach: the executed action's swept disc clears the walls over that fraction of
+    // a step.
+    if let Some(r) = std::env::var("CAP_WALLS")
+        .ok()
+        .and_then(|v| v.parse::<f32>().ok())
+    {
+        capability_params.wall_reach = (r > 0.0).then_some(r);
+    }
     if let Some(w) = std::env::var("CAP_WATCHDOG")
         .ok()
         .and_then(|v| v.parse::<usize>().ok())

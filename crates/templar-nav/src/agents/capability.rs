@@ -55,6 +55,13 @@
 //! it bought about 8 points of collision-free episodes for about 16 of median path error
 //! (issue 11 note).
 //!
+//! # Walls of the static map
+//!
+//! The guidance plans on the static map, so the agent knows its walls: with `wall_reach` (1.5
+//! steps by default) the executed capability's actions whose swept disc would reach a wall are
+//! masked like stuck ones (unless every action would be). The fine states blur a wall between
+//! rays; obstacles are left to the policies.
+//!
 //! Unfamiliar observations (`d >= tau`) still use the closest context and are counted in
 //! [`ControllerStats::unfamiliar_steps`]. Nothing is learned on test worlds unless a
 //! [`LifelongLearner`] is attached.
@@ -125,6 +132,13 @@ pub struct CapabilityParams {
     /// world predicate makes at least this cosine with the guidance, instead of walking the
     /// guidance blind (see the module docs); `None`: walk it.
     pub learned_fallback_in_danger: Option<f32>,
+    /// Fraction of a step over which the disc swept by the executed capability's action must
+    /// clear the static map's walls (the map the guidance plans on; the policies' fine states
+    /// blur walls between rays), unless that masks every action; `None`: no such mask. 1.5
+    /// (1000 validation worlds, paper library, seeds 2012 / 2013; collision-free %, median
+    /// path error %): `None` 58.1, 33.3 / 52.3, 44.4; 1.0 61.6, 33.3 / 57.2, 44.6; 1.5 62.0,
+    /// 33.4 / 57.9, 44.9; 2.0 61.5, 33.7 / 57.8, 45.6 (BENCHMARKS.md, "The agents at a danger").
+    pub wall_reach: Option<f32>,
 }
 
 impl Default for CapabilityParams {
@@ -137,6 +151,7 @@ impl Default for CapabilityParams {
             watchdog_steps: Some(40),
             learned_in_danger: true,
             learned_fallback_in_danger: None,
+            wall_reach: Some(1.5),
         }
     }
 }
@@ -219,6 +234,21 @@ pub fn heading_action(direction: Vec2) -> Action {
     }
 }
 
+/// Whether a move along world action `world` from `position` keeps a disc of `radius`, swept
+/// over `reach` (metres), clear of the static map's walls `boundary` (always for waiting).
+pub fn clear_of_walls(
+    position: Vec2,
+    world: usize,
+    reach: f32,
+    radius: f32,
+    boundary: &[Vec2],
+) -> bool {
+    world >= HEADINGS || {
+        let end = position + heading_vector(world) * reach;
+        crate::geometry::swept_disc_clear_of_walls(position, end, radius, boundary)
+    }
+}
+
 /// The blend of a simplex's members restricted to the canonical actions with `allowed[a]`:
 /// the one the training's joint rollouts execute.
 pub use templar::policy::blend_among;
@@ -279,6 +309,8 @@ pub struct CapabilityAgent {
     params: CapabilityParams,
     max_range: f32,
     step_length: f32,
+    radius: f32,
+    boundary: Vec<Vec2>,
     displacement: f32,
     budget: usize,
     commitment: Option<Commitment>,
@@ -308,6 +340,8 @@ impl CapabilityAgent {
             params,
             max_range: spec.sensors.max_range,
             step_length: spec.agent.step_length,
+            radius: spec.agent.radius,
+            boundary: Vec::new(),
             displacement: spec.goals.displacement,
             budget: spec.training.step_budget,
             commitment: None,
@@ -504,7 +538,7 @@ impl CapabilityAgent {
                     {
                         self.counters.danger_fallback_steps += 1;
                         self.commitment = None;
-                        return self.execute(&id, c, p, percept.ranges, guidance);
+                        return self.execute(&id, c, p, percept.ranges, percept.position, guidance);
                     }
                     self.counters.fallback_steps += 1;
                     return self.guided(guidance);
@@ -521,7 +555,14 @@ impl CapabilityAgent {
         if let Some(commitment) = self.commitment.as_mut() {
             commitment.steps += 1;
         }
-        self.execute(&id, capability, predicate, percept.ranges, guidance)
+        self.execute(
+            &id,
+            capability,
+            predicate,
+            percept.ranges,
+            percept.position,
+            guidance,
+        )
     }
 
     /// The fine state of `policy` at this observation; `None` (a library inconsistency) if
@@ -573,6 +614,7 @@ impl CapabilityAgent {
         capability: usize,
         predicate: usize,
         ranges: &[f32],
+        position: Vec2,
         guidance: Vec2,
     ) -> Action {
         self.memo.chosen.push(capability);
@@ -596,6 +638,18 @@ impl CapabilityAgent {
                 && world < HEADINGS
                 && heading_vector(world).dot(forward) < -1e-3;
             *slot = !self.stuck.masked[world] && !backwards;
+        }
+        if let Some(reach) = self.params.wall_reach
+            && !self.boundary.is_empty()
+        {
+            let reach = reach * self.step_length;
+            let open: [bool; ACTIONS] = std::array::from_fn(|a| {
+                let world = world_action(group, id.element, a).unwrap_or(WAIT);
+                allowed[a] && clear_of_walls(position, world, reach, self.radius, &self.boundary)
+            });
+            if open.iter().any(|&ok| ok) {
+                allowed = open;
+            }
         }
         let canonical = if allowed.iter().all(|&a| a) {
             policy.greedy(state)
@@ -627,6 +681,7 @@ impl Controller for CapabilityAgent {
     }
 
     fn reset(&mut self, world: &World, _seed: u64) {
+        self.boundary.clone_from(&world.boundary);
         self.walls_sensor = Some(RangeSensor::with_rays(
             &world.boundary,
             self.library.contexts.group().observation_dim(),
@@ -712,5 +767,22 @@ mod tests {
         assert_eq!(at(3.0 * per + 0.4 * per, 1.0), 3);
         assert_eq!(at(-0.4 * per, 1.0), 0);
         assert_eq!(at(-per, 1.0), HEADINGS - 1);
+    }
+
+    #[test]
+    fn a_move_whose_swept_disc_reaches_a_wall_is_not_clear() {
+        let square = [
+            Vec2::ZERO,
+            Vec2::new(4.0, 0.0),
+            Vec2::new(4.0, 4.0),
+            Vec2::new(0.0, 4.0),
+        ];
+        // 0.1 m from the West wall, a radius of 0.15 m and a reach of 0.2 m.
+        let position = Vec2::new(0.25, 2.0);
+        let clear = |world: usize| clear_of_walls(position, world, 0.2, 0.15, &square);
+        assert!(!clear(HEADINGS / 2), "West into the wall");
+        assert!(clear(0), "East away from it");
+        assert!(clear(HEADINGS / 4), "North along it");
+        assert!(clear(WAIT));
     }
 }

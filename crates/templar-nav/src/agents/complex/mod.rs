@@ -165,10 +165,11 @@ pub struct ComplexParams {
     /// Fraction of a step over which the disc swept by a move must clear the walls of the
     /// static map for the learned move at a danger and the blend to choose it (map knowledge,
     /// as the plan's edges: the danger states do not see walls, and the rays' clearance filter
-    /// misses walls between rays); `None`: no such filter. 1.0 (1000 validation worlds, paper
-    /// library, seeds 2012 / 2013; collision-free %, median path error %, wall contact steps
-    /// per episode): `None` 43.5, 4.3, 1.14 / 40.5, 4.1, 2.52; 1.0 44.5, 4.3, 0.25 / 42.1, 4.0,
-    /// 1.04 (BENCHMARKS.md, "The agents at a danger").
+    /// misses walls between rays), unless no move is left; `None`: no such filter. 1.5 (1000
+    /// validation worlds, paper library, seeds 2012 / 2013; collision-free %, median path error
+    /// %, wall contact steps per episode): `None` 43.5, 4.3, 1.14 / 40.5, 4.1, 2.52; 1.0 44.5,
+    /// 4.3, 0.25 / 42.1, 4.0, 1.04; 1.5 44.6, 4.2, 0.29 / 42.7, 4.0, 0.79 (BENCHMARKS.md, "The
+    /// agents at a danger").
     pub wall_reach: Option<f32>,
     /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
     /// headings stay at the strictest safety level (so that only waiting may be left, letting
@@ -234,7 +235,7 @@ impl Default for ComplexParams {
             retreat_speed: 1.0,
             learned_in_danger: true,
             danger_progress_weight: Some(0.6),
-            wall_reach: Some(1.0),
+            wall_reach: Some(1.5),
             wait_for_obstacles: false,
             unfiltered_when_cornered: false,
         }

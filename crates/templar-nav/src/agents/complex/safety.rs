@@ -12,6 +12,7 @@ use templar::capability::world_action;
 
 use super::ComplexAgent;
 use crate::actions::{ACTIONS, HEADINGS, WAIT, heading_vector};
+use crate::agents::capability::clear_of_walls;
 use crate::episode::Percept;
 use crate::geometry;
 
@@ -92,13 +93,14 @@ impl ComplexAgent {
     /// `wall_reach` of a step clear of the static map's walls (map knowledge, as the
     /// plan's edges); always with no reach set, for waiting, or before `reset`.
     pub(super) fn clear_of_walls(&self, position: Vec2, world: Option<usize>) -> bool {
-        let world = world.unwrap_or(WAIT);
         match (self.params.wall_reach, self.model.as_ref()) {
-            (Some(reach), Some(model)) if world < HEADINGS => {
-                let (radius, step) = (self.spec.agent.radius, self.spec.agent.step_length);
-                let end = position + heading_vector(world) * step * reach;
-                geometry::swept_disc_clear_of_walls(position, end, radius, &model.boundary)
-            }
+            (Some(reach), Some(model)) => clear_of_walls(
+                position,
+                world.unwrap_or(WAIT),
+                reach * self.spec.agent.step_length,
+                self.spec.agent.radius,
+                &model.boundary,
+            ),
             _ => true,
         }
     }
