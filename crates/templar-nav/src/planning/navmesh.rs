@@ -334,34 +334,65 @@ fn build_mesh(
     };
     mesh.merge_polygons();
     mesh.layers[0].bake_islands_detection();
-    Some(Navmesh {
-        mesh,
-        baked: false,
-        located: Vec::new(),
-    })
+    Some(Navmesh::new(mesh))
 }
 
 /// A navmesh for a few queries.
 ///
-/// Polyanya's `bake` builds an R-tree of the polygons' bounding boxes to find the polygon a
-/// query point is in; for the two to four queries `L*` or a `replan` step asks of a mesh, the
-/// tree costs more than it saves (a fifth of `optimal_path`). Here a point is located by a
-/// linear scan instead, and the search is handed that polygon. The answer is polyanya's own:
-/// the tree yields the polygons that contain the point and whose bounding box does; when that
-/// is exactly one polygon (a point inside it, not on an edge), the search starts from it either
-/// way. A point on an edge or a vertex is in several polygons, and which one the search starts
-/// from is the tree's order: then the mesh is baked and polyanya locates the point itself.
+/// Polyanya's `bake` builds an R-tree of the polygons' bounding boxes to find the polygons a
+/// query point is in; for the few queries `L*` or a `replan` step asks of a mesh, the tree
+/// costs more than it saves (a fifth of `optimal_path`). Here the polygons at a point are found
+/// by a scan instead, with polyanya's own containment test, kept to those whose bounding box
+/// holds the point (the tree's filter): the same set the tree yields. Every answer is then
+/// polyanya's: whether a point is on the mesh and which sample point is the closest one on it
+/// depend only on that set being empty, and a search handed the one polygon a point is in
+/// starts as polyanya's would. A point on an edge or a vertex is in several polygons, and
+/// which one the search starts from is the tree's order: for that point the mesh is baked and
+/// polyanya locates it itself.
 #[derive(Debug, Clone)]
 pub(crate) struct Navmesh {
     mesh: Mesh,
     baked: bool,
+    /// Polyanya's search steps, restored at the bake; until then the mesh has one, so that
+    /// `get_closest_points` looks at the point itself only.
+    search_steps: u32,
     /// Points located so far (`L*` asks for the start and the goal three times each).
     located: Vec<(Vec2, Option<Coords>)>,
 }
 
 impl Navmesh {
-    /// The one polygon containing `point` (as the tree would find it), or `None` if there is
-    /// not exactly one.
+    fn new(mut mesh: Mesh) -> Self {
+        let search_steps = mesh.search_steps();
+        mesh.set_search_steps(1);
+        Self {
+            mesh,
+            baked: false,
+            search_steps,
+            located: Vec::new(),
+        }
+    }
+
+    /// The polygons the tree would find at `point` (unbaked only).
+    fn polygons_at(&self, point: Vec2) -> impl Iterator<Item = Coords> + '_ {
+        let layer = &self.mesh.layers[0];
+        self.mesh
+            .get_closest_points(point)
+            .into_iter()
+            .filter(move |found| {
+                let polygon = &layer.polygons[found.polygon() as usize];
+                let (min, max) = polygon.vertices.iter().fold(
+                    (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN)),
+                    |(min, max), &v| {
+                        let c = layer.vertices[v as usize].coords;
+                        (min.min(c), max.max(c))
+                    },
+                );
+                found.position() == point && point.cmpge(min).all() && point.cmple(max).all()
+            })
+    }
+
+    /// The one polygon containing `point`, or `None` if there is not exactly one (or the mesh
+    /// is baked).
     fn locate(&mut self, point: Vec2) -> Option<Coords> {
         if self.baked {
             return None;
@@ -369,43 +400,42 @@ impl Navmesh {
         if let Some(&(_, known)) = self.located.iter().find(|(p, _)| *p == point) {
             return known;
         }
-        let found = self.scan(point);
-        self.located.push((point, found));
-        found
+        let only = {
+            let mut found = self.polygons_at(point);
+            match (found.next(), found.next()) {
+                (Some(only), None) => Some(only),
+                _ => None,
+            }
+        };
+        self.located.push((point, only));
+        only
     }
 
-    /// [`Navmesh::locate`] without the memo.
-    fn scan(&self, point: Vec2) -> Option<Coords> {
-        // Unbaked, this scans every polygon at the point itself first (its search step 0).
-        let found = self.mesh.get_closest_points(point);
-        let [only] = found[..] else {
-            return None;
-        };
-        let layer = &self.mesh.layers[0];
-        let polygon = &layer.polygons[only.polygon() as usize];
-        let (min, max) = polygon.vertices.iter().fold(
-            (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN)),
-            |(min, max), &v| {
-                let c = layer.vertices[v as usize].coords;
-                (min.min(c), max.max(c))
-            },
-        );
-        let in_box = point.cmpge(min).all() && point.cmple(max).all();
-        (only.position() == point && in_box).then_some(only)
+    /// Whether any polygon holds `point` (unbaked only).
+    fn holds(&self, point: Vec2) -> bool {
+        self.polygons_at(point).next().is_some()
     }
 
     /// Polyanya's own point location from here on.
     fn bake(&mut self) -> &Mesh {
         if !self.baked {
+            self.mesh.set_search_steps(self.search_steps);
             self.mesh.bake();
             self.baked = true;
         }
         &self.mesh
     }
 
-    /// Whether `point` is on the mesh (`Mesh::point_in_mesh`).
+    /// Whether `point` is on the mesh (`Mesh::point_in_mesh`: the point, or the point moved by
+    /// the search distance along an axis or a diagonal, is in a polygon).
     pub(crate) fn point_in_mesh(&mut self, point: Vec2) -> bool {
-        self.locate(point).is_some() || self.bake().point_in_mesh(point)
+        if self.baked {
+            return self.mesh.point_in_mesh(point);
+        }
+        let delta = self.mesh.search_delta();
+        AROUND
+            .iter()
+            .any(|&(x, y)| self.holds(point + Vec2::new(x * delta, y * delta)))
     }
 
     /// The shortest path (`Mesh::path`).
@@ -416,9 +446,23 @@ impl Navmesh {
         self.bake().path(from, to)
     }
 
-    /// The closest point of the mesh to `point` (`Mesh::get_closest_point`).
+    /// The closest point of the mesh to `point` (`Mesh::get_closest_point`: the first of its
+    /// samples, on circles of growing radius, that is in a polygon).
     pub(crate) fn closest_point(&mut self, point: Vec2) -> Option<Vec2> {
-        Some(self.bake().get_closest_point(point)?.position())
+        if self.baked {
+            return Some(self.mesh.get_closest_point(point)?.position());
+        }
+        let delta = self.mesh.search_delta();
+        let sample = 10;
+        (0..self.search_steps)
+            .flat_map(|step| {
+                (0..=(sample * step)).map(move |i| {
+                    let angle = i as f32 * std::f32::consts::TAU / (sample * (step + 1)) as f32;
+                    let (x, y) = angle.sin_cos();
+                    point + Vec2::new(x, y) * delta * step as f32
+                })
+            })
+            .find(|&q| self.holds(q))
     }
 
     /// The baked polyanya mesh.
@@ -427,6 +471,19 @@ impl Navmesh {
         self.mesh
     }
 }
+
+/// The offsets (in search distances) `Mesh::point_in_mesh` tries, in its order.
+const AROUND: [(f32, f32); 9] = [
+    (0.0, 0.0),
+    (1.0, 0.0),
+    (1.0, 1.0),
+    (0.0, 1.0),
+    (-1.0, 1.0),
+    (-1.0, 0.0),
+    (-1.0, -1.0),
+    (0.0, -1.0),
+    (1.0, -1.0),
+];
 
 #[cfg(test)]
 mod tests {
@@ -488,6 +545,44 @@ mod tests {
             mesh.path(Vec2::new(2.0, 5.0), Vec2::new(8.0, 5.0))
                 .is_none()
         );
+    }
+
+    #[test]
+    fn the_unbaked_navmesh_answers_as_the_baked_one() {
+        // Discs and a band in a room; query points on a fine lattice (inside, on edges and
+        // vertices of the lattice-aligned band, outside, within the search distance of the
+        // mesh), against polyanya on the baked mesh.
+        let mut shapes: Vec<ConvexShape> = (0..5)
+            .map(|i| ConvexShape::circumscribing(Vec2::new(2.0 + 1.5 * i as f32, 5.0), 0.6))
+            .collect();
+        shapes.extend(ConvexShape::edge_band(
+            Vec2::new(3.0, 8.0),
+            Vec2::new(7.0, 8.0),
+            0.25,
+        ));
+        let free = FreeSpace::new(&square(10.0), &shapes);
+        let navmesh = free.mesh().unwrap().unwrap();
+        let baked = navmesh.clone().into_mesh();
+        let goal = Vec2::new(9.0, 1.0);
+        let (mut on, mut closest, mut paths) = (0, 0, 0);
+        for i in 0..=40 {
+            for j in 0..=40 {
+                let p = Vec2::new(-0.25, -0.25) + 0.25 * Vec2::new(i as f32, j as f32) * 1.03;
+                let mut fresh = navmesh.clone();
+                assert_eq!(fresh.point_in_mesh(p), baked.point_in_mesh(p), "{p}");
+                on += usize::from(baked.point_in_mesh(p));
+                let expected = baked.get_closest_point(p).map(|c| c.position());
+                assert_eq!(fresh.closest_point(p), expected, "{p}");
+                closest += usize::from(expected.is_some_and(|q| q != p));
+                let path = fresh.path(p, goal).map(|f| (f.path, f.length));
+                assert_eq!(path, baked.path(p, goal).map(|f| (f.path, f.length)), "{p}");
+                paths += usize::from(path.is_some());
+            }
+        }
+        // Every kind of answer was exercised.
+        assert!(on > 1000 && on < 1681, "{on}");
+        assert!(closest > 10, "{closest}");
+        assert!(paths > 1000, "{paths}");
     }
 
     #[test]
