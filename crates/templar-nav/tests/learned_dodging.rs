@@ -276,7 +276,7 @@ fn the_complex_agent_lets_the_learned_values_get_it_out_of_a_head_on_discs_way()
     });
     assert!(blind.collisions >= 3, "{blind:?}");
     // The learned values alone (no progress term) at the danger states get it out of the way
-    // (with the default progress weight, 0.6, tuned on the generated worlds, and the rules off
+    // (with the default progress weight, 0.85, tuned on the generated worlds, and the rules off
     // it still meets the disc here: these corridor policies rate the sidestep only a little
     // above the head-on move)...
     let learned = run(ComplexParams {

@@ -156,11 +156,13 @@ pub struct ComplexParams {
     /// At a near danger, the learned values decide instead of the rule filters (cone, clearance,
     /// dodge) and the fallback: the move maximising the applicable capabilities' weighted action
     /// value at the danger state plus this weight times its progress (the cosine to the desired
-    /// direction) is taken (see `danger.rs`); `None`: the rules act in danger too. 0.6 by the
-    /// baselines' tuning rule (1000 validation worlds, paper library, with `learned_in_danger`;
-    /// collision-free %, median path error %): 0.5: 46.9, 6.6; 0.55: 44.4, 5.5; 0.6: 43.2, 4.6;
-    /// 0.7: 40.9, 3.4; `None`: 31.6, 3.2 (the simplex's blend over every action, no progress
-    /// term: 65.0, 26.9).
+    /// direction) is taken (see `danger.rs`); `None`: the rules act in danger too. 0.85 on the
+    /// 24 danger states (octant x range bin; 1000 validation worlds, paper libraries of seeds
+    /// 2012 / 2013, wall filter on; collision-free %, median path error %): 0.6: 49.2, 6.5 /
+    /// 52.8, 6.5; 0.7: 48.0, 5.5 / 50.2, 5.7; 0.8: 46.5, 4.9 / 47.4, 4.4; 0.85: 45.5, 4.6 /
+    /// 46.6, 4.1; 0.9: 45.1, 4.4 / 45.0, 3.8: the highest collision-free with the median error
+    /// clear of the 5% bound on both (0.8 is at it on seed 2012). On the 16 octant states 0.6
+    /// was (43.2, 4.6; `None`: 31.6, 3.2; no progress term: 65.0, 26.9).
     pub danger_progress_weight: Option<f32>,
     /// Fraction of a step over which the disc swept by a move must clear the walls of the
     /// static map for the learned move at a danger and the blend to choose it (map knowledge,
@@ -234,7 +236,7 @@ impl Default for ComplexParams {
             dodge_retreat: false,
             retreat_speed: 1.0,
             learned_in_danger: true,
-            danger_progress_weight: Some(0.6),
+            danger_progress_weight: Some(0.85),
             wall_reach: Some(1.5),
             wait_for_obstacles: false,
             unfiltered_when_cornered: false,
