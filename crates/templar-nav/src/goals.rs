@@ -19,8 +19,9 @@
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
+use crate::actions::{HEADINGS, heading_vector};
 use crate::experiment::ExperimentSpec;
-use crate::ring::{PREDICATES, predicate_vector};
+use crate::ring::{ACTIONS, PREDICATES, predicate_vector};
 
 /// The predicates' parameters, from an [`ExperimentSpec`]'s `goals` and the training section's
 /// step budget.
@@ -94,6 +95,26 @@ impl Goals {
             Outcome::Running
         }
     }
+}
+
+/// The canonical actions a joint rollout of the canonical predicates `set` may take: headings
+/// within `cone_cos` of the conjunction's direction (the normalised sum of the predicates'
+/// directions), as the complex agent restricts its simplex blends; every action if the set has
+/// no direction.
+pub fn conjunction_actions(set: &[usize], cone_cos: f32) -> [bool; ACTIONS] {
+    let direction = set
+        .iter()
+        .map(|&p| predicate_vector(p))
+        .sum::<Vec2>()
+        .normalize_or_zero();
+    let mut allowed = [true; ACTIONS];
+    if direction == Vec2::ZERO {
+        return allowed;
+    }
+    for (a, ok) in allowed.iter_mut().enumerate() {
+        *ok = a < HEADINGS && heading_vector(a).dot(direction) >= cone_cos - 1e-4;
+    }
+    allowed
 }
 
 #[cfg(test)]

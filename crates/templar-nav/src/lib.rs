@@ -22,6 +22,7 @@ pub mod obstacles;
 pub mod perception;
 pub mod planning;
 pub mod ring;
+pub mod rollout;
 pub mod scene;
 pub mod sensors;
 pub mod sim;
