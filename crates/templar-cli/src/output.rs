@@ -221,7 +221,7 @@ pub fn progress(len: u64, message: &str, quiet: bool) -> ProgressBar {
     bar
 }
 
-/// One progress bar per training stage (`templar train`, `templar reproduce`), named
+/// One progress bar per pipeline stage (exploration and training), named
 /// `{prefix}{stage}`; hidden like [`progress`].
 pub struct StageBars {
     quiet: bool,
@@ -271,6 +271,7 @@ impl templar_nav::training::Progress for StageBars {
 pub fn stage_name(stage: templar_nav::training::Stage) -> &'static str {
     use templar_nav::training::Stage;
     match stage {
+        Stage::Explore => "explore",
         Stage::Starts => "starts",
         Stage::Learning => "capabilities",
         Stage::Robustness => "robustness",

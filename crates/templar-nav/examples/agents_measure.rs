@@ -131,7 +131,7 @@ fn main() {
         CapabilityLibrary::load(&path).expect("library")
     } else {
         let clock = Instant::now();
-        let observations = collect_observations(&spec, &|| {}).expect("explore");
+        let observations = collect_observations(&spec, &()).expect("explore");
         let perception = learn_contexts(&spec, &observations).expect("contexts");
         // NOMOTION=1: fine states without the motion class (the baseline library).
         let mut domain = Navigation::new(&spec).expect("spec");

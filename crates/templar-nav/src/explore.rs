@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use rand::Rng;
 use rayon::prelude::*;
+use templar::train::{Progress, Stage};
 use thiserror::Error;
 
 use crate::actions::Action;
@@ -130,13 +131,14 @@ pub fn explore_world(
 }
 
 /// Explores the spec's training worlds (`streams::world_seed(spec.seed, Training, i)`),
-/// in parallel on the current rayon pool; `on_world_done` is called once per finished world
-/// (from any thread), for progress bars.
+/// in parallel on the current rayon pool; `progress` gets the stage [`Stage::Explore`] and one
+/// tick per finished world (from any thread).
 pub fn collect_observations(
     spec: &ExperimentSpec,
-    on_world_done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Observations, ExploreError> {
     spec.validate()?;
+    progress.stage(Stage::Explore, spec.explore.worlds as u64);
     let nav = spec.nav();
     let explore = &spec.explore;
     let per_world: Vec<Vec<f32>> = (0..explore.worlds)
@@ -156,7 +158,7 @@ pub fn collect_observations(
                 explore.turn_probability,
                 &mut rows,
             );
-            on_world_done();
+            progress.tick();
             Ok(rows)
         })
         .collect::<Result<_, ExploreError>>()?;

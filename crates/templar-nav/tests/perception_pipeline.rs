@@ -21,7 +21,7 @@ fn explore_on(threads: usize, spec: &ExperimentSpec) -> Observations {
         .num_threads(threads)
         .build()
         .unwrap();
-    pool.install(|| collect_observations(spec, &|| {}).unwrap())
+    pool.install(|| collect_observations(spec, &()).unwrap())
 }
 
 #[test]

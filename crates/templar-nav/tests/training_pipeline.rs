@@ -26,7 +26,7 @@ fn tiny_spec() -> ExperimentSpec {
 }
 
 fn contexts(spec: &ExperimentSpec) -> ContextSet {
-    let observations = collect_observations(spec, &|| {}).unwrap();
+    let observations = collect_observations(spec, &()).unwrap();
     learn_contexts(spec, &observations).unwrap().contexts
 }
 

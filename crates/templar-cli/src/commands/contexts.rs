@@ -16,7 +16,7 @@ use templar_nav::perception::{PerceptionStats, learn_contexts_with};
 
 use super::{Env, write_figure};
 use crate::figures::landmarks::draw_landmarks;
-use crate::output::{Overwrite, prepare_parent, progress, write_atomic};
+use crate::output::{Overwrite, StageBars, prepare_parent, progress, write_atomic};
 
 /// The `kind` of a contexts file.
 pub const KIND: &str = "contexts";
@@ -200,9 +200,9 @@ pub fn run(env: &Env, args: &ContextsArgs) -> Result<()> {
     prepare_parent(&args.out)?;
     let quiet = env.global.quiet;
     let clock = Instant::now();
-    let bar = progress(spec.explore.worlds as u64, "explore", quiet);
-    let observations = collect_observations(&spec, &|| bar.inc(1)).context("exploration failed")?;
-    bar.finish_and_clear();
+    let bars = StageBars::new(quiet, "");
+    let observations = collect_observations(&spec, &bars).context("exploration failed")?;
+    bars.finish();
     let explore_seconds = clock.elapsed().as_secs_f64();
     let bar = progress(5, "perception", quiet);
     let perception = learn_contexts_with(&spec, &observations, &|stage| {

@@ -9,7 +9,7 @@ use templar_nav::explore::{Observations, collect_observations};
 use super::Env;
 use super::contexts::experiment_spec;
 use crate::cli::UsageError;
-use crate::output::{Overwrite, progress, write_atomic};
+use crate::output::{Overwrite, StageBars, write_atomic};
 
 /// Options of `templar explore`.
 #[derive(Debug, Clone, Args)]
@@ -59,9 +59,9 @@ pub fn run(env: &Env, args: &ExploreArgs) -> Result<()> {
     }
     crate::output::prepare_parent(&args.out)?;
     let quiet = env.global.quiet;
-    let bar = progress(spec.explore.worlds as u64, "explore", quiet);
-    let observations = collect_observations(&spec, &|| bar.inc(1)).context("exploration failed")?;
-    bar.finish_and_clear();
+    let bars = StageBars::new(quiet, "");
+    let observations = collect_observations(&spec, &bars).context("exploration failed")?;
+    bars.finish();
     let overwrite = if args.force {
         Overwrite::Allow
     } else {

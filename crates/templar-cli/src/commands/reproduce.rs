@@ -179,13 +179,9 @@ fn explore(
     stages: &mut Stages,
 ) -> Result<Observations> {
     let clock = Instant::now();
-    let bar = progress(
-        spec.explore.worlds as u64,
-        &format!("{prefix}explore"),
-        quiet,
-    );
-    let observations = collect_observations(spec, &|| bar.inc(1)).context("exploration failed")?;
-    bar.finish_and_clear();
+    let bars = StageBars::new(quiet, prefix);
+    let observations = collect_observations(spec, &bars).context("exploration failed")?;
+    bars.finish();
     stages.insert(format!("{prefix}explore"), clock.elapsed().as_secs_f64());
     Ok(observations)
 }

@@ -18,7 +18,7 @@ use templar_nav::training::train_library;
 
 use super::{Env, write_figure};
 use crate::figures::policies::draw_policies;
-use crate::output::{StageBars, progress};
+use crate::output::StageBars;
 
 /// `templar train`.
 #[derive(Debug, Clone, Args)]
@@ -64,9 +64,9 @@ pub fn run(env: &Env, args: &TrainArgs) -> Result<()> {
         Some(path) => read_contexts(path)?,
         None => {
             let clock = Instant::now();
-            let bar = progress(spec.explore.worlds as u64, "explore", quiet);
-            let observations = collect_observations(&spec, &|| bar.inc(1))?;
-            bar.finish_and_clear();
+            let bars = StageBars::new(quiet, "");
+            let observations = collect_observations(&spec, &bars)?;
+            bars.finish();
             stage_times.push(("explore", clock.elapsed().as_secs_f64()));
             let clock = Instant::now();
             let perception = learn_contexts_with(&spec, &observations, &|_| {})?;

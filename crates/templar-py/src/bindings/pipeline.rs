@@ -46,7 +46,7 @@ pub fn explore<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let spec = seeded(spec, seed)?;
     let observations = py
-        .detach(|| collect_observations(&spec, &|| {}))
+        .detach(|| collect_observations(&spec, &()))
         .map_err(|e| pipeline_error(py, "explore", &e))?;
     let rows = observations.rows();
     PyArray1::from_vec(py, observations.data).reshape([rows, observations.dim])

@@ -158,9 +158,12 @@ pub enum TrainError {
     Complex(#[from] ComplexError),
 }
 
-/// Training stages, for progress reports.
+/// Pipeline stages, for progress reports: a domain's exploration, then training.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stage {
+    /// Exploring training instances for the observations the contexts are learned from (one
+    /// tick per instance).
+    Explore,
     /// Sampling and identifying start pools (one tick per instance).
     Starts,
     /// Learning and feasibility (one tick per (landmark, predicate)).
@@ -171,7 +174,8 @@ pub enum Stage {
     Joint,
 }
 
-/// Receives progress; `()` ignores it.
+/// Receives progress of exploration and training (the one progress type of the pipeline);
+/// `()` ignores it.
 pub trait Progress: Sync {
     /// A stage begins with `total` ticks.
     fn stage(&self, stage: Stage, total: u64);
