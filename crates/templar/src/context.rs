@@ -21,6 +21,7 @@
 //! assert!((id.distance - 0.1).abs() < 1e-6);
 //! ```
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -667,8 +668,9 @@ impl ContextSet {
                 dim,
             });
         }
+        // Each identification is independent: in parallel, collected in order.
         let mut distances = observations
-            .chunks_exact(dim)
+            .par_chunks_exact(dim)
             .map(|o| self.identify(o).map(|id| id.distance))
             .collect::<Result<Vec<f32>, _>>()?;
         distances.sort_by(f32::total_cmp);

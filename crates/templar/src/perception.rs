@@ -25,6 +25,7 @@ use gng::landmarks::{
 use gng::skeleton::Skeleton;
 use gng::{GngError, GngModel, GngValidParams, Samples, SamplesError, metrics};
 use rand::Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -219,10 +220,10 @@ pub fn contexts_from_model(
         (set, count, nearest_spacing(&prototypes))
     };
     let tau = contexts.calibrate_tau(observations, 100.0 * params.tau_percentile)?;
-    let mut familiar = 0usize;
-    for o in observations.chunks_exact(dim) {
-        familiar += usize::from(contexts.identify(o)?.familiar);
-    }
+    let familiar = observations
+        .par_chunks_exact(dim)
+        .map(|o| contexts.identify(o).map(|id| usize::from(id.familiar)))
+        .try_reduce(|| 0, |a, b| Ok(a + b))?;
     times.contexts = clock.elapsed().as_secs_f64();
 
     let stats = PerceptionStats {
