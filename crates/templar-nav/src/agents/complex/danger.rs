@@ -2,7 +2,7 @@
 //!
 //! The policies' fine states include the danger states of [`crate::motion`] (the octant of the
 //! nearest approaching obstacle, and whether it is near), learned among moving obstacles where a
-//! collision pays [`crate::training::COLLISION_PENALTY`] and ends the rollout. So at a danger
+//! collision pays [`templar::train::Reward::collision_penalty`] and ends the rollout. So at a danger
 //! state a member's `Q_i(s, a)` falls well below its best where the move tends to collide (a
 //! collision forgoes about 2 in return: the penalty, and the progress and bonus of continuing).
 //! The agent takes the move maximising the learned values of the capabilities applicable in
