@@ -14,7 +14,7 @@ pub mod summary;
 
 pub use harness::{
     AgentEntry, DecisionTiming, EpisodeResult, EvalError, Evaluation, OPTIMAL, SkippedWorld,
-    episode_in, evaluate, evaluate_worlds, sample_episode, sample_episode_with, shard_worlds,
-    test_world, test_world_seed,
+    TestWorlds, episode_in, evaluate, evaluate_in, evaluate_keeping_worlds, evaluate_worlds,
+    sample_episode, sample_episode_with, shard_worlds, test_world, test_world_seed,
 };
 pub use summary::{AgentSummary, PaperReference, PipelineSummary, Summary, summarise};

@@ -68,6 +68,39 @@ fn episodes_file_is_byte_identical_on_one_and_two_threads() {
 }
 
 #[test]
+fn rows_evaluated_in_two_parts_on_kept_worlds_interleave_to_one_evaluation() {
+    let spec = spec(6);
+    let names = ["optimal", "oracle", "dwa", "potential-field", "orca"];
+    let whole = eval::evaluate(&spec, &entries(&names), &|| {}).unwrap();
+    let (first, worlds) = in_pool(2, || {
+        eval::evaluate_keeping_worlds(&spec, &entries(&["optimal", "dwa", "orca"]), 0..6, &|| {})
+            .unwrap()
+    });
+    assert_eq!(worlds.len(), 6);
+    let second = in_pool(1, || {
+        eval::evaluate_in(
+            &spec,
+            &entries(&["oracle", "potential-field"]),
+            &worlds,
+            &|| {},
+        )
+        .unwrap()
+    });
+    let order = names.map(String::from).to_vec();
+    let joined = eval::Evaluation::interleave(order.clone(), vec![second, first]);
+    assert_eq!(joined.agents, order);
+    assert_eq!(joined.episodes_jsonl(), whole.episodes_jsonl());
+    assert_eq!(joined.skipped, whole.skipped);
+    let calls = |e: &eval::Evaluation| -> Vec<(String, u64)> {
+        e.timings
+            .iter()
+            .map(|(n, t)| (n.clone(), t.calls))
+            .collect()
+    };
+    assert_eq!(calls(&joined), calls(&whole));
+}
+
+#[test]
 fn every_agent_meets_the_same_world_and_optimal_is_the_reference() {
     let spec = spec(3);
     let run = eval::evaluate(&spec, &entries(&["optimal", "dwa", "replan"]), &|| {}).unwrap();

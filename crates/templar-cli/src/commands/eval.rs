@@ -11,7 +11,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use templar::library::CapabilityLibrary;
 use templar_nav::agents::registry::{self, RegistryError};
-use templar_nav::eval::{self, AgentEntry, Evaluation, PipelineSummary, Summary};
+use templar_nav::eval::{self, AgentEntry, Evaluation, PipelineSummary, Summary, TestWorlds};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::lifelong::{LifelongParams, LifelongTrainer};
 
@@ -123,6 +123,34 @@ pub fn run_evaluation_of(
     let bar = progress(indices.len() as u64, "evaluate", quiet);
     let evaluation = eval::evaluate_worlds(spec, agents, indices, &|| bar.inc(1))
         .context("evaluation failed")?;
+    bar.finish_and_clear();
+    Ok(evaluation)
+}
+
+/// [`run_evaluation`], keeping the test worlds for [`run_evaluation_in`] (`reproduce`'s rows
+/// that need no library, beside the training).
+pub fn run_evaluation_keeping(
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    quiet: bool,
+) -> Result<(Evaluation, TestWorlds)> {
+    let bar = progress(spec.eval.worlds as u64, "baselines", quiet);
+    let out = eval::evaluate_keeping_worlds(spec, agents, 0..spec.eval.worlds, &|| bar.inc(1))
+        .context("evaluation failed")?;
+    bar.finish_and_clear();
+    Ok(out)
+}
+
+/// [`run_evaluation`] on test worlds kept by [`run_evaluation_keeping`].
+pub fn run_evaluation_in(
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    worlds: &TestWorlds,
+    quiet: bool,
+) -> Result<Evaluation> {
+    let bar = progress(worlds.len() as u64, "evaluate", quiet);
+    let evaluation =
+        eval::evaluate_in(spec, agents, worlds, &|| bar.inc(1)).context("evaluation failed")?;
     bar.finish_and_clear();
     Ok(evaluation)
 }

@@ -15,7 +15,9 @@ use templar::library::CapabilityLibrary;
 use templar::train::{instances, train_in_instances};
 use templar_nav::agents::complex::{ComplexParams, PlaceModel};
 use templar_nav::agents::registry::{self, RegistryError};
-use templar_nav::eval::{AgentEntry, PipelineSummary, sample_episode, summary::GngSummary};
+use templar_nav::eval::{
+    AgentEntry, Evaluation, PipelineSummary, sample_episode, summary::GngSummary,
+};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::{Observations, collect_observations};
 use templar_nav::perception::{Perception, contexts_from_model, learn_contexts_with};
@@ -25,7 +27,9 @@ use templar_nav::training::{Navigation, Stage};
 
 use super::Env;
 use super::contexts::{ContextsFile, KIND, SCHEMA_VERSION, experiment_spec};
-use super::eval::{run_evaluation, write_outputs, write_svg};
+use super::eval::{
+    run_evaluation, run_evaluation_in, run_evaluation_keeping, write_outputs, write_svg,
+};
 use crate::figures::complex::{draw_complex, draw_plan};
 use crate::figures::landmarks::draw_landmarks;
 use crate::figures::policies::draw_policies;
@@ -354,11 +358,21 @@ pub fn run(env: &Env, args: &ReproduceArgs) -> Result<()> {
     }
 }
 
-/// The nav pipeline, writing into `dir` (the staging folder of `args.out`).
-fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) -> Result<()> {
-    let quiet = env.global.quiet || env.global.json;
-    let total = Instant::now();
-    let mut stages = BTreeMap::new();
+/// What the learning half of the pipeline hands the evaluation: the main run's perception and
+/// library, the ablation libraries that trained, the result files (written last) and the stage
+/// times.
+struct Learned {
+    perception: Perception,
+    library: Arc<CapabilityLibrary>,
+    ablations: Vec<(&'static str, Arc<CapabilityLibrary>)>,
+    pending: Vec<(PathBuf, Vec<u8>)>,
+    stages: Stages,
+}
+
+/// Explores, perceives and trains the main library and the ablations, writing Fig. 1 and the
+/// library figures into `dir`.
+fn learn_libraries(spec: &ExperimentSpec, quiet: bool, dir: &Path) -> Result<Learned> {
+    let mut stages = Stages::new();
     let clock = Instant::now();
     let worlds = Worlds::generate(spec)?;
     stages.insert("worlds".into(), clock.elapsed().as_secs_f64());
@@ -421,21 +435,62 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
             Err(_) => {}
         }
     }
+    // The recorded worlds (their obstacle walks and sensors) and the observations are
+    // training's alone: dropped here, before the learned rows' evaluation.
+    Ok(Learned {
+        perception,
+        library,
+        ablations: ablation_libraries,
+        pending,
+        stages,
+    })
+}
 
-    // The recorded worlds (their obstacle walks and sensors) and the main run's observations
-    // are training's alone: freed before the evaluation, which holds every agent's episodes.
-    drop(worlds);
-    drop(observations);
-    let mut agents = Vec::new();
+/// The nav pipeline, writing into `dir` (the staging folder of `args.out`).
+fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) -> Result<()> {
+    let quiet = env.global.quiet || env.global.json;
+    let total = Instant::now();
     let mut names = spec.eval.agents.clone();
     if !names.iter().any(|n| n == "capability-no-delta") {
         names.push("capability-no-delta".into());
     }
+    let needs_library = |name: &str| registry::NEEDS_LIBRARY.contains(&name);
+    let mut baselines = Vec::new();
+    for name in names.iter().filter(|n| !needs_library(n)) {
+        push_entry(spec, &mut baselines, AgentEntry::new(name, None), quiet);
+    }
+
+    // The rows that need no library (the reference, the oracle* and the baselines) are most of
+    // the evaluation's work and depend on nothing learned: they run on the test worlds beside
+    // the whole learning, on the core its sequential parts (the GNG fit, each training's last
+    // pairs) leave idle, and keep the worlds for the learned rows after it. Each episode is
+    // deterministic on its own, so the overlap changes no result.
+    let (early, learned) = rayon::join(
+        || -> Result<_> {
+            if baselines.is_empty() {
+                return Ok(None);
+            }
+            run_evaluation_keeping(spec, &baselines, quiet).map(Some)
+        },
+        || learn_libraries(spec, quiet, dir),
+    );
+    let Learned {
+        perception,
+        library,
+        ablations: ablation_libraries,
+        pending,
+        mut stages,
+    } = learned?;
+    let early = early?;
+
+    let mut agents = Vec::new();
     for name in &names {
-        let lib = registry::NEEDS_LIBRARY
-            .contains(&name.as_str())
-            .then(|| Arc::clone(&library));
-        push_entry(spec, &mut agents, AgentEntry::new(name, lib), quiet);
+        if let Some(entry) = baselines.iter().find(|e| e.display_name == *name) {
+            agents.push(entry.clone());
+        } else if needs_library(name) {
+            let entry = AgentEntry::new(name, Some(Arc::clone(&library)));
+            push_entry(spec, &mut agents, entry, quiet);
+        }
     }
     for (name, lib) in &ablation_libraries {
         let display = format!("capability-{name}");
@@ -449,8 +504,29 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
     if args.lifelong {
         agents = super::eval::with_lifelong(agents, spec)?;
     }
-    let evaluation = run_evaluation(spec, &agents, quiet)?;
-    stages.insert("evaluate".into(), evaluation.seconds);
+    let evaluation = match early {
+        Some((early, worlds)) => {
+            stages.insert("baselines/evaluate".into(), early.seconds);
+            let rest: Vec<AgentEntry> = agents
+                .iter()
+                .filter(|a| !early.agents.contains(&a.display_name))
+                .cloned()
+                .collect();
+            let mut parts = vec![early];
+            if !rest.is_empty() {
+                let late = run_evaluation_in(spec, &rest, &worlds, quiet)?;
+                stages.insert("evaluate".into(), late.seconds);
+                parts.push(late);
+            }
+            let order = agents.iter().map(|a| a.display_name.clone()).collect();
+            Evaluation::interleave(order, parts)
+        }
+        None => {
+            let evaluation = run_evaluation(spec, &agents, quiet)?;
+            stages.insert("evaluate".into(), evaluation.seconds);
+            evaluation
+        }
+    };
     let stats = &perception.stats;
     let pipeline = PipelineSummary {
         gng: Some(GngSummary {

@@ -16,7 +16,7 @@ use crate::episode::{
 };
 use crate::experiment::ExperimentSpec;
 use crate::lifelong::{LifelongReport, LifelongTrainer};
-use crate::planning::PlanError;
+use crate::planning::{Path, PlanError};
 use crate::streams::{self, WorldKind};
 use crate::world::{World, WorldError};
 
@@ -422,6 +422,43 @@ impl Evaluation {
     }
 }
 
+impl Evaluation {
+    /// Evaluations of disjoint rows on the same test worlds as one evaluation of the rows
+    /// `agents`: each world's episodes in the order of `agents`, as one evaluation of them all
+    /// lists them (so the episodes file is the same bytes); skipped worlds once, timings and
+    /// lifelong tallies joined, seconds summed (the parts may have run beside other work).
+    pub fn interleave(agents: Vec<String>, parts: Vec<Evaluation>) -> Evaluation {
+        let rank = |name: &str| {
+            agents
+                .iter()
+                .position(|a| a == name)
+                .unwrap_or(agents.len())
+        };
+        let mut out = Evaluation {
+            agents: Vec::new(),
+            episodes: Vec::new(),
+            skipped: Vec::new(),
+            timings: BTreeMap::new(),
+            seconds: 0.0,
+            lifelong: BTreeMap::new(),
+        };
+        let mut skipped = BTreeMap::new();
+        for part in parts {
+            out.episodes.extend(part.episodes);
+            skipped.extend(part.skipped.into_iter().map(|s| (s.index, s)));
+            out.timings.extend(part.timings);
+            out.lifelong.extend(part.lifelong);
+            out.seconds += part.seconds;
+        }
+        // Stable: a row's episodes stay in world order.
+        out.episodes
+            .sort_by_cached_key(|e| (e.world_index, rank(&e.agent)));
+        out.skipped = skipped.into_values().collect();
+        out.agents = agents;
+        out
+    }
+}
+
 /// The seed of test world `index`.
 pub fn test_world_seed(spec: &ExperimentSpec, index: usize) -> u64 {
     streams::world_seed(spec.seed, WorldKind::Test, index as u64)
@@ -466,23 +503,45 @@ fn check_entries(spec: &ExperimentSpec, agents: &[AgentEntry]) -> Result<(), Eva
     Ok(())
 }
 
-/// Runs every agent on one world.
-fn evaluate_world(
+/// Test worlds an evaluation generated and kept ([`evaluate_keeping_worlds`]), for another
+/// evaluation of other rows on the same worlds ([`evaluate_in`]): `reproduce` runs the rows that
+/// need no library while the libraries train, the others after. Each world keeps its geometry
+/// and `L*` path (the generator's planning is most of a world's cost); only the guidance is
+/// planned again.
+#[derive(Debug, Clone, Default)]
+pub struct TestWorlds(Vec<KeptWorld>);
+
+impl TestWorlds {
+    /// How many test worlds (skipped ones included).
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+#[derive(Debug, Clone)]
+enum KeptWorld {
+    Planned {
+        index: usize,
+        world: World,
+        optimal: Option<Path>,
+    },
+    Skipped(SkippedWorld),
+}
+
+/// Runs every agent on one world, generated and planned.
+fn run_world(
     spec: &ExperimentSpec,
     agents: &[AgentEntry],
     index: usize,
+    world: &World,
+    plan: &WorldPlan,
 ) -> Result<WorldOutcome, EvalError> {
     let nav = spec.nav();
-    let (world, plan) = match test_world(spec, index) {
-        Ok(ok) => ok,
-        Err(e) => {
-            return Ok(WorldOutcome::Skipped(SkippedWorld {
-                index,
-                seed: test_world_seed(spec, index),
-                reason: e.to_string(),
-            }));
-        }
-    };
     let mut results = Vec::with_capacity(agents.len());
     let mut timings = Vec::with_capacity(agents.len());
     for entry in agents {
@@ -491,7 +550,7 @@ fn evaluate_world(
             source,
         })?;
         let Some(mut controller) = controller else {
-            results.push(EpisodeResult::optimal(spec, &world, &plan, index));
+            results.push(EpisodeResult::optimal(spec, world, plan, index));
             timings.push(DecisionTiming::default());
             continue;
         };
@@ -499,7 +558,7 @@ fn evaluate_world(
             inner: controller.as_mut(),
             timing: DecisionTiming::default(),
         };
-        let record = run_episode_with(&plan, &nav, &world, &mut timed, &EpisodeOptions::default());
+        let record = run_episode_with(plan, &nav, world, &mut timed, &EpisodeOptions::default());
         results.push(EpisodeResult::from_record(
             &record,
             index,
@@ -508,6 +567,66 @@ fn evaluate_world(
         timings.push(timed.timing);
     }
     Ok(WorldOutcome::Done(results, timings))
+}
+
+/// Generates test world `index` and runs every agent on it; with `keep`, also returns the world
+/// for [`evaluate_in`].
+fn evaluate_world(
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    index: usize,
+    keep: bool,
+) -> Result<(WorldOutcome, Option<KeptWorld>), EvalError> {
+    let (world, plan) = match test_world(spec, index) {
+        Ok(ok) => ok,
+        Err(e) => {
+            let skipped = SkippedWorld {
+                index,
+                seed: test_world_seed(spec, index),
+                reason: e.to_string(),
+            };
+            let kept = keep.then(|| KeptWorld::Skipped(skipped.clone()));
+            return Ok((WorldOutcome::Skipped(skipped), kept));
+        }
+    };
+    let outcome = run_world(spec, agents, index, &world, &plan)?;
+    let kept = keep.then_some(KeptWorld::Planned {
+        index,
+        world,
+        optimal: plan.optimal,
+    });
+    Ok((outcome, kept))
+}
+
+/// Runs every agent on a kept world, planning its guidance again.
+fn evaluate_kept(
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    kept: &KeptWorld,
+) -> Result<WorldOutcome, EvalError> {
+    let (index, world, optimal) = match kept {
+        KeptWorld::Skipped(skipped) => return Ok(WorldOutcome::Skipped(skipped.clone())),
+        KeptWorld::Planned {
+            index,
+            world,
+            optimal,
+        } => (*index, world, optimal),
+    };
+    match WorldPlan::with_optimal(&spec.nav(), world, optimal.clone()) {
+        Ok(plan) => run_world(spec, agents, index, world, &plan),
+        // Unreachable for a world planned once already (planning is deterministic); skipped
+        // as `test_world`'s failure would be.
+        Err(source) => Ok(WorldOutcome::Skipped(SkippedWorld {
+            index,
+            seed: world.seed,
+            reason: EvalError::Plan {
+                index,
+                seed: world.seed,
+                source,
+            }
+            .to_string(),
+        })),
+    }
 }
 
 /// Runs every agent of `agents` on each of the spec's `eval.worlds` test worlds
@@ -528,21 +647,83 @@ pub fn evaluate_worlds(
     indices: std::ops::Range<usize>,
     on_world_done: &(dyn Fn() + Sync),
 ) -> Result<Evaluation, EvalError> {
+    evaluate_generating(spec, agents, indices, false, on_world_done).map(|(e, _)| e)
+}
+
+/// [`evaluate_worlds`], keeping the test worlds for [`evaluate_in`].
+pub fn evaluate_keeping_worlds(
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    indices: std::ops::Range<usize>,
+    on_world_done: &(dyn Fn() + Sync),
+) -> Result<(Evaluation, TestWorlds), EvalError> {
+    evaluate_generating(spec, agents, indices, true, on_world_done)
+}
+
+/// Runs every agent of `agents` on the kept test `worlds` (of an evaluation under the same
+/// spec), as [`evaluate_worlds`] on their indices would.
+pub fn evaluate_in(
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    worlds: &TestWorlds,
+    on_world_done: &(dyn Fn() + Sync),
+) -> Result<Evaluation, EvalError> {
     spec.validate()?;
     check_entries(spec, agents)?;
     let clock = Instant::now();
-    let lifelong_before: Vec<Option<LifelongReport>> = agents
-        .iter()
-        .map(|a| a.lifelong.as_ref().map(|t| t.tally()))
-        .collect();
-    let per_world: Vec<WorldOutcome> = indices
-        .into_par_iter()
-        .map(|index| {
-            let out = evaluate_world(spec, agents, index);
+    let before = lifelong_tallies(agents);
+    let per_world: Vec<WorldOutcome> = worlds
+        .0
+        .par_iter()
+        .map(|kept| {
+            let out = evaluate_kept(spec, agents, kept);
             on_world_done();
             out
         })
         .collect::<Result<_, _>>()?;
+    Ok(collect(agents, per_world, before, clock))
+}
+
+fn evaluate_generating(
+    spec: &ExperimentSpec,
+    agents: &[AgentEntry],
+    indices: std::ops::Range<usize>,
+    keep: bool,
+    on_world_done: &(dyn Fn() + Sync),
+) -> Result<(Evaluation, TestWorlds), EvalError> {
+    spec.validate()?;
+    check_entries(spec, agents)?;
+    let clock = Instant::now();
+    let before = lifelong_tallies(agents);
+    let (per_world, kept): (Vec<WorldOutcome>, Vec<Option<KeptWorld>>) = indices
+        .into_par_iter()
+        .map(|index| {
+            let out = evaluate_world(spec, agents, index, keep);
+            on_world_done();
+            out
+        })
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .unzip();
+    let worlds = TestWorlds(kept.into_iter().flatten().collect());
+    Ok((collect(agents, per_world, before, clock), worlds))
+}
+
+/// Each lifelong row's tally now (`None` for the others).
+fn lifelong_tallies(agents: &[AgentEntry]) -> Vec<Option<LifelongReport>> {
+    agents
+        .iter()
+        .map(|a| a.lifelong.as_ref().map(|t| t.tally()))
+        .collect()
+}
+
+/// The evaluation of `agents` from its worlds' outcomes, in world order.
+fn collect(
+    agents: &[AgentEntry],
+    per_world: Vec<WorldOutcome>,
+    lifelong_before: Vec<Option<LifelongReport>>,
+    clock: Instant,
+) -> Evaluation {
     let mut timings: BTreeMap<String, DecisionTiming> = agents
         .iter()
         .map(|a| (a.display_name.clone(), DecisionTiming::default()))
@@ -580,14 +761,14 @@ pub fn evaluate_worlds(
             ))
         })
         .collect();
-    Ok(Evaluation {
+    Evaluation {
         lifelong,
         agents: agents.iter().map(|a| a.display_name.clone()).collect(),
         episodes,
         skipped,
         timings,
         seconds: clock.elapsed().as_secs_f64(),
-    })
+    }
 }
 
 /// One episode of `entry` in test world `index` with the trajectory and obstacle traces kept
