@@ -8,6 +8,7 @@
 
 pub mod actions;
 pub mod agents;
+pub mod contact;
 pub mod dynamics;
 pub mod episode;
 pub mod eval;

@@ -27,7 +27,7 @@ use std::sync::Arc;
 use glam::Vec2;
 
 use crate::actions::Action;
-use crate::dynamics::Dynamics;
+use crate::dynamics::{CollisionCause, Dynamics};
 use crate::obstacles::{ObstacleSim, ObstacleWalk};
 use crate::sensors::RangeSensor;
 use crate::spec::NavSpec;
@@ -42,6 +42,8 @@ pub struct StepOutcome {
     pub blocked: bool,
     /// Whether the step counts as a collision (blocked, or overlapping an obstacle after it).
     pub collided: bool,
+    /// Why, when it is a collision.
+    pub cause: Option<CollisionCause>,
 }
 
 /// One agent, its sensor, its hidden dynamics and the world's moving obstacles.
@@ -139,6 +141,7 @@ impl Simulation {
             moved,
             blocked: outcome.blocked,
             collided: outcome.collision,
+            cause: outcome.cause,
         }
     }
 

@@ -21,6 +21,8 @@ pub const CONTROLLER: u64 = 4;
 pub const ROLLOUTS: u64 = 5;
 /// The geometry property sweep's spec draws and raw worlds (`bench/geometry_sweep.sh`).
 pub const SWEEP: u64 = 6;
+/// Headings and noise of the contact predictor's rollouts ([`crate::contact`]).
+pub const CONTACT: u64 = 7;
 
 /// The perception GNG over all observations: `stream(spec.seed, 0, GNG)`. Far from the world
 /// purposes so that a future per-world purpose cannot collide with it.

@@ -1,0 +1,541 @@
+//! The learned contact predicate: the probability that moving along a heading meets an obstacle
+//! within the next few steps, estimated from rollouts among moving obstacles.
+//!
+//! A capability promises its predicate "without a collision" with probability `1 - delta`; the
+//! danger states of [`crate::motion`] carry that promise coarsely (an octant of the nearest
+//! danger). This predictor is finer and shared by every heading: for heading `a` the scan is
+//! read in `a`'s frame (32 rays, 16 headings: ray `2a` becomes ray 0, exactly), and the
+//! features ([`ContactFeatures`]) depend on the lateral offset only through its magnitude, so
+//! the mirror image reads the same. That is the symmetry reduction of the paper applied to the
+//! predicate: one table serves all 16 headings and both senses.
+//!
+//! The table ([`ContactModel`]) counts, per feature cell, the steps moving along a held heading
+//! and how many of them met a collision within the horizon; its probability is the Laplace
+//! estimate. It is learned from outcomes ([`ContactModel::estimate`]: random headings held from
+//! starts that are half in an obstacle's path, as in training), not from a geometric rule; its
+//! error on held-out rollouts ([`ContactModel::assess`]) is its delta.
+//!
+//! Only obstacle returns count (a reading shorter than the static map's scan along the same
+//! ray): the walls are the map's, which the agents already keep clear of.
+
+use glam::Vec2;
+use rand::Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::actions::{HEADINGS, command, heading_vector};
+use crate::dynamics::CollisionCause;
+use crate::rollout;
+use crate::sim::RecordedWorld;
+use crate::spec::NavSpec;
+use crate::streams;
+
+/// How far (metres) a reading must fall short of the static map's to be an obstacle return.
+const OBSTACLE_MARGIN: f32 = 0.02;
+
+/// What the agent sees along one heading: where the corridor its disc sweeps is blocked, how
+/// fast that came nearer over the last step, and the same for a corridor one step wider.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactFeatures {
+    /// Free travel (metres) along the heading before the disc touches an obstacle return
+    /// (infinite: none in the corridor; 0 when touching already).
+    pub gap: f32,
+    /// How much nearer (metres) the corridor's obstacle came since the last scan, the agent's
+    /// own displacement taken out (infinite: it entered the corridor; 0 without a history).
+    pub closing: f32,
+    /// [`ContactFeatures::gap`] for a disc one step wider: what may step into the path.
+    pub side_gap: f32,
+    /// [`ContactFeatures::closing`] of the wider corridor: whether what is beside the path
+    /// comes nearer or recedes.
+    pub side_closing: f32,
+}
+
+/// Free travel along `heading` before a disc of `radius` at the origin touches one of `points`.
+fn corridor_gap(points: &[Vec2], heading: Vec2, radius: f32) -> f32 {
+    points
+        .iter()
+        .filter_map(|p| {
+            let along = p.dot(heading);
+            let lateral = p.perp_dot(heading).abs();
+            // Behind the disc's centre a point only recedes as the disc moves on.
+            (lateral < radius && along > 0.0)
+                .then(|| (along - (radius * radius - lateral * lateral).sqrt()).max(0.0))
+        })
+        .fold(f32::INFINITY, f32::min)
+}
+
+/// One agent's obstacle returns, now and one step before, for [`ContactFeatures`].
+#[derive(Debug, Clone, Default)]
+pub struct ContactTracker {
+    /// Obstacle returns of the last scan, relative to the agent.
+    now: Vec<Vec2>,
+    /// Obstacle returns of the scan before, relative to the agent's current position.
+    before: Vec<Vec2>,
+    position: Option<Vec2>,
+    history: bool,
+}
+
+impl ContactTracker {
+    /// Forgets the history (a new episode or rollout).
+    pub fn reset(&mut self) {
+        self.now.clear();
+        self.before.clear();
+        self.position = None;
+        self.history = false;
+    }
+
+    /// Takes the scan `ranges` (normalised by `max_range`) made at `position` and the static
+    /// map's scan `walls_only` there.
+    pub fn observe(&mut self, ranges: &[f32], walls_only: &[f32], position: Vec2, max_range: f32) {
+        std::mem::swap(&mut self.now, &mut self.before);
+        let shift = self.position.map_or(Vec2::ZERO, |p| p - position);
+        self.history = self.position.is_some();
+        for p in &mut self.before {
+            *p += shift;
+        }
+        self.now.clear();
+        let rays = ranges.len().max(1);
+        for (i, (&r, &w)) in ranges.iter().zip(walls_only).enumerate() {
+            if (w - r) * max_range > OBSTACLE_MARGIN {
+                let angle = std::f32::consts::TAU * i as f32 / rays as f32;
+                self.now.push(Vec2::from_angle(angle) * r * max_range);
+            }
+        }
+        self.position = Some(position);
+    }
+
+    /// The features of moving along heading `a` (of [`HEADINGS`]) for a disc of `radius`
+    /// making steps of `step`.
+    pub fn features(&self, a: usize, radius: f32, step: f32) -> ContactFeatures {
+        let h = heading_vector(a);
+        let gap = corridor_gap(&self.now, h, radius);
+        let closing = |gap: f32, radius: f32| {
+            if !self.history || gap.is_infinite() {
+                0.0
+            } else {
+                corridor_gap(&self.before, h, radius) - gap
+            }
+        };
+        let side_gap = corridor_gap(&self.now, h, radius + step);
+        ContactFeatures {
+            gap,
+            closing: closing(gap, radius),
+            side_gap,
+            side_closing: closing(side_gap, radius + step),
+        }
+    }
+}
+
+/// How the contact predictor is estimated.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContactParams {
+    /// Steps after a decision within which a collision counts as its contact.
+    pub horizon: usize,
+    /// Steps a random heading is held (each, after the first, one sample).
+    pub hold: usize,
+    /// Rollout starts per world ([`rollout::sample_starts`]).
+    pub starts: usize,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        Self {
+            horizon: 2,
+            hold: 8,
+            starts: 60,
+        }
+    }
+}
+
+/// A contact model that does not fit its cells.
+#[derive(Debug, Error, PartialEq)]
+pub enum ContactError {
+    /// The counts do not have one entry per cell.
+    #[error("contact model: {found} counts for {cells} cells")]
+    Cells {
+        /// Cells of the bins.
+        cells: usize,
+        /// Entries found.
+        found: usize,
+    },
+    /// A cell counts more contacts than trials.
+    #[error("contact model: cell {0} has more contacts than trials")]
+    Counts(usize),
+}
+
+/// The learned contact predicate (see the module docs): per cell of binned
+/// [`ContactFeatures`] (bin edges in metres, ascending), the trials and contacts seen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContactModel {
+    /// The parameters it was estimated with.
+    pub params: ContactParams,
+    /// Upper edges of the gap bins (beyond the last: one more bin).
+    pub gap_edges: Vec<f32>,
+    /// Upper edges of the closing bins.
+    pub closing_edges: Vec<f32>,
+    /// Upper edges of the side-gap bins.
+    pub side_edges: Vec<f32>,
+    /// Upper edges of the side-closing bins.
+    pub side_closing_edges: Vec<f32>,
+    /// Steps moving along a heading, per cell.
+    pub trials: Vec<u32>,
+    /// Of those, the ones with a collision within the horizon.
+    pub contacts: Vec<u32>,
+}
+
+fn bin(edges: &[f32], x: f32) -> usize {
+    edges.iter().take_while(|&&e| x >= e).count()
+}
+
+/// One sample: the cell of a decision and whether it met a contact.
+type Sample = (usize, bool);
+
+impl ContactModel {
+    /// An empty model with the default bins for steps of `step` metres.
+    pub fn empty(params: ContactParams, step: f32) -> Self {
+        let gap_edges = [0.5, 1.0, 1.5, 2.0, 3.0].map(|k| k * step).to_vec();
+        let closing_edges = vec![0.02, 0.06, 0.1];
+        let side_edges = [1.0, 2.0, 3.0].map(|k| k * step).to_vec();
+        let side_closing_edges = vec![0.02, 0.06];
+        let mut model = Self {
+            params,
+            gap_edges,
+            closing_edges,
+            side_edges,
+            side_closing_edges,
+            trials: Vec::new(),
+            contacts: Vec::new(),
+        };
+        model.trials = vec![0; model.cells()];
+        model.contacts = vec![0; model.cells()];
+        model
+    }
+
+    /// Number of cells of the bins.
+    pub fn cells(&self) -> usize {
+        [
+            &self.gap_edges,
+            &self.closing_edges,
+            &self.side_edges,
+            &self.side_closing_edges,
+        ]
+        .iter()
+        .map(|e| e.len() + 1)
+        .product()
+    }
+
+    /// Checks that the counts fit the bins (a loaded model).
+    pub fn check(&self) -> Result<(), ContactError> {
+        let cells = self.cells();
+        for found in [self.trials.len(), self.contacts.len()] {
+            if found != cells {
+                return Err(ContactError::Cells { cells, found });
+            }
+        }
+        match (self.trials.iter().zip(&self.contacts)).position(|(t, c)| c > t) {
+            Some(cell) => Err(ContactError::Counts(cell)),
+            None => Ok(()),
+        }
+    }
+
+    /// The cell of `f`.
+    pub fn cell(&self, f: &ContactFeatures) -> usize {
+        [
+            (&self.gap_edges, f.gap),
+            (&self.closing_edges, f.closing),
+            (&self.side_edges, f.side_gap),
+            (&self.side_closing_edges, f.side_closing),
+        ]
+        .iter()
+        .fold(0, |cell, (edges, x)| {
+            cell * (edges.len() + 1) + bin(edges, *x)
+        })
+    }
+
+    /// `P(contact within the horizon | f)`: the Laplace estimate of `f`'s cell.
+    pub fn probability(&self, f: &ContactFeatures) -> f32 {
+        let cell = self.cell(f);
+        let (t, c) = (self.trials[cell], self.contacts[cell]);
+        (c as f32 + 1.0) / (t as f32 + 2.0)
+    }
+
+    /// Estimated from random headings held in `worlds` (a share of the starts in an obstacle's
+    /// path, [`rollout::sample_starts`]); each world's rollouts draw from its own stream, so
+    /// the model does not depend on the thread count.
+    pub fn estimate(nav: &NavSpec, worlds: &[RecordedWorld], params: ContactParams) -> Self {
+        let mut model = Self::empty(params, nav.agent.step_length);
+        for (cell, contact) in model.samples(nav, worlds) {
+            model.trials[cell] += 1;
+            model.contacts[cell] += u32::from(contact);
+        }
+        model
+    }
+
+    /// The cells and outcomes of the rollouts in `worlds` (in world order).
+    fn samples(&self, nav: &NavSpec, worlds: &[RecordedWorld]) -> Vec<Sample> {
+        let per_world: Vec<Vec<Sample>> = worlds
+            .par_iter()
+            .map(|w| self.world_samples(nav, w))
+            .collect();
+        per_world.concat()
+    }
+
+    fn world_samples(&self, nav: &NavSpec, world: &RecordedWorld) -> Vec<Sample> {
+        let ContactParams {
+            horizon,
+            hold,
+            starts,
+        } = self.params;
+        let mut rng = streams::world_stream(world.world.seed, streams::CONTACT);
+        let (radius, step) = (nav.agent.radius, nav.agent.step_length);
+        let max_range = nav.sensors.max_range;
+        let mut out = Vec::new();
+        let mut tracker = ContactTracker::default();
+        for start in rollout::sample_starts(&world.world, nav, starts) {
+            let a = rng.random_range(0..HEADINGS);
+            let noise = rng.random::<u64>();
+            let mut sim = world.simulation(nav, start.start.position, start.start.time, noise);
+            let (mut ranges, mut walls) = (vec![0.0; sim.rays()], vec![0.0; sim.rays()]);
+            tracker.reset();
+            let mut cells = Vec::with_capacity(hold);
+            // Per step taken: whether it met an obstacle (own move or struck).
+            let mut collided = Vec::with_capacity(hold + horizon);
+            for t in 0..hold + horizon - 1 {
+                if t < hold {
+                    sim.observe_with_walls(&mut ranges, &mut walls);
+                    tracker.observe(&ranges, &walls, sim.position(), max_range);
+                    cells.push(self.cell(&tracker.features(a, radius, step)));
+                }
+                // A wall ends the rollout unlabelled: the walls are the map's, not this model's.
+                match sim.step(command(a)).cause {
+                    Some(CollisionCause::Wall) => break,
+                    Some(_) => {
+                        collided.push(true);
+                        break;
+                    }
+                    None => collided.push(false),
+                }
+            }
+            // The first scan has no history: its closing is unknown.
+            for (t, &cell) in cells.iter().enumerate().skip(1) {
+                let Some(ahead) = collided.get(t..(t + horizon).min(collided.len())) else {
+                    break;
+                };
+                let contact = ahead.iter().any(|&c| c);
+                if !contact && ahead.len() < horizon {
+                    break;
+                }
+                out.push((cell, contact));
+                if contact && ahead[0] {
+                    break;
+                }
+            }
+        }
+        out
+    }
+
+    /// The model's errors on fresh rollouts in `worlds` (held out from its estimate), a
+    /// heading counting as safe where its probability is at most `threshold`.
+    pub fn assess(&self, nav: &NavSpec, worlds: &[RecordedWorld], threshold: f32) -> Assessment {
+        let mut a = Assessment::default();
+        for (cell, contact) in self.samples(nav, worlds) {
+            let (t, c) = (self.trials[cell], self.contacts[cell]);
+            let p = (c as f32 + 1.0) / (t as f32 + 2.0);
+            let y = f32::from(u8::from(contact));
+            a.samples += 1;
+            a.contacts += usize::from(contact);
+            a.brier += f64::from((p - y) * (p - y));
+            if p <= threshold {
+                a.safe += 1;
+                a.safe_contacts += usize::from(contact);
+            }
+        }
+        a.brier /= a.samples.max(1) as f64;
+        a
+    }
+}
+
+/// The contact predictor's errors on held-out rollouts ([`ContactModel::assess`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Assessment {
+    /// Held-out steps.
+    pub samples: usize,
+    /// Of those, with a contact within the horizon.
+    pub contacts: usize,
+    /// Mean squared error of the probability.
+    pub brier: f64,
+    /// Steps rated safe (probability at most the threshold).
+    pub safe: usize,
+    /// Of those, with a contact: `safe_contacts / safe` is the safe predicate's delta.
+    pub safe_contacts: usize,
+}
+
+impl Assessment {
+    /// The contact rate among the moves rated safe: the predicate's delta.
+    pub fn delta(&self) -> f64 {
+        self.safe_contacts as f64 / self.safe.max(1) as f64
+    }
+
+    /// The share of the contacts the model rated unsafe.
+    pub fn recall(&self) -> f64 {
+        1.0 - self.safe_contacts as f64 / self.contacts.max(1) as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::ExperimentSpec;
+    use crate::world::World;
+
+    /// The quick spec's first `count` training worlds, recorded as training records them.
+    fn training_worlds(count: u64) -> (NavSpec, Vec<RecordedWorld>) {
+        let spec = ExperimentSpec::default().quick();
+        let nav = spec.nav();
+        let worlds = (0..count)
+            .map(|i| {
+                let seed = streams::world_seed(spec.seed, streams::WorldKind::Training, i);
+                let world = World::generate(&nav, seed).unwrap();
+                RecordedWorld::new(world, &nav, rollout::MAX_TIME_OFFSET)
+            })
+            .collect();
+        (nav, worlds)
+    }
+
+    /// A scan of `rays` rays (normalised by `max_range`) of a disc at `centre` of `radius`,
+    /// in open space (the walls read the full range).
+    fn scan_of_disc(rays: usize, centre: Vec2, radius: f32, max_range: f32) -> Vec<f32> {
+        (0..rays)
+            .map(|i| {
+                let u = Vec2::from_angle(std::f32::consts::TAU * i as f32 / rays as f32);
+                let along = u.dot(centre);
+                let d2 = radius * radius - (centre.length_squared() - along * along);
+                if along > 0.0 && d2 >= 0.0 {
+                    ((along - d2.sqrt()) / max_range).min(1.0)
+                } else {
+                    1.0
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_corridor_ahead_reads_the_disc_and_mirrored_headings_read_alike() {
+        let (rays, max_range, radius, step) = (32, 2.0, 0.15, 0.15);
+        let walls = vec![1.0; rays];
+        let mut tracker = ContactTracker::default();
+        // A disc of radius 0.2 centred 0.6 m East: its surface 0.4 m away on ray 0.
+        let disc = Vec2::new(0.6, 0.0);
+        tracker.observe(
+            &scan_of_disc(rays, disc, 0.2, max_range),
+            &walls,
+            Vec2::ZERO,
+            2.0,
+        );
+        let east = tracker.features(0, radius, step);
+        assert!(east.gap > 0.25 && east.gap < 0.4, "{east:?}");
+        assert_eq!(east.closing, 0.0, "no history yet");
+        let west = tracker.features(8, radius, step);
+        assert!(west.gap.is_infinite() && west.side_gap.is_infinite());
+        // North-East and South-East see the disc in mirror image.
+        let (ne, se) = (
+            tracker.features(2, radius, step),
+            tracker.features(14, radius, step),
+        );
+        assert!(ne.gap.is_infinite() && se.gap.is_infinite());
+        assert!(ne.side_gap.is_finite() && (ne.side_gap - se.side_gap).abs() < 1e-5);
+        // The disc comes 0.1 m nearer while the agent moves 0.05 m North: it closes by 0.1 m
+        // along the East corridor (the agent's own motion taken out).
+        let agent = Vec2::new(0.0, 0.05);
+        let scan = scan_of_disc(rays, disc - Vec2::new(0.1, 0.0) - agent, 0.2, max_range);
+        tracker.observe(&scan, &walls, agent, max_range);
+        let closing = tracker.features(0, radius, step).closing;
+        assert!((closing - 0.1).abs() < 0.03, "{closing}");
+    }
+
+    #[test]
+    fn estimated_among_moving_obstacles_a_head_on_approach_is_dangerous_and_a_receding_one_safe() {
+        let (nav, worlds) = training_worlds(12);
+        let params = ContactParams::default();
+        let model = ContactModel::estimate(&nav, &worlds, params);
+        model.check().unwrap();
+        let trials: u32 = model.trials.iter().sum();
+        let contacts: u32 = model.contacts.iter().sum();
+        assert!(
+            trials > 2000 && contacts > 100,
+            "{trials} steps, {contacts} contacts"
+        );
+        let step = nav.agent.step_length;
+        // A disc of radius 0.25 m whose surface is two steps ahead (East), seen on two scans:
+        // it came 0.08 m nearer (head-on, about its full speed) or went as far away.
+        let (rays, max_range) = (nav.sensors.rays, nav.sensors.max_range);
+        let seen = |moved: f32| {
+            let mut tracker = ContactTracker::default();
+            let walls = vec![1.0; rays];
+            let centre = Vec2::new(2.0 * step + 0.25, 0.0);
+            for c in [centre + Vec2::new(moved, 0.0), centre] {
+                tracker.observe(
+                    &scan_of_disc(rays, c, 0.25, max_range),
+                    &walls,
+                    Vec2::ZERO,
+                    max_range,
+                );
+            }
+            tracker.features(0, nav.agent.radius, step)
+        };
+        let (towards, away) = (seen(0.08), seen(-0.08));
+        assert!(
+            towards.closing > 0.06 && away.closing < -0.06,
+            "{towards:?} {away:?}"
+        );
+        let (head_on, receding) = (model.probability(&towards), model.probability(&away));
+        assert!(head_on > 0.3, "head-on {head_on}");
+        assert!(
+            receding < 0.5 * head_on,
+            "receding {receding}, head-on {head_on}"
+        );
+        let open = ContactFeatures {
+            gap: f32::INFINITY,
+            closing: 0.0,
+            side_gap: f32::INFINITY,
+            side_closing: 0.0,
+        };
+        assert!(model.probability(&open) < 0.02);
+        // Its delta on held-out worlds: few contacts among the moves it rates safe.
+        let (_, held_out) = training_worlds(16);
+        let assessment = model.assess(&nav, &held_out[12..], 0.1);
+        assert!(assessment.samples > 500);
+        assert!(assessment.delta() < 0.02, "{assessment:?}");
+        assert!(assessment.recall() > 0.8, "{assessment:?}");
+    }
+
+    #[test]
+    fn the_estimate_does_not_depend_on_the_thread_count() {
+        let (nav, worlds) = training_worlds(4);
+        let params = ContactParams::default();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let alone = one.install(|| ContactModel::estimate(&nav, &worlds, params));
+        assert_eq!(alone, ContactModel::estimate(&nav, &worlds, params));
+    }
+
+    #[test]
+    fn counts_that_do_not_fit_the_cells_are_refused() {
+        let mut model = ContactModel::empty(ContactParams::default(), 0.15);
+        assert_eq!(model.check(), Ok(()));
+        model.contacts[3] = 1;
+        assert_eq!(model.check(), Err(ContactError::Counts(3)));
+        model.trials.pop();
+        let cells = model.cells();
+        assert_eq!(
+            model.check(),
+            Err(ContactError::Cells {
+                cells,
+                found: cells - 1
+            })
+        );
+    }
+}
