@@ -14,9 +14,12 @@ use templar_nav::agents::capability::{CapabilityAgent, CapabilityParams};
 use templar_nav::agents::complex::{ComplexAgent, ComplexParams, Execution, TransitionWeighting};
 use templar_nav::agents::registry;
 use templar_nav::agents::shield::{Shield, ShieldParams};
+use templar_nav::contact::{ContactModel, ContactParams};
 use templar_nav::episode::{
     Controller, EpisodeOptions, EpisodeRecord, WorldPlan, run_episode_with,
 };
+use templar_nav::rollout::MAX_TIME_OFFSET;
+use templar_nav::sim::RecordedWorld;
 use templar_nav::streams::{self, WorldKind};
 use templar_nav::world::World;
 
@@ -172,6 +175,10 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(offset);
     eprintln!("worlds {worlds} of {kind:?} from index {offset}");
+    // The contact predictor (`templar_nav::contact`): the library's, or estimated here from
+    // the spec's training worlds (CONTACT_WORLDS of them, default `explore.worlds`; horizon
+    // CONTACT_HORIZON), and assessed on as many held-out training-population worlds.
+    let contact = contact_model(&spec);
     let library = Arc::new(library);
     let mut nav = spec.nav();
     if std::env::var("NOOBS").is_ok() {
@@ -260,7 +267,8 @@ fn main() {
                     &spec,
                     complex_params(ComplexParams::from_spec(&spec)),
                 )
-                .unwrap(),
+                .unwrap()
+                .with_contact_model(contact.clone()),
             ),
         }
     };
@@ -295,7 +303,15 @@ fn main() {
     // DIAG=1: the complex agent's collision steps split by what it was doing (see `diagnose`).
     if std::env::var("DIAG").is_ok() {
         let params = complex_params(ComplexParams::from_spec(&spec));
-        diagnose(&library, &spec, &nav, params, kind, offset, worlds);
+        diagnose(
+            &library,
+            &contact,
+            &spec,
+            &nav,
+            params,
+            (kind, offset),
+            worlds,
+        );
         return;
     }
     let labels = [
@@ -335,6 +351,9 @@ fn main() {
                         ..EpisodeOptions::default()
                     };
                     let record = run_episode_with(&plan, &nav, &world, &mut agent, &options);
+                    if std::env::var("PRINT_ERRORS").is_ok() {
+                        println!("ERR {} world {i} error {:?} steps {}", labels[k], record.path_error, record.steps);
+                    }
                     if fails && !record.success {
                         let last = record
                             .trajectory
@@ -380,6 +399,22 @@ fn main() {
         let mut errors: Vec<f32> = records.iter().filter_map(|r| r.0.path_error).collect();
         errors.sort_by(f32::total_cmp);
         let median = errors.get(errors.len() / 2).copied().unwrap_or(f32::NAN);
+        if std::env::var("QUANTILES").is_ok() {
+            let q = |f: f64| {
+                errors
+                    .get((f * errors.len() as f64) as usize)
+                    .copied()
+                    .unwrap_or(f32::NAN)
+            };
+            eprintln!(
+                "{label}: path error p10 {:.4} p25 {:.4} p50 {:.4} p75 {:.4} p90 {:.4}",
+                q(0.1),
+                q(0.25),
+                q(0.5),
+                q(0.75),
+                q(0.9)
+            );
+        }
         let steps: usize = records.iter().map(|r| r.0.steps).sum();
         let seconds: f64 = records.iter().map(|r| r.1).sum();
         let unfamiliar: u64 = records.iter().map(|r| r.0.stats.unfamiliar_steps).sum();
@@ -401,6 +436,65 @@ fn main() {
             unfamiliar as f64 / steps.max(1) as f64
         );
     }
+}
+
+/// Training-population worlds `from..from + count` with their obstacles' walk recorded.
+fn recorded_worlds(spec: &ExperimentSpec, from: u64, count: usize) -> Vec<RecordedWorld> {
+    let nav = spec.nav();
+    (0..count as u64)
+        .into_par_iter()
+        .map(|i| {
+            let seed = streams::world_seed(spec.seed, WorldKind::Training, from + i);
+            let world = World::generate(&nav, seed).expect("world");
+            RecordedWorld::new(world, &nav, MAX_TIME_OFFSET)
+        })
+        .collect()
+}
+
+/// The contact predictor estimated on the spec's training worlds, its held-out errors printed.
+fn contact_model(spec: &ExperimentSpec) -> Arc<ContactModel> {
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<usize>().ok());
+    let count = env("CONTACT_WORLDS").unwrap_or(spec.explore.worlds);
+    let mut params = ContactParams::default();
+    if let Some(h) = env("CONTACT_HORIZON") {
+        params.horizon = h;
+    }
+    if let Some(s) = env("CONTACT_STARTS") {
+        params.starts = s;
+    }
+    let clock = Instant::now();
+    let model = ContactModel::estimate(&spec.nav(), &recorded_worlds(spec, 0, count), params);
+    let seconds = clock.elapsed().as_secs_f64();
+    let trials: u32 = model.trials.iter().sum();
+    let contacts: u32 = model.contacts.iter().sum();
+    eprintln!(
+        "contact model: {count} worlds, {trials} steps, {contacts} contacts, horizon {}, in {seconds:.1} s",
+        params.horizon
+    );
+    if std::env::var("CONTACT_ASSESS").is_ok() {
+        let held_out = recorded_worlds(spec, streams::VALIDATION_INDEX + 500_000, count);
+        for threshold in [0.05, 0.1, 0.2, 0.3, 0.5] {
+            let a = model.assess(&spec.nav(), &held_out, threshold);
+            eprintln!(
+                "held out: {} steps, contact rate {:.4}, brier {:.4}; threshold {threshold}: safe {:.3} of steps, delta {:.4}, recall {:.3}",
+                a.samples,
+                a.contacts as f64 / a.samples.max(1) as f64,
+                a.brier,
+                a.safe as f64 / a.samples.max(1) as f64,
+                a.delta(),
+                a.recall()
+            );
+        }
+        for (cell, (t, c)) in model.trials.iter().zip(&model.contacts).enumerate() {
+            if *t > 0 {
+                eprintln!(
+                    "cell {cell:3} trials {t:6} contacts {c:6} p {:.3}",
+                    (*c as f32 + 1.0) / (*t as f32 + 2.0)
+                );
+            }
+        }
+    }
+    Arc::new(model)
 }
 
 /// The complex agent's parameters: `params`, changed by the environment's knobs.
@@ -461,6 +555,32 @@ fn complex_params(mut params: ComplexParams) -> ComplexParams {
     {
         params.danger_progress_weight = Some(w);
     }
+    // CONTACT_THRESHOLD=p (off by default), CONTACT_WEIGHT=w: the learned move's use of the
+    // contact predictor.
+    if let Some(t) = std::env::var("CONTACT_THRESHOLD")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        params.contact_threshold = Some(t);
+    }
+    if let Some(t) = std::env::var("CONTACT_GATE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        params.contact_gate = Some(t);
+    }
+    if let Some(t) = std::env::var("CONTACT_BLEND")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        params.contact_blend_threshold = Some(t);
+    }
+    if let Some(w) = std::env::var("CONTACT_WEIGHT")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        params.contact_weight = w;
+    }
     if std::env::var("NO_DANGER_WEIGHT").is_ok() {
         params.danger_progress_weight = None;
     }
@@ -519,11 +639,11 @@ impl Controller for Diagnosed {
 /// episode's own rule against the obstacles' true next positions).
 fn diagnose(
     library: &Arc<CapabilityLibrary>,
+    contact: &Arc<ContactModel>,
     spec: &ExperimentSpec,
     nav: &templar_nav::spec::NavSpec,
     params: ComplexParams,
-    kind: WorldKind,
-    offset: u64,
+    (kind, offset): (WorldKind, u64),
     worlds: usize,
 ) {
     use std::collections::BTreeMap;
@@ -540,7 +660,9 @@ fn diagnose(
             let world = World::generate(nav, seed).expect("world");
             let plan = WorldPlan::new(nav, &world).expect("plan");
             let mut agent = Diagnosed {
-                agent: ComplexAgent::new(library.clone(), spec, params).unwrap(),
+                agent: ComplexAgent::new(library.clone(), spec, params)
+                    .unwrap()
+                    .with_contact_model(contact.clone()),
                 steps: Vec::new(),
             };
             let options = EpisodeOptions {
@@ -628,6 +750,19 @@ fn diagnose(
                     add(format!("new {cause} doing {doing}"));
                     add(format!("new {cause} gap {gap}"));
                     add(format!("new {cause} escape {escape}"));
+                    if let Some((risk, least)) = execution.contact_risk {
+                        let bin = |p: f32| {
+                            [0.02, 0.05, 0.1, 0.2, 0.4]
+                                .iter()
+                                .take_while(|&&e| p >= e)
+                                .count()
+                        };
+                        add(format!(
+                            "new {cause} risk bin {} least bin {}",
+                            bin(risk),
+                            bin(least)
+                        ));
+                    }
                     add(format!("new {cause} {moving}"));
                 }
                 if !first_seen {

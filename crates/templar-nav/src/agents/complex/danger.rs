@@ -15,16 +15,15 @@ use templar::policy::TabularPolicy;
 use crate::actions::WAIT;
 
 /// The canonical move (never [`WAIT`]: measured, waiting where an obstacle approaches gets the
-/// agent struck) maximising `sum_i w_i Q_i(state, a) / sum_i w_i + progress_weight *
-/// progress(a)` over `members` `(policy, w_i)` among the moves `open(a)` admits (every move if
-/// it admits none); a member without the state adds nothing. Ties to the lowest action; `None`
-/// without members.
+/// agent struck) maximising `sum_i w_i Q_i(state, a) / sum_i w_i + bonus(a)` (the plan's
+/// progress, less any learned contact risk) over `members` `(policy, w_i)` among the moves the first of `opens` that
+/// admits any admits (every move if none does); a member without the state adds nothing. Ties
+/// to the lowest action; `None` without members.
 pub(super) fn learned_move(
     members: &[(&TabularPolicy, f32)],
     state: usize,
-    progress_weight: f32,
-    progress: impl Fn(usize) -> f32,
-    open: impl Fn(usize) -> bool,
+    bonus: impl Fn(usize) -> f32,
+    opens: &[&dyn Fn(usize) -> bool],
 ) -> Option<usize> {
     let actions = members.first()?.0.actions();
     let total: f32 = members
@@ -37,7 +36,7 @@ pub(super) fn learned_move(
             .iter()
             .filter_map(|&(policy, w)| policy.get(state).and_then(|v| v.get(a)).map(|&q| w * q))
             .sum();
-        learned / total + progress_weight * progress(a)
+        learned / total + bonus(a)
     };
     let best = |admit: &dyn Fn(usize) -> bool| {
         let mut chosen: Option<(usize, f32)> = None;
@@ -49,7 +48,10 @@ pub(super) fn learned_move(
         }
         chosen.map(|(a, _)| a)
     };
-    best(&open).or_else(|| best(&|_| true))
+    opens
+        .iter()
+        .find_map(|open| best(open))
+        .or_else(|| best(&|_| true))
 }
 
 #[cfg(test)]
@@ -75,12 +77,12 @@ mod tests {
         let p = policy(q);
         // 0: -0.5 + 0.45, 1: 0.2 + 0.405, 2: 1.0 + 0.36 (3: 1.0 + 0.315).
         assert_eq!(
-            learned_move(&[(&p, 1.0)], 0, 0.45, progress, |_| true),
+            learned_move(&[(&p, 1.0)], 0, |a| 0.45 * progress(a), &[]),
             Some(2)
         );
         // Weighted ten times more, progress wins: 0: 9.5, 1: 9.2, 2: 9.0.
         assert_eq!(
-            learned_move(&[(&p, 1.0)], 0, 10.0, progress, |_| true),
+            learned_move(&[(&p, 1.0)], 0, |a| 10.0 * progress(a), &[]),
             Some(0)
         );
     }
@@ -94,15 +96,9 @@ mod tests {
         north[5] = 1.0;
         let (e, n) = (policy(east), policy(north));
         let flat = |_: usize| 0.0;
-        assert_eq!(
-            learned_move(&[(&e, 0.7), (&n, 0.3)], 0, 0.0, flat, |_| true),
-            Some(3)
-        );
-        assert_eq!(
-            learned_move(&[(&e, 0.3), (&n, 0.7)], 0, 0.0, flat, |_| true),
-            Some(5)
-        );
-        assert_eq!(learned_move(&[], 0, 0.0, flat, |_| true), None);
+        assert_eq!(learned_move(&[(&e, 0.7), (&n, 0.3)], 0, flat, &[]), Some(3));
+        assert_eq!(learned_move(&[(&e, 0.3), (&n, 0.7)], 0, flat, &[]), Some(5));
+        assert_eq!(learned_move(&[], 0, flat, &[]), None);
     }
 
     #[test]
@@ -112,10 +108,16 @@ mod tests {
         q[4] = 0.5;
         let p = policy(q);
         let flat = |_: usize| 0.0;
+        assert_eq!(learned_move(&[(&p, 1.0)], 0, flat, &[&|a| a != 3]), Some(4));
+        assert_eq!(learned_move(&[(&p, 1.0)], 0, flat, &[&|_| false]), Some(3));
+        // The first filter admitting a move decides: 4 is closed by the first, so 3.
         assert_eq!(
-            learned_move(&[(&p, 1.0)], 0, 0.0, flat, |a| a != 3),
-            Some(4)
+            learned_move(&[(&p, 1.0)], 0, flat, &[&|_| false, &|a| a != 4]),
+            Some(3)
         );
-        assert_eq!(learned_move(&[(&p, 1.0)], 0, 0.0, flat, |_| false), Some(3));
+        assert_eq!(
+            learned_move(&[(&p, 1.0)], 0, flat, &[&|a| a == 5, &|a| a != 3]),
+            Some(5)
+        );
     }
 }

@@ -85,11 +85,12 @@ pub use places::{MAX_CELLS_PER_SIDE, Place, PlaceModel, direction_predicates, di
 pub use safety::{CLOSING_BRIDGE_STEPS, CLOSING_NOISE, SAFETY_LEVELS, SIDE_MARGIN};
 pub use templar::complex::{TRANSITION_LAPLACE, TransitionWeighting};
 
-use crate::actions::{ACTIONS, WAIT, heading_vector};
+use crate::actions::{ACTIONS, HEADINGS, WAIT, heading_vector};
 use crate::agents::capability::{
     AgentCounters, AgentError, blend_among, check_library, command, final_capability,
     heading_action,
 };
+use crate::contact::{ContactModel, ContactTracker};
 use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
 use crate::experiment::ExperimentSpec;
 use crate::motion::{self, MotionTracker};
@@ -173,6 +174,19 @@ pub struct ComplexParams {
     /// 4.3, 0.25 / 42.1, 4.0, 1.04; 1.5 44.6, 4.2, 0.29 / 42.7, 4.0, 0.79 (BENCHMARKS.md, "The
     /// agents at a danger").
     pub wall_reach: Option<f32>,
+    /// With a contact predictor ([`ComplexAgent::with_contact_model`]), the learned move at a
+    /// danger takes only moves whose learned contact probability is at most this (unless none
+    /// is left); `None`: no such filter.
+    pub contact_threshold: Option<f32>,
+    /// With a contact predictor, the learned move's score loses this times each move's
+    /// learned contact probability.
+    pub contact_weight: f32,
+    /// With a contact predictor, the blend away from a near danger takes only moves whose
+    /// learned contact probability is at most this (unless only waiting is left).
+    pub contact_blend_threshold: Option<f32>,
+    /// With a contact predictor, the learned move acts at a near danger only when a heading
+    /// next to the desired direction has a learned contact probability above this.
+    pub contact_gate: Option<f32>,
     /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
     /// headings stay at the strictest safety level (so that only waiting may be left, letting
     /// the obstacle pass); otherwise they relax as they do beside walls. Off by default since
@@ -238,6 +252,10 @@ impl Default for ComplexParams {
             learned_in_danger: true,
             danger_progress_weight: Some(0.85),
             wall_reach: Some(1.5),
+            contact_threshold: None,
+            contact_weight: 0.0,
+            contact_blend_threshold: None,
+            contact_gate: None,
             wait_for_obstacles: false,
             unfiltered_when_cornered: false,
         }
@@ -246,7 +264,7 @@ impl Default for ComplexParams {
 
 /// What the last step of the complex agent did beyond the mode of its [`Decision`] (for the
 /// collision diagnosis in `examples/agents_measure.rs`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Execution {
     /// The dodge replaced the admissible headings (an obstacle within the danger distance).
     pub dodging: bool,
@@ -257,6 +275,9 @@ pub struct Execution {
     /// At a near danger, the learned values chose the move (see
     /// [`ComplexParams::danger_progress_weight`]).
     pub learned_move: bool,
+    /// With a contact predictor, the learned contact probability of the learned move's choice
+    /// and the least of any move's.
+    pub contact_risk: Option<(f32, f32)>,
 }
 
 /// The complex agent (see the module docs).
@@ -271,6 +292,8 @@ pub struct ComplexAgent {
     map_sensor: Option<RangeSensor>,
     map_ranges: Vec<f32>,
     motion: MotionTracker,
+    contact: Option<Arc<ContactModel>>,
+    contact_tracker: ContactTracker,
     still: usize,
     detour: usize,
     execution: Execution,
@@ -298,6 +321,8 @@ impl ComplexAgent {
             map_sensor: None,
             map_ranges: Vec::new(),
             motion: MotionTracker::default(),
+            contact: None,
+            contact_tracker: ContactTracker::default(),
             still: 0,
             detour: 0,
             execution: Execution::default(),
@@ -305,6 +330,28 @@ impl ComplexAgent {
             counters: AgentCounters::default(),
             memo: DecisionMemo::default(),
         })
+    }
+
+    /// The agent rating moves at a danger by `model`'s learned contact probability too
+    /// ([`ComplexParams::contact_threshold`], [`ComplexParams::contact_weight`]).
+    pub fn with_contact_model(mut self, model: Arc<ContactModel>) -> Self {
+        self.contact = Some(model);
+        self
+    }
+
+    /// The learned probability that world action `a` meets an obstacle soon (0 without a
+    /// predictor, and for waiting).
+    fn contact_risk(&self, a: Option<usize>) -> f32 {
+        match (self.contact.as_deref(), a) {
+            (Some(model), Some(a)) if a < HEADINGS => {
+                let agent = &self.spec.agent;
+                let f = self
+                    .contact_tracker
+                    .features(a, agent.radius, agent.step_length);
+                model.probability(&f)
+            }
+            _ => 0.0,
+        }
     }
 
     /// The place model of the current episode (after `reset`).
@@ -351,11 +398,19 @@ impl ComplexAgent {
         let states = members.first()?.0.states();
         let class = self.motion.class(group, id.element);
         let state = motion::fine_state(&library.contexts, id, ranges, class, states).ok()?;
-        let progress = |a: usize| {
-            heading_vector(world_action(group, id.element, a).unwrap_or(WAIT)).dot(desired)
+        let world = |a: usize| world_action(group, id.element, a);
+        let risk: [f32; ACTIONS] = std::array::from_fn(|a| self.contact_risk(world(a)));
+        let (lambda, threshold) = (self.params.contact_weight, self.params.contact_threshold);
+        let bonus = |a: usize| {
+            weight * heading_vector(world(a).unwrap_or(WAIT)).dot(desired) - lambda * risk[a]
         };
-        let open = |a: usize| self.clear_of_walls(position, world_action(group, id.element, a));
-        let a = danger::learned_move(&members, state, weight, progress, open)?;
+        let walls = |a: usize| self.clear_of_walls(position, world(a));
+        let safe = |a: usize| threshold.is_none_or(|t| risk[a] <= t) && walls(a);
+        let a = danger::learned_move(&members, state, bonus, &[&safe, &walls])?;
+        if self.contact.is_some() {
+            let least = (0..HEADINGS).map(|a| risk[a]).fold(f32::INFINITY, f32::min);
+            self.execution.contact_risk = Some((risk[a], least));
+        }
         self.memo.chosen.extend(applicable);
         self.execution.learned_move = true;
         Some(command(library, id, a))
@@ -440,6 +495,7 @@ impl Controller for ComplexAgent {
         ));
         self.map_ranges.clear();
         self.motion.reset();
+        self.contact_tracker.reset();
         self.still = 0;
         self.detour = 0;
         self.stats = ControllerStats::default();
@@ -461,6 +517,14 @@ impl Controller for ComplexAgent {
                 percept.position,
                 max_range,
             );
+            if self.contact.is_some() {
+                (self.contact_tracker).observe(
+                    percept.ranges,
+                    &self.map_ranges,
+                    percept.position,
+                    max_range,
+                );
+            }
         }
         let spec = &self.spec;
         let near_danger = self.motion.near_danger();
@@ -481,7 +545,16 @@ impl Controller for ComplexAgent {
             self.stats.unfamiliar_steps += 1;
         }
         let desired = self.desired(percept, &id);
+        // The danger does not bar the way: the headings next to the desired one are rated safe.
+        let way_clear = self.contact.is_some()
+            && self.params.contact_gate.is_some_and(|t| {
+                let angle = desired.y.atan2(desired.x).rem_euclid(std::f32::consts::TAU);
+                let k = angle / std::f32::consts::TAU * HEADINGS as f32;
+                let (lo, hi) = (k.floor() as usize % HEADINGS, k.ceil() as usize % HEADINGS);
+                self.contact_risk(Some(lo)).max(self.contact_risk(Some(hi))) <= t
+            });
         if near_danger
+            && !way_clear
             && let Some(weight) = self.params.danger_progress_weight
             && let Some(action) = self.learned_danger_move(
                 &library,
@@ -546,6 +619,16 @@ impl Controller for ComplexAgent {
         });
         if open.iter().any(|&ok| ok) {
             allowed = open;
+        }
+        // Moves the contact predictor rates likely to meet an obstacle, unless none is left.
+        if let Some(t) = self.params.contact_blend_threshold {
+            let group_world = |a: usize| world_action(group, id.element, a);
+            let safe: [bool; ACTIONS] = std::array::from_fn(|a| {
+                allowed[a] && (a == WAIT || self.contact_risk(group_world(a)) <= t)
+            });
+            if safe.iter().enumerate().any(|(a, &ok)| ok && a != WAIT) {
+                allowed = safe;
+            }
         }
         self.execution.waiting_only = allowed.iter().enumerate().all(|(a, &ok)| ok == (a == WAIT));
         if self.execution.waiting_only && self.params.unfiltered_when_cornered {
