@@ -183,6 +183,20 @@ impl FreeSpace {
     /// have: it is reported (the property sweep in `bench/geometry_sweep.sh` counts them, and
     /// found none), never papered over.
     pub(crate) fn mesh(&self) -> Result<Option<Navmesh>, PlanError> {
+        let Some(mut layer) = self.triangles()? else {
+            return Ok(None);
+        };
+        merge_polygons(&mut layer);
+        layer.bake_islands_detection();
+        Ok(Some(Navmesh::new(Mesh {
+            layers: vec![layer],
+            ..Mesh::default()
+        })))
+    }
+
+    /// The constrained Delaunay triangulation of the free space, its free triangles as
+    /// polyanya's layer; `Ok(None)` if the free space is empty.
+    fn triangles(&self) -> Result<Option<Layer>, PlanError> {
         // Room for everything up front (Euler: about 3 edges and 2 faces per vertex): growing
         // the arrays was a tenth of the triangulation. Capacity changes no handle.
         let vertices = self.shapes.iter().flatten().map(Vec::len).sum::<usize>();
@@ -223,7 +237,7 @@ impl FreeSpace {
             }
         }
         let free = classify(&cdt, &free_left)?;
-        Ok(build_mesh(&cdt, &free))
+        Ok(triangle_layer(&cdt, &free))
     }
 }
 
@@ -283,13 +297,13 @@ fn classify(
     Ok(label.into_iter().map(|l| l == Some(true)).collect())
 }
 
-/// The navmesh of the free faces (the layout of polyanya's own `Triangulation::as_layer`:
-/// triangles counter-clockwise, each vertex listing its polygons around it, `u32::MAX` for
-/// the outside), merged into convex polygons, with its islands (connected components) found.
-fn build_mesh(
+/// The free faces as polyanya's layer (the layout of polyanya's own
+/// `Triangulation::as_layer`: triangles counter-clockwise, each vertex listing its polygons
+/// around it, `u32::MAX` for the outside); `None` if no face is free.
+fn triangle_layer(
     cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>,
     free: &[bool],
-) -> Option<Navmesh> {
+) -> Option<Layer> {
     let mut face_to_polygon = vec![u32::MAX; cdt.num_all_faces()];
     let mut polygons = Vec::new();
     for face in cdt.inner_faces() {
@@ -328,13 +342,173 @@ fn build_mesh(
     let mut layer = Layer::default();
     layer.vertices = vertices;
     layer.polygons = polygons;
-    let mut mesh = Mesh {
-        layers: vec![layer],
-        ..Mesh::default()
-    };
-    mesh.merge_polygons();
-    mesh.layers[0].bake_islands_detection();
-    Some(Navmesh::new(mesh))
+    Some(layer)
+}
+
+/// Polyanya's `Layer::merge_polygons` (0.18), decision for decision, on a fresh layer of
+/// triangles: the largest polygons first, each joined with the first neighbour across its
+/// edges that leaves it convex, the polygons renumbered as polyanya does.
+///
+/// Polyanya builds every candidate union and asks geo whether the whole of it is convex (a
+/// third of the merge, with two allocations per candidate: the merge was a tenth of `L*`). The
+/// union of two convex polygons on either side of their shared edge `e0 e1` is convex exactly
+/// when its two new corners, at `e0` and at `e1`, do not turn clockwise (collinear allowed, as
+/// geo's `is_ccw_convex`): every other corner is a corner of one of the two. So only those two
+/// are tested, exactly ([`orientation`]). The test
+/// `merging_equals_polyanyas_merge_on_generated_worlds` compares the two on generated worlds.
+fn merge_polygons(layer: &mut Layer) {
+    let Layer {
+        vertices, polygons, ..
+    } = layer;
+    let mut order: Vec<(usize, f32)> = polygons
+        .iter()
+        .enumerate()
+        .map(|(i, polygon)| (i, area(polygon, vertices)))
+        .collect();
+    // Polyanya's very sort (deterministic for the same input), so ties keep its order.
+    order.sort_unstable_by(|(_, a), (_, b)| {
+        a.partial_cmp(b)
+            .unwrap_or(std::cmp::Ordering::Equal)
+            .reverse()
+    });
+    let mut sets = UnionFind::new(polygons.len());
+    for &(index, _) in &order {
+        if sets.find(index) != index {
+            continue;
+        }
+        let corners = polygons[index].vertices.len();
+        for k in 0..corners {
+            let (e0, e1) = (
+                polygons[index].vertices[k],
+                polygons[index].vertices[(k + 1) % corners],
+            );
+            let (Some(start), Some(end)) = (vertices.get(e0 as usize), vertices.get(e1 as usize))
+            else {
+                continue;
+            };
+            let Some(&other) = start
+                .polygons
+                .iter()
+                .find(|&&p| p != u32::MAX && p != index as u32 && end.polygons.contains(&p))
+            else {
+                continue;
+            };
+            let other = other as usize;
+            if sets.find(other) != other {
+                continue;
+            }
+            let own = &polygons[index].vertices;
+            let theirs = &polygons[other].vertices;
+            // The shared edge runs e1 -> e0 in the other polygon.
+            let (Some(at0), Some(at1)) = (
+                theirs.iter().position(|&v| v == e0),
+                theirs.iter().position(|&v| v == e1),
+            ) else {
+                continue;
+            };
+            let coords = |v: u32| vertices[v as usize].coords;
+            let before_e0 = own[(k + corners - 1) % corners];
+            let after_e1 = own[(k + 2) % corners];
+            let after_e0 = theirs[(at0 + 1) % theirs.len()];
+            let before_e1 = theirs[(at1 + theirs.len() - 1) % theirs.len()];
+            let convex = orientation(coords(before_e0), coords(e0), coords(after_e0)) >= 0.0
+                && orientation(coords(before_e1), coords(e1), coords(after_e1)) >= 0.0;
+            if !convex {
+                continue;
+            }
+            // Polyanya's order: from e1 around this polygon to e0, then around the other to e1.
+            let joined: Vec<u32> = (0..corners)
+                .map(|i| own[(k + 1 + i) % corners])
+                .take_while(|&v| v != e0)
+                .chain(
+                    (0..theirs.len())
+                        .map(|i| theirs[(at0 + i) % theirs.len()])
+                        .take_while(|&v| v != e1),
+                )
+                .collect();
+            sets.union(index, other);
+            polygons[index].vertices = joined;
+            polygons[index].is_one_way = false;
+            break;
+        }
+    }
+    // Polyanya's renumbering, swaps included.
+    let mut new_indexes = vec![u32::MAX; polygons.len()];
+    let mut kept = 0;
+    for i in 0..polygons.len() {
+        let root = sets.find(i);
+        if new_indexes[root] == u32::MAX {
+            new_indexes[root] = kept;
+            kept += 1;
+        }
+        if i == root {
+            let j = new_indexes[root] as usize;
+            if i != j {
+                polygons.swap(i, j);
+            }
+        } else {
+            new_indexes[i] = new_indexes[root];
+        }
+    }
+    polygons.truncate(kept as usize);
+    for vertex in vertices.iter_mut() {
+        for p in vertex.polygons.iter_mut() {
+            if *p != u32::MAX {
+                *p = new_indexes[*p as usize];
+            }
+        }
+        vertex.polygons.dedup();
+    }
+}
+
+/// A polygon's area as polyanya computes it (`f32`, relative to its first vertex), the order
+/// of the merge.
+fn area(polygon: &Polygon, vertices: &[Vertex]) -> f32 {
+    let shift = vertices[polygon.vertices[0] as usize].coords;
+    let n = polygon.vertices.len();
+    let mut area = 0.0;
+    for i in 0..n {
+        let start = vertices[polygon.vertices[i] as usize].coords - shift;
+        let end = vertices[polygon.vertices[(i + 1) % n] as usize].coords - shift;
+        area += start.x * end.y - start.y * end.x;
+    }
+    area / 2.0
+}
+
+/// Twice the signed area of `a b c` (positive counter-clockwise), exact for the mesh's
+/// vertices: they are grid points (integers of at most 2^24 times a power-of-two step), so
+/// the differences and both products are exact in `f64` and the sign is the true one, as
+/// geo's robust predicate gives it.
+fn orientation(a: Vec2, b: Vec2, c: Vec2) -> f64 {
+    let (a, b, c) = (a.as_dvec2(), b.as_dvec2(), c.as_dvec2());
+    (b.x - a.x) * (c.y - b.y) - (b.y - a.y) * (c.x - b.x)
+}
+
+/// Disjoint sets of polygons; a union hangs the second set's root under the first's, as
+/// polyanya's, so the roots are polyanya's.
+struct UnionFind {
+    parent: Vec<usize>,
+}
+
+impl UnionFind {
+    fn new(length: usize) -> Self {
+        Self {
+            parent: (0..length).collect(),
+        }
+    }
+
+    fn find(&mut self, mut x: usize) -> usize {
+        while self.parent[x] != x {
+            self.parent[x] = self.parent[self.parent[x]];
+            x = self.parent[x];
+        }
+        x
+    }
+
+    fn union(&mut self, x: usize, y: usize) {
+        let (x, y) = (self.find(x), self.find(y));
+        self.parent[y] = x;
+    }
 }
 
 /// A navmesh for a few queries.
@@ -583,6 +757,38 @@ mod tests {
         assert!(on > 1000 && on < 1681, "{on}");
         assert!(closest > 10, "{closest}");
         assert!(paths > 1000, "{paths}");
+    }
+
+    #[test]
+    fn merging_equals_polyanyas_merge_on_generated_worlds() {
+        // The meshes `L*` (32-gons) and `replan` (12-gons) triangulate, with the obstacles as
+        // generated and grown into each other and the walls (as `replan` grows them).
+        let spec = crate::spec::NavSpec::default();
+        let radius = spec.agent.radius;
+        let mut merged = 0;
+        for seed in 0..30 {
+            let world = crate::world::World::generate(&spec, seed).unwrap();
+            let boundary = crate::planning::checked_boundary(&world, radius).unwrap();
+            for (sides, grown) in [(32, 0.0), (12, 0.05), (12, 0.6)] {
+                let mut shapes = super::super::shapes::wall_shapes_with(&boundary, radius, sides);
+                shapes.extend(
+                    crate::planning::obstacle_shapes_with(&world.obstacles, radius + grown, sides)
+                        .unwrap(),
+                );
+                let Some(layer) = FreeSpace::new(&boundary, &shapes).triangles().unwrap() else {
+                    continue;
+                };
+                let mut ours = layer.clone();
+                merge_polygons(&mut ours);
+                let mut theirs = layer.clone();
+                theirs.merge_polygons();
+                let case = format!("world {seed}, {sides} sides, grown {grown}");
+                assert_eq!(ours.polygons, theirs.polygons, "{case}");
+                assert_eq!(ours.vertices, theirs.vertices, "{case}");
+                merged += layer.polygons.len() - ours.polygons.len();
+            }
+        }
+        assert!(merged > 5000, "{merged}");
     }
 
     #[test]
