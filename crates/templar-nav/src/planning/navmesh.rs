@@ -324,10 +324,14 @@ fn triangle_layer(
     let vertices = cdt
         .vertices()
         .map(|vertex| {
-            let mut around: Vec<u32> = vertex
-                .out_edges()
-                .map(|edge| face_to_polygon[edge.face().fix().index()])
-                .collect();
+            // Room for the usual degree up front (a Delaunay vertex has six neighbours on
+            // average): collecting the unsized circulator grew most of these lists twice.
+            let mut around: Vec<u32> = Vec::with_capacity(8);
+            around.extend(
+                vertex
+                    .out_edges()
+                    .map(|edge| face_to_polygon[edge.face().fix().index()]),
+            );
             match around.iter().position(|&p| p != u32::MAX) {
                 None => around = vec![u32::MAX],
                 Some(first) => {
