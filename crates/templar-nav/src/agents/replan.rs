@@ -13,7 +13,8 @@
 //! leg clears every shape) that leg is the plan and no mesh is built; otherwise each step
 //! subtracts the current obstacles' circumscribed polygons, triangulates and queries (see
 //! `benches/planning.rs` for the measured cost per step). No mesh is built for a start or goal
-//! deeper inside an obstacle's shape than polyanya searches: it would find no path.
+//! deeper inside an obstacle's shape than polyanya searches, nor for a start and goal the
+//! obstacles leave in different parts of the free space: it would find no path.
 //!
 //! When no path exists now (an obstacle sits on the only passage, or on the goal) it follows
 //! the static guidance if that step does not run into an obstacle, and waits otherwise.
@@ -142,7 +143,13 @@ impl Replan {
         {
             return Some(kept);
         }
-        let mut mesh = walls.free.without(&shapes).mesh().ok()??;
+        let free = walls.free.without(&shapes);
+        // Start and goal in different parts of the free space (an obstacle closing a passage):
+        // the mesh would find no path (as for `L*`), so it is not built.
+        if free.separates(position, goal) {
+            return None;
+        }
+        let mut mesh = free.mesh().ok()??;
         // The circumscribed shapes are slightly larger than the true forbidden region and the
         // dynamics are noisy, so the agent may stand just outside the mesh: plan from the
         // closest mesh point then (the first leg still starts at `position`).
@@ -429,6 +436,50 @@ mod tests {
         assert!(
             in_sight > 4 && in_sight < checked,
             "{in_sight} of {checked}"
+        );
+    }
+
+    #[test]
+    fn separated_positions_are_the_ones_the_mesh_finds_no_path_between() {
+        // Seeded worlds, the obstacles grown until they close passages, positions along the
+        // straight line from start to goal: wherever the free space separates a position from
+        // the goal, the mesh (as `plan_from` would query it) has no path.
+        let spec = crate::spec::NavSpec::default();
+        let (mut separated, mut checked) = (0, 0);
+        for seed in 0..30 {
+            let world = World::generate(&spec, seed).unwrap();
+            let mut replan = Replan::new(&spec.agent);
+            replan.reset(&world, 0);
+            let walls = replan.walls.as_ref().unwrap();
+            for grown in [0.3, 0.8, 1.3] {
+                let shapes = obstacle_shapes_with(
+                    &world.obstacles,
+                    spec.agent.radius + CLEARANCE + grown,
+                    REPLAN_SIDES,
+                )
+                .unwrap();
+                let free = walls.free.without(&shapes);
+                let Some(mesh) = free.mesh().unwrap() else {
+                    continue;
+                };
+                for k in 0..16 {
+                    let position = world.start.lerp(world.goal, k as f32 / 16.0);
+                    checked += 1;
+                    if free.separates(position, world.goal) {
+                        separated += 1;
+                        let mut mesh = mesh.clone();
+                        assert!(mesh.point_in_mesh(position), "world {seed}, k {k}");
+                        assert!(
+                            mesh_path(&mut mesh, position, world.goal).is_none(),
+                            "world {seed}, grown {grown}, k {k}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(
+            separated > 20 && separated < checked,
+            "{separated} of {checked}"
         );
     }
 
