@@ -206,24 +206,41 @@ struct Node {
     parent: u32,
 }
 
-/// Whether the step `from -> to` of a disc of `radius` keeps `margin` from the `walls` (edges)
-/// and the `obstacles` after it.
-fn keeps_margin(
+/// Whether the step `from -> to` of a disc of `radius` clears the `walls` (edges), and whether
+/// it keeps `margin` from them too: one distance per wall answers both (the move's test, then
+/// the margin's). A wall the move touches ends the scan (the move is blocked unless it stays
+/// put, and a step that stays put keeps any margin from the walls).
+fn walls_clear(
     from: Vec2,
     to: Vec2,
     radius: f32,
     walls: &[(Vec2, Vec2)],
+    margin: f32,
+) -> (bool, bool) {
+    let (mut clear, mut keeps) = (true, true);
+    for &(a, b) in walls {
+        let d = geometry::segment_segment_distance(from, to, a, b);
+        clear &= d >= radius;
+        keeps &= d >= radius + margin;
+        if !clear {
+            break;
+        }
+    }
+    (clear, keeps || from == to)
+}
+
+/// Whether the step `from -> to` of a disc of `radius` keeps `margin` from the `obstacles`
+/// after it.
+fn obstacles_keep_margin(
+    from: Vec2,
+    to: Vec2,
+    radius: f32,
     obstacles: &[Disc],
     margin: f32,
 ) -> bool {
-    let walls_clear = from == to
-        || walls
-            .iter()
-            .all(|&(a, b)| geometry::segment_segment_distance(from, to, a, b) >= radius + margin);
-    walls_clear
-        && obstacles.iter().all(|o| {
-            geometry::distance_to_segment(o.center, from, to) >= o.radius + radius + margin
-        })
+    obstacles
+        .iter()
+        .all(|o| geometry::distance_to_segment(o.center, from, to) >= o.radius + radius + margin)
 }
 
 /// An entry of the open list: smallest (collisions, f) first, then the deepest.
@@ -481,18 +498,26 @@ impl Oracle {
             for action in 0..ring::ACTIONS {
                 let target = node.position + self.moves[action];
                 // The search stays inside the world, so a move that touches no wall stays in it.
-                let walls_clear = action == ring::WAIT
-                    || walls.iter().all(|&(a, b)| {
-                        geometry::segment_segment_distance(node.position, target, a, b) >= radius
-                    });
+                let (clear, keeps) = if action == ring::WAIT {
+                    (true, true)
+                } else {
+                    walls_clear(node.position, target, radius, &walls, margin)
+                };
                 let outcome =
-                    dynamics::resolve_among(node.position, target, radius, walls_clear, &obstacles);
+                    dynamics::resolve_among(node.position, target, radius, clear, &obstacles);
                 if outcome.blocked {
                     continue;
                 }
                 let grazes = margin > 0.0
                     && !outcome.collision
-                    && !keeps_margin(node.position, target, radius, &walls, &obstacles, margin);
+                    && !(keeps
+                        && obstacles_keep_margin(
+                            node.position,
+                            target,
+                            radius,
+                            &obstacles,
+                            margin,
+                        ));
                 let Some(h) = self.heuristic_at(target) else {
                     continue;
                 };
