@@ -1,6 +1,7 @@
 //! `templar reproduce`: the whole experiment of the paper with embedded defaults, every
 //! artefact into one folder: explore -> GNG -> landmarks -> capabilities -> robustness ->
-//! complex -> the ablation libraries -> evaluation of every agent -> figures -> report.
+//! complex -> the ablation libraries -> evaluation of every agent -> figures -> report. The
+//! rows that need no library are evaluated beside the learning, the learned rows after it.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
