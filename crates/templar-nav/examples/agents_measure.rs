@@ -179,6 +179,7 @@ fn main() {
     // the spec's training worlds (CONTACT_WORLDS of them, default `explore.worlds`; horizon
     // CONTACT_HORIZON), and assessed on as many held-out training-population worlds.
     let contact = contact_model(&spec);
+    let wait_contact = wait_contact_model(&spec);
     let library = Arc::new(library);
     let mut nav = spec.nav();
     if std::env::var("NOOBS").is_ok() {
@@ -261,15 +262,19 @@ fn main() {
                 .expect("shield"),
             ),
             4 => registry::build("potential-field", &spec, None).expect("potential-field"),
-            _ => Box::new(
-                ComplexAgent::new(
+            _ => {
+                let agent = ComplexAgent::new(
                     library.clone(),
                     &spec,
                     complex_params(ComplexParams::from_spec(&spec)),
                 )
                 .unwrap()
-                .with_contact_model(contact.clone()),
-            ),
+                .with_contact_model(contact.clone());
+                match wait_contact.clone() {
+                    Some(m) => Box::new(agent.with_wait_contact_model(m)),
+                    None => Box::new(agent),
+                }
+            }
         }
     };
     // TRACE=i (with AGENTS=one agent) prints every step of world i: position, action, nearest
@@ -495,6 +500,15 @@ fn contact_model(spec: &ExperimentSpec) -> Arc<ContactModel> {
         }
     }
     Arc::new(model)
+}
+
+/// The waiting table of the contact predictor (CONTACT_WAIT=1).
+fn wait_contact_model(spec: &ExperimentSpec) -> Option<Arc<ContactModel>> {
+    std::env::var("CONTACT_WAIT").ok()?;
+    let mut m = ContactModel::empty(ContactParams::default(), spec.nav().agent.step_length);
+    m.wait = true;
+    let worlds = recorded_worlds(spec, 0, spec.explore.worlds);
+    Some(Arc::new(m.estimated(&spec.nav(), &worlds)))
 }
 
 /// The complex agent's parameters: `params`, changed by the environment's knobs.

@@ -106,8 +106,29 @@ impl ContactTracker {
     }
 
     /// The features of moving along heading `a` (of [`HEADINGS`]) for a disc of `radius`
-    /// making steps of `step`.
+    /// making steps of `step`; for waiting (`a >= HEADINGS`) those of the ring around the
+    /// disc: the nearest obstacle return's gap and how much it closed (both corridors alike).
     pub fn features(&self, a: usize, radius: f32, step: f32) -> ContactFeatures {
+        if a >= HEADINGS {
+            let ring = |points: &[Vec2]| {
+                points
+                    .iter()
+                    .map(|p| (p.length() - radius).max(0.0))
+                    .fold(f32::INFINITY, f32::min)
+            };
+            let gap = ring(&self.now);
+            let closing = if !self.history || gap.is_infinite() {
+                0.0
+            } else {
+                ring(&self.before) - gap
+            };
+            return ContactFeatures {
+                gap,
+                closing,
+                side_gap: gap,
+                side_closing: closing,
+            };
+        }
         let h = heading_vector(a);
         let gap = corridor_gap(&self.now, h, radius);
         let closing = |gap: f32, radius: f32| {
@@ -182,6 +203,9 @@ pub struct ContactModel {
     pub trials: Vec<u32>,
     /// Of those, the ones with a collision within the horizon.
     pub contacts: Vec<u32>,
+    /// Whether the table is of waiting (the features of the ring around the agent).
+    #[serde(default)]
+    pub wait: bool,
 }
 
 fn bin(edges: &[f32], x: f32) -> usize {
@@ -206,6 +230,7 @@ impl ContactModel {
             side_closing_edges,
             trials: Vec::new(),
             contacts: Vec::new(),
+            wait: false,
         };
         model.trials = vec![0; model.cells()];
         model.contacts = vec![0; model.cells()];
@@ -260,11 +285,16 @@ impl ContactModel {
         (c as f32 + 1.0) / (t as f32 + 2.0)
     }
 
-    /// Estimated from random headings held in `worlds` (a share of the starts in an obstacle's
+    /// Estimated from random headings (or waiting, [`Self::wait`]) held in `worlds` (a share of the starts in an obstacle's
     /// path, [`rollout::sample_starts`]); each world's rollouts draw from its own stream, so
     /// the model does not depend on the thread count.
     pub fn estimate(nav: &NavSpec, worlds: &[RecordedWorld], params: ContactParams) -> Self {
-        let mut model = Self::empty(params, nav.agent.step_length);
+        Self::empty(params, nav.agent.step_length).estimated(nav, worlds)
+    }
+
+    /// This model's counts plus those of the rollouts in `worlds` (waiting if [`Self::wait`]).
+    pub fn estimated(self, nav: &NavSpec, worlds: &[RecordedWorld]) -> Self {
+        let mut model = self;
         for (cell, contact) in model.samples(nav, worlds) {
             model.trials[cell] += 1;
             model.contacts[cell] += u32::from(contact);
@@ -293,7 +323,11 @@ impl ContactModel {
         let mut out = Vec::new();
         let mut tracker = ContactTracker::default();
         for start in rollout::sample_starts(&world.world, nav, starts) {
-            let a = rng.random_range(0..HEADINGS);
+            let a = if self.wait {
+                crate::actions::WAIT
+            } else {
+                rng.random_range(0..HEADINGS)
+            };
             let noise = rng.random::<u64>();
             let mut sim = world.simulation(nav, start.start.position, start.start.time, noise);
             let (mut ranges, mut walls) = (vec![0.0; sim.rays()], vec![0.0; sim.rays()]);
@@ -508,6 +542,37 @@ mod tests {
         assert!(assessment.samples > 500);
         assert!(assessment.delta() < 0.02, "{assessment:?}");
         assert!(assessment.recall() > 0.8, "{assessment:?}");
+    }
+
+    #[test]
+    fn a_waiting_agent_rates_an_obstacle_closing_in_above_one_moving_off() {
+        let (nav, worlds) = training_worlds(12);
+        let mut empty = ContactModel::empty(ContactParams::default(), nav.agent.step_length);
+        empty.wait = true;
+        let model = empty.estimated(&nav, &worlds);
+        assert!(model.contacts.iter().sum::<u32>() > 20);
+        let (rays, max_range) = (nav.sensors.rays, nav.sensors.max_range);
+        let seen = |moved: f32| {
+            let mut tracker = ContactTracker::default();
+            let walls = vec![1.0; rays];
+            let centre = Vec2::new(0.4, 0.1);
+            for c in [centre + Vec2::new(moved, 0.0), centre] {
+                let scan = scan_of_disc(rays, c, 0.2, max_range);
+                tracker.observe(&scan, &walls, Vec2::ZERO, max_range);
+            }
+            tracker.features(
+                crate::actions::WAIT,
+                nav.agent.radius,
+                nav.agent.step_length,
+            )
+        };
+        let (closing, leaving) = (seen(0.08), seen(-0.08));
+        assert!(closing.gap < 0.1 && closing.closing > 0.05, "{closing:?}");
+        let (towards, away) = (model.probability(&closing), model.probability(&leaving));
+        assert!(
+            towards > 2.0 * away,
+            "closing in {towards}, moving off {away}"
+        );
     }
 
     #[test]

@@ -14,8 +14,8 @@ use templar::policy::TabularPolicy;
 
 use crate::actions::WAIT;
 
-/// The canonical move (never [`WAIT`]: measured, waiting where an obstacle approaches gets the
-/// agent struck) maximising `sum_i w_i Q_i(state, a) / sum_i w_i + bonus(a)` (the plan's
+/// The canonical move (never [`WAIT`] unless `may_wait`: measured, waiting where an obstacle
+/// approaches gets the agent struck, unless a learned contact risk rates it) maximising `sum_i w_i Q_i(state, a) / sum_i w_i + bonus(a)` (the plan's
 /// progress, less any learned contact risk) over `members` `(policy, w_i)` among the moves the first of `opens` that
 /// admits any admits (every move if none does); a member without the state adds nothing. Ties
 /// to the lowest action; `None` without members.
@@ -24,6 +24,7 @@ pub(super) fn learned_move(
     state: usize,
     bonus: impl Fn(usize) -> f32,
     opens: &[&dyn Fn(usize) -> bool],
+    may_wait: bool,
 ) -> Option<usize> {
     let actions = members.first()?.0.actions();
     let total: f32 = members
@@ -40,7 +41,7 @@ pub(super) fn learned_move(
     };
     let best = |admit: &dyn Fn(usize) -> bool| {
         let mut chosen: Option<(usize, f32)> = None;
-        for a in (0..actions).filter(|&a| a != WAIT && admit(a)) {
+        for a in (0..actions).filter(|&a| (may_wait || a != WAIT) && admit(a)) {
             let s = score(a);
             if chosen.is_none_or(|(_, best)| s > best) {
                 chosen = Some((a, s));
@@ -77,12 +78,12 @@ mod tests {
         let p = policy(q);
         // 0: -0.5 + 0.45, 1: 0.2 + 0.405, 2: 1.0 + 0.36 (3: 1.0 + 0.315).
         assert_eq!(
-            learned_move(&[(&p, 1.0)], 0, |a| 0.45 * progress(a), &[]),
+            learned_move(&[(&p, 1.0)], 0, |a| 0.45 * progress(a), &[], false),
             Some(2)
         );
         // Weighted ten times more, progress wins: 0: 9.5, 1: 9.2, 2: 9.0.
         assert_eq!(
-            learned_move(&[(&p, 1.0)], 0, |a| 10.0 * progress(a), &[]),
+            learned_move(&[(&p, 1.0)], 0, |a| 10.0 * progress(a), &[], false),
             Some(0)
         );
     }
@@ -96,9 +97,15 @@ mod tests {
         north[5] = 1.0;
         let (e, n) = (policy(east), policy(north));
         let flat = |_: usize| 0.0;
-        assert_eq!(learned_move(&[(&e, 0.7), (&n, 0.3)], 0, flat, &[]), Some(3));
-        assert_eq!(learned_move(&[(&e, 0.3), (&n, 0.7)], 0, flat, &[]), Some(5));
-        assert_eq!(learned_move(&[], 0, flat, &[]), None);
+        assert_eq!(
+            learned_move(&[(&e, 0.7), (&n, 0.3)], 0, flat, &[], false),
+            Some(3)
+        );
+        assert_eq!(
+            learned_move(&[(&e, 0.3), (&n, 0.7)], 0, flat, &[], false),
+            Some(5)
+        );
+        assert_eq!(learned_move(&[], 0, flat, &[], false), None);
     }
 
     #[test]
@@ -108,15 +115,21 @@ mod tests {
         q[4] = 0.5;
         let p = policy(q);
         let flat = |_: usize| 0.0;
-        assert_eq!(learned_move(&[(&p, 1.0)], 0, flat, &[&|a| a != 3]), Some(4));
-        assert_eq!(learned_move(&[(&p, 1.0)], 0, flat, &[&|_| false]), Some(3));
+        assert_eq!(
+            learned_move(&[(&p, 1.0)], 0, flat, &[&|a| a != 3], false),
+            Some(4)
+        );
+        assert_eq!(
+            learned_move(&[(&p, 1.0)], 0, flat, &[&|_| false], false),
+            Some(3)
+        );
         // The first filter admitting a move decides: 4 is closed by the first, so 3.
         assert_eq!(
-            learned_move(&[(&p, 1.0)], 0, flat, &[&|_| false, &|a| a != 4]),
+            learned_move(&[(&p, 1.0)], 0, flat, &[&|_| false, &|a| a != 4], false),
             Some(3)
         );
         assert_eq!(
-            learned_move(&[(&p, 1.0)], 0, flat, &[&|a| a == 5, &|a| a != 3]),
+            learned_move(&[(&p, 1.0)], 0, flat, &[&|a| a == 5, &|a| a != 3], false),
             Some(5)
         );
     }

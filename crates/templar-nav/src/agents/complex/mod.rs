@@ -293,6 +293,7 @@ pub struct ComplexAgent {
     map_ranges: Vec<f32>,
     motion: MotionTracker,
     contact: Option<Arc<ContactModel>>,
+    wait_contact: Option<Arc<ContactModel>>,
     contact_tracker: ContactTracker,
     still: usize,
     detour: usize,
@@ -322,6 +323,7 @@ impl ComplexAgent {
             map_ranges: Vec::new(),
             motion: MotionTracker::default(),
             contact: None,
+            wait_contact: None,
             contact_tracker: ContactTracker::default(),
             still: 0,
             detour: 0,
@@ -339,8 +341,15 @@ impl ComplexAgent {
         self
     }
 
+    /// Waiting rated by `model` (a [`ContactModel::wait`] table) becomes a candidate of the
+    /// learned move at a danger, subject to the same threshold and weight as the moves.
+    pub fn with_wait_contact_model(mut self, model: Arc<ContactModel>) -> Self {
+        self.wait_contact = Some(model);
+        self
+    }
+
     /// The learned probability that world action `a` meets an obstacle soon (0 without a
-    /// predictor, and for waiting).
+    /// predictor; for waiting the waiting table's, 1 without one).
     fn contact_risk(&self, a: Option<usize>) -> f32 {
         match (self.contact.as_deref(), a) {
             (Some(model), Some(a)) if a < HEADINGS => {
@@ -350,6 +359,13 @@ impl ComplexAgent {
                     .features(a, agent.radius, agent.step_length);
                 model.probability(&f)
             }
+            (Some(_), Some(a)) => self.wait_contact.as_deref().map_or(1.0, |model| {
+                let agent = &self.spec.agent;
+                let f = self
+                    .contact_tracker
+                    .features(a, agent.radius, agent.step_length);
+                model.probability(&f)
+            }),
             _ => 0.0,
         }
     }
@@ -406,7 +422,8 @@ impl ComplexAgent {
         };
         let walls = |a: usize| self.clear_of_walls(position, world(a));
         let safe = |a: usize| threshold.is_none_or(|t| risk[a] <= t) && walls(a);
-        let a = danger::learned_move(&members, state, bonus, &[&safe, &walls])?;
+        let may_wait = self.wait_contact.is_some();
+        let a = danger::learned_move(&members, state, bonus, &[&safe, &walls], may_wait)?;
         if self.contact.is_some() {
             let least = (0..HEADINGS).map(|a| risk[a]).fold(f32::INFINITY, f32::min);
             self.execution.contact_risk = Some((risk[a], least));
