@@ -735,6 +735,27 @@ impl EmpiricalModel {
     /// order (the rows of the others stay as `q` has them). `untried` says what the pairs
     /// without experience are worth.
     fn solve(&self, q: &mut TabularPolicy, gamma: f32, untried: Untried, sweeps: u32) {
+        // The model compiled once per solve: every sweep reads each pair's counts, already as
+        // f32, from one array in sweep order instead of a vector per pair (the same products
+        // and sums in the same order, so the same bits).
+        let mut flat: Vec<(usize, f32)> = Vec::new();
+        let mut rows: Vec<SolveRow> = Vec::with_capacity(self.visited.len() * self.actions);
+        for &s in &self.visited {
+            for a in 0..self.actions {
+                let i = s * self.actions + a;
+                let n = self.visits[i];
+                let start = flat.len();
+                if n > 0 {
+                    flat.extend(self.next[i].iter().map(|&(t, c)| (t, c as f32)));
+                }
+                rows.push(SolveRow {
+                    index: i,
+                    next: start..flat.len(),
+                    reward_sum: self.reward_sum[i],
+                    visits: (n > 0).then_some(n as f32),
+                });
+            }
+        }
         let mut value = vec![untried.unknown(); q.states];
         if let Untried::Optimistic(_) = untried {
             for &s in &self.visited {
@@ -747,30 +768,28 @@ impl EmpiricalModel {
         }
         for _ in 0..sweeps {
             let mut change = 0.0f32;
-            for &s in &self.visited {
+            for (&s, row) in self.visited.iter().zip(rows.chunks_exact(self.actions)) {
                 let (mut best, mut worst) = (f32::NEG_INFINITY, f32::INFINITY);
-                for a in 0..self.actions {
-                    let i = s * self.actions + a;
-                    let n = self.visits[i];
-                    q.q[i] = if n == 0 {
-                        match untried {
-                            Untried::Optimistic(initial) => initial,
-                            // Set below, once the tried pairs are known.
-                            Untried::Settled => continue,
+                for r in row {
+                    let v = match (r.visits, untried) {
+                        (None, Untried::Optimistic(initial)) => initial,
+                        // Set below, once the tried pairs are known.
+                        (None, Untried::Settled) => continue,
+                        (Some(n), _) => {
+                            let expected: f32 = flat[r.next.clone()]
+                                .iter()
+                                .map(|&(t, c)| c * value[t])
+                                .sum();
+                            (r.reward_sum + gamma * expected) / n
                         }
-                    } else {
-                        let expected: f32 =
-                            self.next[i].iter().map(|&(t, c)| c as f32 * value[t]).sum();
-                        (self.reward_sum[i] + gamma * expected) / n as f32
                     };
-                    best = best.max(q.q[i]);
-                    worst = worst.min(q.q[i]);
+                    q.q[r.index] = v;
+                    best = best.max(v);
+                    worst = worst.min(v);
                 }
                 if let Untried::Settled = untried {
-                    for a in 0..self.actions {
-                        if self.visits[s * self.actions + a] == 0 {
-                            q.q[s * self.actions + a] = worst;
-                        }
+                    for r in row.iter().filter(|r| r.visits.is_none()) {
+                        q.q[r.index] = worst;
                     }
                 }
                 change = change.max((best - value[s]).abs());
@@ -781,6 +800,15 @@ impl EmpiricalModel {
             }
         }
     }
+}
+
+/// One (state, action) pair of a solve: where its value goes, its next states' slice of the
+/// compiled counts, its reward sum and its visits (`None` if untried).
+struct SolveRow {
+    index: usize,
+    next: std::ops::Range<usize>,
+    reward_sum: f32,
+    visits: Option<f32>,
 }
 
 /// What value iteration makes of the pairs without experience.
@@ -1038,6 +1066,91 @@ mod tests {
         assert_eq!(q.greedy(0), 1);
         // The never-acted-in row is left for the caller's prior.
         assert_eq!(q.values(2), &[1.0, 1.0]);
+    }
+
+    /// The sweep before the model was compiled per solve: a vector of counts per pair.
+    fn per_pair_solve(
+        model: &EmpiricalModel,
+        q: &mut TabularPolicy,
+        gamma: f32,
+        untried: Untried,
+        sweeps: u32,
+    ) {
+        let mut value = vec![untried.unknown(); q.states];
+        if let Untried::Optimistic(_) = untried {
+            for &s in &model.visited {
+                value[s] = q
+                    .values(s)
+                    .iter()
+                    .copied()
+                    .fold(f32::NEG_INFINITY, f32::max);
+            }
+        }
+        for _ in 0..sweeps {
+            let mut change = 0.0f32;
+            for &s in &model.visited {
+                let (mut best, mut worst) = (f32::NEG_INFINITY, f32::INFINITY);
+                for a in 0..model.actions {
+                    let i = s * model.actions + a;
+                    let n = model.visits[i];
+                    q.q[i] = if n == 0 {
+                        match untried {
+                            Untried::Optimistic(initial) => initial,
+                            Untried::Settled => continue,
+                        }
+                    } else {
+                        let expected: f32 = model.next[i]
+                            .iter()
+                            .map(|&(t, c)| c as f32 * value[t])
+                            .sum();
+                        (model.reward_sum[i] + gamma * expected) / n as f32
+                    };
+                    best = best.max(q.q[i]);
+                    worst = worst.min(q.q[i]);
+                }
+                if let Untried::Settled = untried {
+                    for a in 0..model.actions {
+                        if model.visits[s * model.actions + a] == 0 {
+                            q.q[s * model.actions + a] = worst;
+                        }
+                    }
+                }
+                change = change.max((best - value[s]).abs());
+                value[s] = best;
+            }
+            if change < 1e-5 {
+                break;
+            }
+        }
+    }
+
+    #[test]
+    fn the_compiled_solve_equals_the_per_pair_sweep_bit_for_bit() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let (states, actions) = (60, 17);
+        for _ in 0..40 {
+            let mut model = EmpiricalModel::new(states, actions);
+            let visited: Vec<usize> = (0..12).map(|_| rng.random_range(0..states)).collect();
+            for _ in 0..rng.random_range(1..400) {
+                let s = visited[rng.random_range(0..visited.len())];
+                let step = Step {
+                    state: visited[rng.random_range(0..visited.len())],
+                    reward: rng.random_range(-1.0..0.5),
+                    done: rng.random_range(0..10) == 0,
+                    success: false,
+                };
+                model.record(s, rng.random_range(0..actions), &step);
+            }
+            for (untried, sweeps) in [(Untried::Optimistic(1.0), 50), (Untried::Settled, 200)] {
+                let mut compiled = TabularPolicy::new(states, actions, 1.0).unwrap();
+                let mut reference = compiled.clone();
+                model.solve(&mut compiled, 0.95, untried, sweeps);
+                per_pair_solve(&model, &mut reference, 0.95, untried, sweeps);
+                let bits = |p: &TabularPolicy| p.q.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&compiled), bits(&reference));
+            }
+        }
     }
 
     #[test]
