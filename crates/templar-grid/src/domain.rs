@@ -58,22 +58,12 @@ impl Domain for Grid {
     type Displacement = Cell;
     type Rollout<'a> = Rollout<'a>;
     type Error = WorldError;
+    const ACTIONS: usize = ACTIONS;
+    const PREDICATE_NAMES: &'static [&'static str] = &PREDICATE_NAMES;
 
     fn params(&self) -> TrainParams {
         let spec = &self.spec;
         spec.training.params(spec.seed, spec.explore.worlds)
-    }
-
-    fn actions(&self) -> usize {
-        ACTIONS
-    }
-
-    fn predicates(&self) -> usize {
-        PREDICATES
-    }
-
-    fn predicate_names(&self) -> Vec<String> {
-        PREDICATE_NAMES.iter().map(|s| s.to_string()).collect()
     }
 
     fn observation_dim(&self) -> usize {

@@ -23,8 +23,8 @@
 //!    together: the candidate edges of the complex), and [`Domain::conjunction_actions`] (which
 //!    actions a joint rollout of a conjunction may take).
 //!
-//! Numbers of actions and predicates come from the domain ([`Domain::actions`],
-//! [`Domain::predicates`]) and are checked against the contexts' symmetry group, never taken
+//! Numbers of actions and predicates come from the domain ([`Domain::ACTIONS`],
+//! [`Domain::PREDICATE_NAMES`]) and are checked against the contexts' symmetry group, never taken
 //! from constants.
 //!
 //! Randomness: a domain draws from its own streams (`crate::seed::stream` with its purposes);
@@ -113,7 +113,7 @@ pub trait Rollout {
     /// context identification (the transitions of the complex use the context at the end).
     fn observe(&mut self, out: &mut [f32]);
 
-    /// Executes world action `action` (`0..Domain::actions()`).
+    /// Executes world action `action` (`0..Domain::ACTIONS`).
     fn step(&mut self, action: usize) -> Moved<Self::Displacement>;
 
     /// The displacement from the start so far (zero before the first step).
@@ -150,17 +150,14 @@ pub trait Domain: Sync {
     /// Why an instance or its starts could not be made.
     type Error: std::error::Error + Send + Sync + 'static;
 
+    /// Number of actions (indices `0..ACTIONS`); the contexts' group must act on as many.
+    const ACTIONS: usize;
+    /// The bag of goals: its predicates' names by index (written into the library); the
+    /// contexts' group must act on as many predicates.
+    const PREDICATE_NAMES: &'static [&'static str];
+
     /// The budgets and rules of the pipeline (from the domain's spec).
     fn params(&self) -> TrainParams;
-
-    /// Number of actions (indices `0..actions()`); the contexts' group must act on as many.
-    fn actions(&self) -> usize;
-
-    /// Number of predicates in the bag of goals; the contexts' group must act on as many.
-    fn predicates(&self) -> usize;
-
-    /// The predicates' names, by index (written into the library).
-    fn predicate_names(&self) -> Vec<String>;
 
     /// The dimension of an observation (the contexts' must match).
     fn observation_dim(&self) -> usize;
@@ -228,7 +225,7 @@ pub trait Domain: Sync {
     /// The straight-line action of `predicate`: the baseline feasibility is measured against.
     /// By default the action of highest [`Domain::action_prior`] (ties to the lowest).
     fn straight_action(&self, predicate: usize) -> usize {
-        (0..self.actions()).fold(0, |best, a| {
+        (0..Self::ACTIONS).fold(0, |best, a| {
             if self.action_prior(predicate, a) > self.action_prior(predicate, best) {
                 a
             } else {
@@ -242,11 +239,11 @@ pub trait Domain: Sync {
     fn predicate_pairs(&self) -> Vec<[usize; 2]>;
 
     /// The canonical actions a joint rollout of the canonical predicates `set` (two or more)
-    /// may take, `allowed[a]` for `a in 0..actions()` (as the complex agent restricts a simplex's
+    /// may take, `allowed[a]` for `a in 0..ACTIONS` (as the complex agent restricts a simplex's
     /// blend); all of them by default.
     fn conjunction_actions(&self, set: &[usize]) -> Vec<bool> {
         let _ = set;
-        vec![true; self.actions()]
+        vec![true; Self::ACTIONS]
     }
 
     /// What the library's provenance records about the domain (its spec); the pipeline adds

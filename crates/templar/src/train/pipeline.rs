@@ -58,8 +58,8 @@ pub fn train_library<D: Domain>(
 /// Checks that `contexts` fit `domain` ([`ContextSet::check_fit`]).
 fn check_fit<D: Domain>(domain: &D, contexts: &ContextSet) -> Result<(), DomainMismatch> {
     contexts.check_fit(
-        domain.actions(),
-        domain.predicates(),
+        D::ACTIONS,
+        D::PREDICATE_NAMES.len(),
         domain.observation_dim(),
     )
 }
@@ -109,8 +109,8 @@ pub fn train_in_instances<D: Domain>(
             }),
         );
     }
-    let mut library =
-        CapabilityLibrary::new(provenance, contexts.clone(), domain.predicate_names());
+    let names = D::PREDICATE_NAMES.iter().map(|s| s.to_string()).collect();
+    let mut library = CapabilityLibrary::new(provenance, contexts.clone(), names);
     library.joint_rule = params.joint_rule;
     let mut transitions = TransitionModel::new(contexts.len() + 1, 0.0);
     for (capability, ends) in pairs.capabilities.into_iter().zip(pairs.ends) {
@@ -210,7 +210,7 @@ pub fn train_pairs<D: Domain>(
 ) -> Result<LandmarkCapabilities, TrainError> {
     let learner = params.check()?;
     check_fit(domain, contexts)?;
-    let predicates = domain.predicates();
+    let predicates = D::PREDICATE_NAMES.len();
     let index = |l: usize, p: usize| (l * predicates + p) as u64;
     let pairs: Vec<(usize, usize)> = landmarks
         .iter()
@@ -350,7 +350,7 @@ impl<D: Domain> Pair<'_, D> {
         let learned_success =
             evaluate_greedy(&learned.policy, &mut fresh(), trials, budget, &mut rng)
                 .map_err(err)?;
-        let actions = self.domain.actions();
+        let actions = D::ACTIONS;
         let mut random_rng = stream(seed, index, purpose::RANDOM_POLICY);
         let random_success = evaluate(
             &mut fresh(),

@@ -118,7 +118,7 @@ impl<D: Domain> LocalTask for RolloutTask<'_, D> {
     }
 
     fn actions(&self) -> usize {
-        self.domain.actions()
+        D::ACTIONS
     }
 
     fn reset(&mut self, _rng: &mut dyn RngCore) -> Option<usize> {
@@ -205,7 +205,7 @@ pub fn run_rollouts<D: Domain>(
     let allowed = if task.canonical.len() > 1 {
         task.domain.conjunction_actions(&task.canonical)
     } else {
-        vec![true; task.domain.actions()]
+        vec![true; D::ACTIONS]
     };
     let members: Vec<(&TabularPolicy, f32)> = policies.iter().map(|&p| (p, 1.0)).collect();
     for _ in 0..trials {
