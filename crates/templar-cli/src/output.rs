@@ -249,8 +249,8 @@ impl StageBars {
     }
 }
 
-impl templar_nav::training::Progress for StageBars {
-    fn stage(&self, stage: templar_nav::training::Stage, total: u64) {
+impl templar::progress::Progress for StageBars {
+    fn stage(&self, stage: templar::progress::Stage, total: u64) {
         self.finish();
         let name = format!("{}{}", self.prefix, stage_name(stage));
         if let Ok(mut bar) = self.bar.lock() {
@@ -267,11 +267,16 @@ impl templar_nav::training::Progress for StageBars {
     }
 }
 
-/// The name a training stage has in progress bars and stage times.
-pub fn stage_name(stage: templar_nav::training::Stage) -> &'static str {
-    use templar_nav::training::Stage;
+/// The name a stage has in progress bars and stage times.
+pub fn stage_name(stage: templar::progress::Stage) -> &'static str {
+    use templar::progress::Stage;
     match stage {
         Stage::Explore => "explore",
+        Stage::Gng => "gng",
+        Stage::Metrics => "metrics",
+        Stage::Skeleton => "skeleton",
+        Stage::Landmarks => "landmarks",
+        Stage::Contexts => "contexts",
         Stage::Starts => "starts",
         Stage::Learning => "capabilities",
         Stage::Robustness => "robustness",

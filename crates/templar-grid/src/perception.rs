@@ -53,7 +53,7 @@ pub fn learn_contexts(
         &spec.contexts,
         patch::group()?,
         &mut rng,
-        &|_| {},
+        &(),
     )?)
 }
 

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 use rand::Rng;
 use rayon::prelude::*;
-use templar::train::{Progress, Stage};
+use templar::progress::{Progress, Stage};
 use thiserror::Error;
 
 use crate::actions::Action;

@@ -7,6 +7,7 @@
 
 use gng::GngModel;
 use templar::perception::{self as core, ContextParams};
+use templar::progress::Progress;
 use templar::symmetry::SymmetryGroup;
 use thiserror::Error;
 
@@ -77,12 +78,11 @@ fn check(spec: &ExperimentSpec, observations: &Observations) -> Result<(), Perce
     Ok(())
 }
 
-/// Runs the whole pipeline on `observations`; `on_stage` is called with each stage's name as
-/// it starts (for progress reporting).
+/// Runs the whole pipeline on `observations`; `progress` gets each stage as it starts.
 pub fn learn_contexts_with(
     spec: &ExperimentSpec,
     observations: &Observations,
-    on_stage: &dyn Fn(&str),
+    progress: &dyn Progress,
 ) -> Result<Perception, PerceptionError> {
     check(spec, observations)?;
     let gng = spec.gng.clone().check().map_err(ExperimentError::from)?;
@@ -93,7 +93,7 @@ pub fn learn_contexts_with(
         &context_params(spec),
         context_group(spec)?,
         &mut rng,
-        on_stage,
+        progress,
     )?)
 }
 
@@ -104,7 +104,7 @@ pub fn contexts_from_model(
     spec: &ExperimentSpec,
     observations: &Observations,
     model: GngModel,
-    on_stage: &dyn Fn(&str),
+    progress: &dyn Progress,
 ) -> Result<Perception, PerceptionError> {
     check(spec, observations)?;
     Ok(core::contexts_from_model(
@@ -112,7 +112,7 @@ pub fn contexts_from_model(
         model,
         &context_params(spec),
         context_group(spec)?,
-        on_stage,
+        progress,
     )?)
 }
 
@@ -121,7 +121,7 @@ pub fn learn_contexts(
     spec: &ExperimentSpec,
     observations: &Observations,
 ) -> Result<Perception, PerceptionError> {
-    learn_contexts_with(spec, observations, &|_| {})
+    learn_contexts_with(spec, observations, &())
 }
 
 #[cfg(test)]

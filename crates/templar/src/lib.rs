@@ -20,6 +20,7 @@ pub mod context;
 pub mod library;
 pub mod perception;
 pub mod policy;
+pub mod progress;
 pub mod robustness;
 pub mod seed;
 pub mod symmetry;

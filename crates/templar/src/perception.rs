@@ -30,6 +30,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::context::{ContextError, ContextSet, RawLandmark};
+use crate::progress::{Progress, Stage};
 use crate::symmetry::SymmetryGroup;
 
 /// Entries of the persistence diagram kept in the stats (the most prominent ones).
@@ -142,22 +143,22 @@ pub struct Perception {
 }
 
 /// Runs the whole pipeline on `observations` (rows of `group.observation_dim()` entries), the
-/// GNG drawing from `rng`; `on_stage` is called with each stage's name as it starts.
+/// GNG drawing from `rng`; `progress` gets each stage as it starts.
 pub fn learn_contexts_with(
     observations: &[f32],
     gng: &GngValidParams,
     params: &ContextParams,
     group: SymmetryGroup,
     rng: &mut impl Rng,
-    on_stage: &dyn Fn(&str),
+    progress: &dyn Progress,
 ) -> Result<Perception, PerceptionError> {
     let dim = group.observation_dim();
     let samples = Samples::new(observations, dim)?;
-    on_stage("gng");
+    progress.stage(Stage::Gng, 0);
     let clock = Instant::now();
     let model = gng.fit(&samples, rng)?;
     let gng_seconds = clock.elapsed().as_secs_f64();
-    let mut perception = contexts_from_model(observations, model, params, group, on_stage)?;
+    let mut perception = contexts_from_model(observations, model, params, group, progress)?;
     perception.times.gng = gng_seconds;
     Ok(perception)
 }
@@ -169,7 +170,7 @@ pub fn contexts_from_model(
     model: GngModel,
     params: &ContextParams,
     group: SymmetryGroup,
-    on_stage: &dyn Fn(&str),
+    progress: &dyn Progress,
 ) -> Result<Perception, PerceptionError> {
     let dim = group.observation_dim();
     if model.dim() != dim {
@@ -182,18 +183,18 @@ pub fn contexts_from_model(
     let samples = Samples::new(observations, dim)?;
     let mut times = StageTimes::default();
 
-    on_stage("metrics");
+    progress.stage(Stage::Metrics, 0);
     let clock = Instant::now();
     let quantisation_error = metrics::quantisation_error(&model, &samples);
     let topographic_error = metrics::topographic_error(&model, &samples);
     times.metrics = clock.elapsed().as_secs_f64();
 
-    on_stage("skeleton");
+    progress.stage(Stage::Skeleton, 0);
     let clock = Instant::now();
     let skeleton = Skeleton::from_model(&model);
     times.skeleton = clock.elapsed().as_secs_f64();
 
-    on_stage("landmarks");
+    progress.stage(Stage::Landmarks, 0);
     let clock = Instant::now();
     let landmark_params = &params.landmarks;
     let found = Landmarks::find(&model, &skeleton, &samples, landmark_params)?;
@@ -201,7 +202,7 @@ pub fn contexts_from_model(
     let max_peak = diagram.iter().map(|p| p.peak).fold(0.0f32, f32::max);
     times.landmarks = clock.elapsed().as_secs_f64();
 
-    on_stage("contexts");
+    progress.stage(Stage::Contexts, 0);
     let clock = Instant::now();
     let merge_distance = params.merge_distance;
     let (mut contexts, raw_count, spacing) = if params.raw_units {

@@ -16,7 +16,7 @@ use templar_nav::perception::{PerceptionStats, learn_contexts_with};
 
 use super::{Env, write_figure};
 use crate::figures::landmarks::draw_landmarks;
-use crate::output::{Overwrite, StageBars, prepare_parent, progress, write_atomic};
+use crate::output::{Overwrite, StageBars, prepare_parent, write_atomic};
 
 /// The `kind` of a contexts file.
 pub const KIND: &str = "contexts";
@@ -204,13 +204,9 @@ pub fn run(env: &Env, args: &ContextsArgs) -> Result<()> {
     let observations = collect_observations(&spec, &bars).context("exploration failed")?;
     bars.finish();
     let explore_seconds = clock.elapsed().as_secs_f64();
-    let bar = progress(5, "perception", quiet);
-    let perception = learn_contexts_with(&spec, &observations, &|stage| {
-        bar.set_message(stage.to_owned());
-        bar.inc(1);
-    })
-    .context("perception failed")?;
-    bar.finish_and_clear();
+    let perception =
+        learn_contexts_with(&spec, &observations, &bars).context("perception failed")?;
+    bars.finish();
     let file = ContextsFile {
         schema_version: SCHEMA_VERSION,
         kind: KIND.to_owned(),

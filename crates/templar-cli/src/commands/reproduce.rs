@@ -13,6 +13,7 @@ use clap::Args;
 use gng::GngModel;
 use rayon::prelude::*;
 use templar::library::CapabilityLibrary;
+use templar::progress::Stage;
 use templar::train::{instances, train_in_instances};
 use templar_nav::agents::complex::{ComplexParams, PlaceModel};
 use templar_nav::agents::registry::{self, RegistryError};
@@ -24,7 +25,7 @@ use templar_nav::explore::{Observations, collect_observations};
 use templar_nav::perception::{Perception, contexts_from_model, learn_contexts_with};
 use templar_nav::sim::RecordedWorld;
 use templar_nav::streams::WorldKind;
-use templar_nav::training::{Navigation, Stage};
+use templar_nav::training::Navigation;
 
 use super::Env;
 use super::contexts::{ContextsFile, KIND, SCHEMA_VERSION, experiment_spec};
@@ -34,7 +35,7 @@ use super::eval::{
 use crate::figures::complex::{draw_complex, draw_plan};
 use crate::figures::landmarks::draw_landmarks;
 use crate::figures::policies::draw_policies;
-use crate::output::{Overwrite, StageBars, progress, stage_name, write_atomic};
+use crate::output::{Overwrite, StageBars, stage_name, write_atomic};
 
 /// Options of `templar reproduce`.
 #[derive(Debug, Clone, Args)]
@@ -201,17 +202,13 @@ fn perceive(
     observations: &Observations,
     network: Option<&GngModel>,
 ) -> Result<Perception> {
-    let bar = progress(5, &format!("{prefix}perception"), quiet);
-    let on_stage = |stage: &str| {
-        bar.set_message(format!("{prefix}{stage}"));
-        bar.inc(1);
-    };
+    let bars = StageBars::new(quiet, prefix);
     let perception = match network {
-        Some(model) => contexts_from_model(spec, observations, model.clone(), &on_stage),
-        None => learn_contexts_with(spec, observations, &on_stage),
+        Some(model) => contexts_from_model(spec, observations, model.clone(), &bars),
+        None => learn_contexts_with(spec, observations, &bars),
     }
     .context("perception failed")?;
-    bar.finish_and_clear();
+    bars.finish();
     let t = perception.times;
     if network.is_some() {
         stages.insert(format!("{prefix}metrics"), t.metrics);

@@ -69,7 +69,7 @@ pub fn run(env: &Env, args: &TrainArgs) -> Result<()> {
             bars.finish();
             stage_times.push(("explore", clock.elapsed().as_secs_f64()));
             let clock = Instant::now();
-            let perception = learn_contexts_with(&spec, &observations, &|_| {})?;
+            let perception = learn_contexts_with(&spec, &observations, &())?;
             stage_times.push(("perception", clock.elapsed().as_secs_f64()));
             perception.contexts
         }

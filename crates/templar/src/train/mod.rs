@@ -39,6 +39,7 @@ mod task;
 use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
+pub use crate::progress::{Progress, Stage};
 pub use domain::{Domain, Moved, Outcome, Population, Rollout, Sampled, world_seed};
 pub use pipeline::{
     LandmarkCapabilities, instances, train_in_instances, train_library, train_pairs,
@@ -156,36 +157,6 @@ pub enum TrainError {
     /// The complex could not be built.
     #[error(transparent)]
     Complex(#[from] ComplexError),
-}
-
-/// Pipeline stages, for progress reports: a domain's exploration, then training.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Stage {
-    /// Exploring training instances for the observations the contexts are learned from (one
-    /// tick per instance).
-    Explore,
-    /// Sampling and identifying start pools (one tick per instance).
-    Starts,
-    /// Learning and feasibility (one tick per (landmark, predicate)).
-    Learning,
-    /// Robustness rollouts in fresh instances (one tick per capability).
-    Robustness,
-    /// Joint rollouts of candidate simplices (one tick per candidate).
-    Joint,
-}
-
-/// Receives progress of exploration and training (the one progress type of the pipeline);
-/// `()` ignores it.
-pub trait Progress: Sync {
-    /// A stage begins with `total` ticks.
-    fn stage(&self, stage: Stage, total: u64);
-    /// One unit of the current stage is done (from any thread).
-    fn tick(&self);
-}
-
-impl Progress for () {
-    fn stage(&self, _: Stage, _: u64) {}
-    fn tick(&self) {}
 }
 
 /// Wall-clock seconds per stage.
