@@ -84,6 +84,15 @@ def action_space(action: str) -> spaces.Space[Any]:
     raise _core_error("SpecError", f'action must be "discrete" or "continuous", not {action!r}', "action")
 
 
+def init_args(spec: Any, render_mode: str | None, **kwargs: Any) -> dict[str, Any]:
+    """An env's constructor arguments as plain data, kept to rebuild it when unpickled: ``spec``
+    as a dict, ``render_mode`` checked."""
+    if render_mode not in (None, "rgb_array"):
+        raise _core_error("SpecError", f'render_mode must be None or "rgb_array", not {render_mode!r}', "render_mode")
+    spec = spec.to_dict() if isinstance(spec, _core.Spec) else spec
+    return dict(spec=spec, render_mode=render_mode, **kwargs)
+
+
 def _core_error(name: str, message: str, field: str) -> Exception:
     from . import errors
 
@@ -119,17 +128,9 @@ class NavigationEnv(gymnasium.Env[Any, Any]):
         render_mode: str | None = None,
         render_size: int = 400,
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise _core_error("SpecError", f'render_mode must be None or "rgb_array", not {render_mode!r}', "render_mode")
-        self._kwargs = dict(
-            spec=spec.to_dict() if isinstance(spec, _core.Spec) else spec,
-            reward=reward,
-            observation=observation,
-            action=action,
-            max_steps=max_steps,
-            privileged=privileged,
-            render_mode=render_mode,
-            render_size=render_size,
+        self._kwargs = init_args(
+            spec, render_mode, reward=reward, observation=observation, action=action, max_steps=max_steps,
+            privileged=privileged, render_size=render_size,
         )
         self._core = _core.NavCore(spec, reward, max_steps, privileged)
         self._reward = reward

@@ -20,8 +20,8 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from . import _core, errors
-from .env import action_space, observation_space
+from . import _core
+from .env import action_space, init_args, observation_space
 
 __all__ = ["NavigationVectorEnv"]
 
@@ -49,17 +49,9 @@ class NavigationVectorEnv(VectorEnv[Any, Any, Any]):
         render_mode: str | None = None,
         render_size: int = 400,
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise errors.SpecError(f'render_mode must be None or "rgb_array", not {render_mode!r}', "render_mode")
-        self._kwargs = dict(
-            num_envs=num_envs,
-            spec=spec.to_dict() if isinstance(spec, _core.Spec) else spec,
-            reward=reward,
-            observation=observation,
-            action=action,
-            max_steps=max_steps,
-            render_mode=render_mode,
-            render_size=render_size,
+        self._kwargs = init_args(
+            spec, render_mode, num_envs=num_envs, reward=reward, observation=observation, action=action,
+            max_steps=max_steps, render_size=render_size,
         )
         self._core = _core.VectorCore(num_envs, spec, reward, max_steps)
         self.num_envs = num_envs
