@@ -9,10 +9,7 @@
 
 use templar::context::ContextSet;
 use templar::symmetry::square;
-use templar::train::{
-    self, Domain, Outcome, Population, Progress, Sampled, TrainError, TrainParams, Trained,
-};
-use thiserror::Error;
+use templar::train::{self, Domain, Outcome, Population, Progress, Sampled, TrainParams, Trained};
 
 use crate::agent::{ACTIONS, PREDICATE_NAMES, PREDICATES};
 use crate::map::Cell;
@@ -23,15 +20,7 @@ use crate::streams;
 use crate::world::{World, WorldError};
 
 /// Anything that stops the grid's training.
-#[derive(Debug, Error)]
-pub enum TrainingError {
-    /// The spec is out of range.
-    #[error(transparent)]
-    Spec(#[from] SpecError),
-    /// The pipeline failed.
-    #[error(transparent)]
-    Train(#[from] TrainError),
-}
+pub type TrainingError = train::TrainingError<SpecError>;
 
 /// The grid domain of a spec.
 #[derive(Debug, Clone)]
@@ -138,6 +127,6 @@ pub fn train_library(
     contexts: &ContextSet,
     progress: &dyn Progress,
 ) -> Result<Trained, TrainingError> {
-    let domain = Grid::new(spec)?;
+    let domain = Grid::new(spec).map_err(TrainingError::Spec)?;
     Ok(train::train_library(&domain, contexts, progress)?)
 }

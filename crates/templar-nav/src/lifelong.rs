@@ -33,13 +33,13 @@ use templar::capability::Capability;
 use templar::context::{ContextSet, Identification, Landmark, Member};
 use templar::library::CapabilityLibrary;
 use templar::policy::TabularPolicy;
-use templar::train::{Domain, instances};
+use templar::train::{Domain, LandmarkCapabilities, instances};
 use thiserror::Error;
 
 use crate::experiment::ExperimentSpec;
 use crate::sim::RecordedWorld;
 use crate::streams::{self, WorldKind};
-use crate::training::{LandmarkCapabilities, Navigation, StartPools, TrainingError};
+use crate::training::{Navigation, StartPools, TrainingError};
 
 /// When and how much to learn.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -254,7 +254,7 @@ impl LifelongTrainer {
         landmarks: &[usize],
     ) -> Result<LandmarkCapabilities, LifelongError> {
         let (training_worlds, robustness_worlds) = self.worlds()?;
-        let domain = Navigation::new(&self.spec).map_err(TrainingError::from)?;
+        let domain = Navigation::new(&self.spec).map_err(TrainingError::Spec)?;
         let params = domain.params();
         let per_world = self.params.starts_per_world;
         let sample = |worlds: &[RecordedWorld]| {

@@ -21,7 +21,7 @@ use crate::motion::{self, MotionTracker};
 use crate::sim::{RecordedWorld, Simulation};
 use crate::spec::NavSpec;
 use crate::streams;
-use crate::world::{FREE_MARGIN, World};
+use crate::world::{self, FREE_MARGIN, World};
 
 /// Obstacle time offsets of starts are drawn from `0..MAX_TIME_OFFSET` steps.
 pub const MAX_TIME_OFFSET: usize = 100;
@@ -52,7 +52,6 @@ pub fn sample_starts(world: &World, nav: &NavSpec, count: usize) -> Vec<Sampled<
         .collect();
     // Sorted so that one simulation walks the obstacles forward through all the times.
     times.sort_unstable();
-    let (lo, hi) = bounds(&world.boundary);
     let radius = nav.agent.radius;
     let mut sim = Simulation::new(nav, world, world.start, world.seed);
     let mut now = 0;
@@ -71,7 +70,7 @@ pub fn sample_starts(world: &World, nav: &NavSpec, count: usize) -> Vec<Sampled<
                 let off = rng.random_range(-FRAC_PI_4..=FRAC_PI_4);
                 disc.center + Vec2::from_angle(off).rotate(heading) * distance
             } else {
-                Vec2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y))
+                world::random_point_in(&world.boundary, &mut rng)
             };
             let free_of_walls =
                 geometry::disc_inside_polygon(p, radius, &world.boundary, FREE_MARGIN);
@@ -93,13 +92,6 @@ pub fn sample_starts(world: &World, nav: &NavSpec, count: usize) -> Vec<Sampled<
         }
     }
     starts
-}
-
-fn bounds(polygon: &[Vec2]) -> (Vec2, Vec2) {
-    polygon.iter().fold(
-        (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
-        |(lo, hi), &p| (lo.min(p), hi.max(p)),
-    )
 }
 
 /// A local rollout in a world: the simulation, where it started, and its scan history.

@@ -17,33 +17,21 @@ use glam::Vec2;
 use rayon::prelude::*;
 use templar::context::ContextSet;
 use templar::symmetry::square;
-use templar::train::{self, Domain, Outcome, Population, Sampled, TrainError, TrainParams};
-use thiserror::Error;
-
-pub use templar::train::{LandmarkCapabilities, Progress, Stage, Trained, TrainingTimes};
+use templar::train::{self, Domain, Outcome, Population, Progress, Sampled, TrainParams, Trained};
 
 use crate::actions::{HEADINGS, heading_vector};
 use crate::experiment::{ExperimentError, ExperimentSpec};
 use crate::goals::Goals;
 use crate::motion::{self, DANGER_STATES};
 use crate::ring::{ACTIONS, PREDICATE_NAMES, PREDICATES, predicate_vector};
-use crate::rollout;
-pub use crate::rollout::{APPROACH_SHARE, MAX_TIME_OFFSET, NavRollout, NavStart};
+use crate::rollout::{self, MAX_TIME_OFFSET, NavRollout, NavStart};
 use crate::sim::RecordedWorld;
 use crate::spec::NavSpec;
 use crate::streams;
 use crate::world::{World, WorldError};
 
 /// Anything that stops training.
-#[derive(Debug, Error)]
-pub enum TrainingError {
-    /// The spec is out of range.
-    #[error(transparent)]
-    Spec(#[from] ExperimentError),
-    /// The pipeline failed.
-    #[error(transparent)]
-    Train(#[from] TrainError),
-}
+pub type TrainingError = train::TrainingError<ExperimentError>;
 
 /// Start pools of navigation worlds.
 pub type StartPools = train::StartPools<RecordedWorld, NavStart>;
@@ -83,19 +71,6 @@ impl Navigation {
         self
     }
 
-    /// The predicates' parameters.
-    pub fn goals(&self) -> Goals {
-        self.goals
-    }
-
-    /// World `index` of `population`.
-    fn world(&self, population: Population, index: usize) -> Result<World, WorldError> {
-        World::generate(
-            &self.nav,
-            streams::world_seed(self.spec.seed, population, index as u64),
-        )
-    }
-
     /// `worlds` as instances: their obstacles' walk recorded over the start times, so that
     /// [`Domain::begin`] clones it (in parallel, in order).
     pub fn recorded(&self, worlds: Vec<World>) -> Vec<RecordedWorld> {
@@ -125,7 +100,8 @@ impl Domain for Navigation {
     }
 
     fn instance(&self, population: Population, index: usize) -> Result<RecordedWorld, WorldError> {
-        let world = self.world(population, index)?;
+        let seed = streams::world_seed(self.spec.seed, population, index as u64);
+        let world = World::generate(&self.nav, seed)?;
         Ok(RecordedWorld::new(world, &self.nav, MAX_TIME_OFFSET))
     }
 
@@ -211,9 +187,6 @@ pub fn train_library(
     contexts: &ContextSet,
     progress: &dyn Progress,
 ) -> Result<Trained, TrainingError> {
-    Ok(train::train_library(
-        &Navigation::new(spec)?,
-        contexts,
-        progress,
-    )?)
+    let domain = Navigation::new(spec).map_err(TrainingError::Spec)?;
+    Ok(train::train_library(&domain, contexts, progress)?)
 }

@@ -246,7 +246,8 @@ fn untangle(points: &mut [Vec2]) -> bool {
     false
 }
 
-fn random_point_in(polygon: &[Vec2], rng: &mut impl Rng) -> Vec2 {
+/// A uniform point of `polygon`'s bounding box (the caller tests where it fell).
+pub(crate) fn random_point_in(polygon: &[Vec2], rng: &mut impl Rng) -> Vec2 {
     let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
     for &p in polygon {
         lo = lo.min(p);

@@ -159,6 +159,18 @@ pub enum TrainError {
     Complex(#[from] ComplexError),
 }
 
+/// Anything that stops a domain's training: its spec (`S`, the domain's own error), or the
+/// pipeline.
+#[derive(Debug, Error)]
+pub enum TrainingError<S: std::error::Error + 'static> {
+    /// The spec is out of range.
+    #[error(transparent)]
+    Spec(S),
+    /// The pipeline failed.
+    #[error(transparent)]
+    Train(#[from] TrainError),
+}
+
 /// Wall-clock seconds per stage.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct TrainingTimes {
