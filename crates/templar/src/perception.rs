@@ -314,6 +314,17 @@ mod tests {
         assert_eq!(nearest_spacing(&points[..1]), None);
     }
 
+    /// The stages a run reported, in order.
+    #[derive(Default)]
+    struct Stages(std::sync::Mutex<Vec<Stage>>);
+
+    impl Progress for Stages {
+        fn stage(&self, stage: Stage, _: u64) {
+            self.0.lock().unwrap().push(stage);
+        }
+        fn tick(&self) {}
+    }
+
     fn params() -> ContextParams {
         ContextParams {
             landmarks: LandmarkParams::default(),
@@ -328,7 +339,7 @@ mod tests {
         let group = SymmetryGroup::trivial(3, 1, 1);
         let gng = gng::GngParams::new().check().unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let err = learn_contexts_with(&[0.0; 7], &gng, &params(), group, &mut rng, &|_| {});
+        let err = learn_contexts_with(&[0.0; 7], &gng, &params(), group, &mut rng, &());
         assert!(matches!(err, Err(PerceptionError::Samples(_))));
     }
 
@@ -344,7 +355,11 @@ mod tests {
         }
         let group = SymmetryGroup::trivial(2, 1, 1);
         let gng = gng::GngParams::new().max_nodes(40).check().unwrap();
-        let p = learn_contexts_with(&data, &gng, &params(), group, &mut rng, &|_| {}).unwrap();
+        let stages = Stages::default();
+        let p = learn_contexts_with(&data, &gng, &params(), group, &mut rng, &stages).unwrap();
+        let seen = stages.0.into_inner().unwrap();
+        use Stage::*;
+        assert_eq!(seen, [Gng, Metrics, Skeleton, Landmarks, Contexts]);
         // The two most-sampled landmarks are the clusters (a unit stranded without wins may add
         // an empty component of its own).
         let landmarks = p.contexts.landmarks();
