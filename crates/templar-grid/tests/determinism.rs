@@ -1,6 +1,7 @@
 //! One seed in, same bytes out, whatever the thread count: worlds, obstacle trajectories,
 //! observations and the learned contexts.
 
+use templar::seed::on_threads;
 use templar_grid::agent::Sim;
 use templar_grid::explore::collect_observations;
 use templar_grid::perception::{learn_contexts, match_truth};
@@ -18,14 +19,6 @@ fn small_spec() -> GridSpec {
     spec.explore.truth_worlds = 3;
     spec.gng = spec.gng.max_nodes(60);
     spec
-}
-
-fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 #[test]
@@ -64,8 +57,8 @@ fn observations_and_contexts_are_bit_identical_on_one_or_two_threads() {
         let matched = match_truth(&perception, &held_out).unwrap();
         (observations, perception, matched)
     };
-    let (o1, p1, m1) = on_threads(1, run);
-    let (o2, p2, m2) = on_threads(2, run);
+    let (o1, p1, m1) = on_threads(1, run).unwrap();
+    let (o2, p2, m2) = on_threads(2, run).unwrap();
     let bytes = |o: &[f32]| o.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>();
     assert_eq!(bytes(&o1), bytes(&o2));
     assert_eq!(o1.len(), 6 * 200 * 25);

@@ -1,6 +1,7 @@
 //! The grid through the core training pipeline: capabilities learned, delta from robustness
 //! rollouts, one seed giving the same library bytes whatever the thread count.
 
+use templar::seed::on_threads;
 use templar_grid::complex::ComplexPlan;
 use templar_grid::domain::train_library;
 use templar_grid::explore::collect_observations;
@@ -36,11 +37,7 @@ fn trained(spec: &GridSpec) -> templar::library::CapabilityLibrary {
 
 fn library_bytes(threads: usize) -> Vec<u8> {
     let spec = spec();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| {
+    on_threads(threads, || {
         let library = &trained(&spec);
         library.validate().unwrap();
         assert_eq!(library.actions, 5);
@@ -70,6 +67,7 @@ fn library_bytes(threads: usize) -> Vec<u8> {
         assert!(capabilities.iter().any(|c| c.delta() < 0.5));
         library.to_bytes().unwrap()
     })
+    .unwrap()
 }
 
 #[test]

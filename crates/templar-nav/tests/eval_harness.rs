@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 
 use glam::Vec2;
+use templar::seed::on_threads;
 use templar_nav::agents::registry;
 use templar_nav::episode::{EpisodeOptions, WorldPlan, run_episode_with};
 use templar_nav::eval::{self, AgentEntry, PipelineSummary};
@@ -26,20 +27,12 @@ fn entries(names: &[&str]) -> Vec<AgentEntry> {
     names.iter().map(|n| AgentEntry::new(n, None)).collect()
 }
 
-fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
-}
-
 #[test]
 fn episodes_file_is_byte_identical_on_one_and_two_threads() {
     let spec = spec(6);
     let agents = entries(&["optimal", "oracle", "dwa", "potential-field", "orca"]);
-    let one = in_pool(1, || eval::evaluate(&spec, &agents, &|| {}).unwrap());
-    let two = in_pool(2, || eval::evaluate(&spec, &agents, &|| {}).unwrap());
+    let one = on_threads(1, || eval::evaluate(&spec, &agents, &|| {}).unwrap()).unwrap();
+    let two = on_threads(2, || eval::evaluate(&spec, &agents, &|| {}).unwrap()).unwrap();
     assert_eq!(one.episodes_jsonl(), two.episodes_jsonl());
     assert_eq!(one.episodes.len(), 6 * 5);
     // World order, then agent order within a world.
@@ -72,12 +65,13 @@ fn rows_evaluated_in_two_parts_on_kept_worlds_interleave_to_one_evaluation() {
     let spec = spec(6);
     let names = ["optimal", "oracle", "dwa", "potential-field", "orca"];
     let whole = eval::evaluate(&spec, &entries(&names), &|| {}).unwrap();
-    let (first, worlds) = in_pool(2, || {
+    let (first, worlds) = on_threads(2, || {
         eval::evaluate_keeping_worlds(&spec, &entries(&["optimal", "dwa", "orca"]), 0..6, &|| {})
             .unwrap()
-    });
+    })
+    .unwrap();
     assert_eq!(worlds.len(), 6);
-    let second = in_pool(1, || {
+    let second = on_threads(1, || {
         eval::evaluate_in(
             &spec,
             &entries(&["oracle", "potential-field"]),
@@ -85,7 +79,8 @@ fn rows_evaluated_in_two_parts_on_kept_worlds_interleave_to_one_evaluation() {
             &|| {},
         )
         .unwrap()
-    });
+    })
+    .unwrap();
     let order = names.map(String::from).to_vec();
     let joined = eval::Evaluation::interleave(order.clone(), vec![second, first]);
     assert_eq!(joined.agents, order);

@@ -1,6 +1,7 @@
 //! Exploration and the perception pipeline on small specs: determinism across thread counts,
 //! file round trips, and contexts that every training observation identifies to.
 
+use templar::seed::on_threads;
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::{Observations, collect_observations};
 use templar_nav::perception::learn_contexts;
@@ -17,11 +18,7 @@ fn small_spec(worlds: usize, steps: usize) -> ExperimentSpec {
 }
 
 fn explore_on(threads: usize, spec: &ExperimentSpec) -> Observations {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| collect_observations(spec, &()).unwrap())
+    on_threads(threads, || collect_observations(spec, &()).unwrap()).unwrap()
 }
 
 #[test]

@@ -6,6 +6,7 @@ use std::sync::OnceLock;
 use templar::context::ContextSet;
 use templar::library::CapabilityLibrary;
 use templar::robustness::Robustness;
+use templar::seed::on_threads;
 use templar::train::{RolloutTask, instances, task_stream};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::collect_observations;
@@ -111,11 +112,10 @@ fn training_is_bit_identical_whatever_the_thread_count() {
     spec.training.joint_rollouts = 10;
     let contexts = trained().1.contexts.clone();
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| train_library(&spec, &contexts, &()).unwrap().library)
+        on_threads(threads, || {
+            train_library(&spec, &contexts, &()).unwrap().library
+        })
+        .unwrap()
     };
     let one = run(1);
     let two = run(2);

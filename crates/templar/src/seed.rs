@@ -8,6 +8,19 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+/// Runs `f` on a rayon pool of `threads` workers (0: rayon's default): where a caller picks
+/// the thread count, e.g. a test of the contract above (one seed, the same bytes on one
+/// thread or two).
+pub fn on_threads<T: Send>(
+    threads: usize,
+    f: impl FnOnce() -> T + Send,
+) -> Result<T, rayon::ThreadPoolBuildError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    Ok(pool.install(f))
+}
+
 /// What a stream is used for; each purpose gets an independent ChaCha stream.
 pub type Purpose = u64;
 
