@@ -2,13 +2,19 @@
 //! ([`CapabilityLibrary::from_bytes`]: kind, version, indices, counts, checksum), then what only
 //! the navigation domain knows: the provenance spec must be a valid spec that fits the data
 //! (its ray count is the prototypes' length) and every prototype and fine unit holds normalised
-//! range readings in [0, 1].
+//! range readings in [0, 1]. A grid library (`provenance.producer` of the grid domain) is
+//! refused here with a message that says so; [`load_any`] reads either domain's library for
+//! commands that only print it.
 
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use templar::library::CapabilityLibrary;
+use templar_grid::spec::GridSpec;
 use templar_nav::experiment::ExperimentSpec;
+
+/// `provenance.producer` of a library the grid domain trained.
+const GRID_PRODUCER: &str = "templar-grid::domain";
 
 /// Readings are normalised by the maximum range; a little slack for float rounding in the
 /// symmetry mapping.
@@ -26,6 +32,12 @@ pub struct Loaded {
 
 /// The domain's checks of an already core-valid library; `path` names the file in errors.
 pub fn check(library: CapabilityLibrary, path: &Path) -> Result<Loaded> {
+    if is_grid(&library) {
+        bail!(
+            "{}: a grid library (provenance.producer = {GRID_PRODUCER:?}); this command reads navigation libraries (the grid's is `templar reproduce --domain grid`)",
+            path.display()
+        );
+    }
     let dim = library.contexts.group().observation_dim();
     let spec = match library.provenance.get("spec") {
         None => None,
@@ -77,6 +89,38 @@ pub fn load_checked(path: &Path) -> Result<Loaded> {
 /// Reads a library file and checks it, keeping only the library.
 pub fn load(path: &Path) -> Result<CapabilityLibrary> {
     Ok(load_checked(path)?.library)
+}
+
+fn is_grid(library: &CapabilityLibrary) -> bool {
+    library
+        .provenance
+        .get("producer")
+        .and_then(serde_json::Value::as_str)
+        == Some(GRID_PRODUCER)
+}
+
+/// Reads a library of either domain: a grid library is checked against its own spec (valid, and
+/// its patch size is the prototypes' length), any other as [`load`] checks it.
+pub fn load_any(path: &Path) -> Result<CapabilityLibrary> {
+    let library = CapabilityLibrary::load(path)?;
+    if !is_grid(&library) {
+        return Ok(check(library, path)?.library);
+    }
+    if let Some(value) = library.provenance.get("spec") {
+        let spec: GridSpec = serde_json::from_value(value.clone())
+            .with_context(|| format!("{}: provenance.spec is not a grid spec", path.display()))?;
+        spec.validate()
+            .with_context(|| format!("{}: provenance.spec", path.display()))?;
+    }
+    let dim = library.contexts.group().observation_dim();
+    if dim != templar_grid::patch::DIM {
+        bail!(
+            "{}: a grid library's contexts.landmarks[*].prototype has {dim} entries, the grid's patch has {}",
+            path.display(),
+            templar_grid::patch::DIM
+        );
+    }
+    Ok(library)
 }
 
 /// The fields (dotted paths) where the library's training spec differs from the run's, leaving

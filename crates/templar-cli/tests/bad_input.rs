@@ -369,6 +369,62 @@ fn show_prints_the_checksum_of_both_kinds() {
     }
 }
 
+/// `show` prints a library of either domain; a grid library given to the navigation `eval` is
+/// refused with a message that names its domain, not as a malformed navigation spec.
+#[test]
+fn a_grid_library_is_shown_and_refused_by_the_navigation_eval() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let run = |args: &[&str]| {
+        let output = Command::new(env!("CARGO_BIN_EXE_templar"))
+            .args(args)
+            .current_dir(dir)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+        assert!(!stderr.contains("panicked at"), "{stderr}");
+        (
+            output.status.code(),
+            String::from_utf8(output.stdout).unwrap(),
+            stderr,
+        )
+    };
+    let (code, _, stderr) = run(&[
+        "--quiet",
+        "reproduce",
+        "--domain",
+        "grid",
+        "--quick",
+        "--out",
+        "grid",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let stored: Value =
+        serde_json::from_slice(&std::fs::read(dir.join("grid/library.json")).unwrap()).unwrap();
+    let checksum = stored["checksum"].as_str().unwrap();
+
+    let (code, stdout, stderr) = run(&["show", "grid/library.json"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(stdout.contains(&format!("checksum {checksum}")), "{stdout}");
+    assert!(stdout.contains("predicate"), "{stdout}");
+
+    let (code, _, stderr) = run(&[
+        "eval",
+        "--library",
+        "grid/library.json",
+        "--worlds",
+        "1",
+        "--out",
+        "ev",
+    ]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.contains("a grid library"), "{stderr}");
+    assert!(
+        !dir.join("ev").exists(),
+        "a refused eval left an output folder"
+    );
+}
+
 #[test]
 fn malformed_worlds_are_refused_naming_the_feature() {
     let tmp = tempfile::tempdir().unwrap();

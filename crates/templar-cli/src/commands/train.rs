@@ -133,7 +133,7 @@ pub fn run(env: &Env, args: &TrainArgs) -> Result<()> {
 
 /// `templar show` for a capability library file.
 pub fn show(env: &Env, path: &Path) -> Result<()> {
-    let library = crate::library_file::load(path)?;
+    let library = crate::library_file::load_any(path)?;
     if env.global.json {
         println!("{}", serde_json::to_string(&library.capabilities)?);
     } else {
