@@ -535,15 +535,6 @@ fn complex_params(mut params: ComplexParams) -> ComplexParams {
     if std::env::var("NOCLEAR").is_ok() {
         params.clearance = None;
     }
-    if let Some(d) = std::env::var("DODGE").ok().and_then(|v| v.parse().ok()) {
-        params.dodge_margin = Some(d);
-    }
-    if std::env::var("NODODGE").is_ok() {
-        params.dodge_margin = None;
-    }
-    if std::env::var("DODGE_ANY").is_ok() {
-        params.dodge_closing_only = false;
-    }
     // NOWAIT, WAIT, CORNERED, LEARNED_IN_DANGER (BLIND_IN_DANGER: off), BLOCKED=steps: the
     // options of the same names.
     if std::env::var("NOWAIT").is_ok() {
@@ -605,15 +596,6 @@ fn complex_params(mut params: ComplexParams) -> ComplexParams {
     }
     if let Some(b) = std::env::var("BLOCKED").ok().and_then(|v| v.parse().ok()) {
         params.blocked_steps = b;
-    }
-    if std::env::var("RETREAT").is_ok() {
-        params.dodge_retreat = true;
-    }
-    if let Some(s) = std::env::var("RETREAT_SPEED")
-        .ok()
-        .and_then(|v| v.parse().ok())
-    {
-        params.retreat_speed = s;
     }
     params
 }
@@ -718,8 +700,6 @@ fn diagnose(
                     format!("{mode}+learned")
                 } else if execution.detour {
                     format!("{mode}+detour")
-                } else if execution.dodging {
-                    format!("{mode}+dodge")
                 } else if execution.waiting_only {
                     format!("{mode}+wait-only")
                 } else {

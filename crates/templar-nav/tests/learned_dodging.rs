@@ -261,11 +261,10 @@ fn the_complex_agent_lets_the_learned_values_get_it_out_of_a_head_on_discs_way()
     };
     let defaults = ComplexParams::from_spec(&fixture.spec);
     assert!(defaults.learned_in_danger && defaults.danger_progress_weight.is_some());
-    // Without the rule filters (clearance, dodge, waiting for obstacles) and without the
+    // Without the rule filters (clearance, waiting for obstacles) and without the
     // learned response at a danger, the agent walks into the disc.
     let learned_only = ComplexParams {
         clearance: None,
-        dodge_margin: None,
         wait_for_obstacles: false,
         ..defaults
     };

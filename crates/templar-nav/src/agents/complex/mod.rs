@@ -134,28 +134,12 @@ pub struct ComplexParams {
     /// Steps of its estimated closing speed added to the clearance kept from a seen point that
     /// approaches (a moving obstacle), and to the reading needed ahead.
     pub closing_margin_steps: f32,
-    /// Margin (metres) beyond the radius plus two obstacle steps within which a reading puts the
-    /// agent in danger: it then never waits, and moves along a heading that keeps clear of what
-    /// it sees over the next steps (see [`ComplexAgent`]); `None` (the default): no dodging.
-    /// With `danger_progress_weight` the learned move acts first wherever this rule would (a
-    /// reading within 0.41 m is a near danger), so 0.08 and `None` give identical episodes.
-    pub dodge_margin: Option<f32>,
-    /// Whether only an approaching obstacle point (positive closing speed) puts the agent in
-    /// danger; otherwise any obstacle point within the danger distance does.
-    pub dodge_closing_only: bool,
-    /// Whether, in danger with no safe heading of non-negative progress, the agent retreats
-    /// along the safe heading of most progress (else of greatest clearance) instead of keeping
-    /// the admissible headings: on 200 test worlds it doubles the collision-free episodes but
-    /// makes the median path error ~0.25, so it is off by default.
-    pub dodge_retreat: bool,
-    /// Fraction of a full step a retreat moves (a shorter retreat adds less path length).
-    pub retreat_speed: f32,
     /// Whether the final capability (straight at the goal, blind to obstacles) yields to the
     /// capabilities at a near danger ([`MotionTracker::near_danger`]), so that their policies
     /// at the danger state act (as the capability agent's option of the same name).
     pub learned_in_danger: bool,
-    /// At a near danger, the learned values decide instead of the rule filters (cone, clearance,
-    /// dodge) and the fallback: the move maximising the applicable capabilities' weighted action
+    /// At a near danger, the learned values decide instead of the rule filters (cone, clearance)
+    /// and the fallback: the move maximising the applicable capabilities' weighted action
     /// value at the danger state plus this weight times its progress (the cosine to the desired
     /// direction) is taken (see `danger.rs`); `None`: the rules act in danger too. 0.85 on the
     /// 24 danger states (octant x range bin; 1000 validation worlds, paper libraries of seeds
@@ -196,7 +180,7 @@ pub struct ComplexParams {
     /// off: 35.1, 5.4, 2.65, over the path-error bound.
     pub wait_for_obstacles: bool,
 
-    /// Whether, when the admissible headings (and the dodge) leave only waiting, the blend
+    /// Whether, when the admissible headings leave only waiting, the blend
     /// chooses among every action instead: the learned policy decides, not the rule. Off: on
     /// the training worlds it raises collision-free episodes (28.5% -> 43.5%, with waiting
     /// kept) but the median path error to 15%.
@@ -213,7 +197,7 @@ impl ComplexParams {
     }
 
     /// The agent behind the shield (`complex+shield`): [`Self::from_spec`] without its own
-    /// clearance filter, dodge and waiting for obstacles, which fight the shield's velocity
+    /// clearance filter and waiting for obstacles, which fight the shield's velocity
     /// obstacle (it waits or turns away where the shield would pass), and without the learned
     /// danger response (1000 validation worlds, its first version, the move of most progress
     /// among those rated within 0.22 of the best: 84.7% collision-free, median error 13.7%, vs
@@ -223,7 +207,6 @@ impl ComplexParams {
     pub fn shielded(spec: &ExperimentSpec) -> Self {
         Self {
             clearance: None,
-            dodge_margin: None,
             wait_for_obstacles: false,
             learned_in_danger: false,
             danger_progress_weight: None,
@@ -245,10 +228,6 @@ impl Default for ComplexParams {
             cone_degrees: Some(90.0),
             clearance: Some(0.3),
             closing_margin_steps: 2.5,
-            dodge_margin: None,
-            dodge_closing_only: true,
-            dodge_retreat: false,
-            retreat_speed: 1.0,
             learned_in_danger: true,
             danger_progress_weight: Some(0.85),
             wall_reach: Some(1.5),
@@ -266,8 +245,6 @@ impl Default for ComplexParams {
 /// collision diagnosis in `examples/agents_measure.rs`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Execution {
-    /// The dodge replaced the admissible headings (an obstacle within the danger distance).
-    pub dodging: bool,
     /// The agent followed the plan's direction after a blocked replan.
     pub detour: bool,
     /// The admissible headings left only waiting.
@@ -625,11 +602,6 @@ impl Controller for ComplexAgent {
             .collect();
         let mut allowed =
             self.admissible(percept.ranges, &self.closing, group, id.element, desired);
-        let mut retreat = false;
-        if let Some(clearances) = self.dodge_clearances(percept) {
-            (allowed, retreat) = self.dodge(&clearances, &allowed, group, id.element, desired);
-            self.execution.dodging = true;
-        }
         // The walls of the static map, which the rays' clearance may miss between rays.
         let open: [bool; ACTIONS] = std::array::from_fn(|a| {
             allowed[a] && self.clear_of_walls(percept.position, world_action(group, id.element, a))
@@ -654,11 +626,7 @@ impl Controller for ComplexAgent {
         }
         // `allowed` has an entry per action, so the blend has a best one.
         let canonical = blend_among(&members, state, &allowed).unwrap_or(WAIT);
-        let mut action = command(&library, &id, canonical);
-        if retreat {
-            action.speed *= self.params.retreat_speed;
-        }
-        action
+        command(&library, &id, canonical)
     }
 
     fn stats(&self) -> ControllerStats {

@@ -1,6 +1,6 @@
 //! The complex agent's safety: how fast what each ray sees approaches, the headings safe at
 //! each safety level, the admissible canonical actions of the blend, the moves the static map's
-//! walls leave open, and dodging in danger.
+//! walls leave open.
 //!
 //! Safety levels relax (no clearance, then half a step and the bare radius) within the cone
 //! first; near moving obstacles only once the agent counts as blocked. A wall point already
@@ -270,116 +270,6 @@ impl ComplexAgent {
             };
         }
         allowed
-    }
-
-    /// The clearance (metres between the disc's centre and the nearest seen point, less the
-    /// radius) of a full step along each world heading: the seen points move on by their
-    /// estimated closing speed (one step for the swept move, two for its end, where the agent
-    /// waits for the next decision); `None` when nothing is within the danger distance (the
-    /// radius, two obstacle steps and the dodge margin).
-    pub(super) fn dodge_clearances(&self, percept: &Percept<'_>) -> Option<[f32; HEADINGS]> {
-        let margin = self.params.dodge_margin?;
-        let ranges = percept.ranges;
-        let n = ranges.len();
-        let max_range = self.spec.sensors.max_range;
-        let step = self.spec.agent.step_length;
-        let radius = self.spec.agent.radius;
-        let obstacle_step = self.spec.world.obstacle_speed_ratio * step;
-        let danger = radius + 2.0 * obstacle_step + margin;
-        if self.map_ranges.len() != n {
-            return None;
-        }
-        // Obstacles: what reads nearer than the static map explains (walls are kept by the
-        // admissible headings and by the swept test below).
-        let obstacle: Vec<usize> = (0..n)
-            .filter(|&j| {
-                ranges[j] < 1.0 && (self.map_ranges[j] - ranges[j]) * max_range > CLOSING_NOISE
-            })
-            .collect();
-        let closing_only = self.params.dodge_closing_only;
-        if !obstacle.iter().any(|&j| {
-            ranges[j] * max_range < danger
-                && (!closing_only || self.closing.get(j).copied().unwrap_or(0.0) > 0.0)
-        }) {
-            return None;
-        }
-        let boundary = self.model.as_ref().map(|m| m.boundary.as_slice());
-        let mut clearances = [f32::INFINITY; HEADINGS];
-        for (world, clearance) in clearances.iter_mut().enumerate() {
-            let end = heading_vector(world) * step;
-            if let Some(boundary) = boundary
-                && !geometry::swept_disc_clear_of_walls(
-                    percept.position,
-                    percept.position + end * 1.2,
-                    radius,
-                    boundary,
-                )
-            {
-                *clearance = f32::NEG_INFINITY;
-                continue;
-            }
-            for &j in &obstacle {
-                let u = Vec2::from_angle(std::f32::consts::TAU * j as f32 / n as f32);
-                let reading = ranges[j] * max_range;
-                let speed = self.closing.get(j).copied().unwrap_or(0.0);
-                let swept =
-                    geometry::distance_to_segment(u * (reading - speed).max(0.0), Vec2::ZERO, end);
-                let after = (u * (reading - 2.0 * speed).max(0.0)).distance(end);
-                *clearance = clearance.min(swept.min(after) - radius);
-            }
-        }
-        Some(clearances)
-    }
-
-    /// In danger (see [`Self::dodge_clearances`]), the headings the blend may take instead of
-    /// `allowed`: those of `allowed` that stay an obstacle step clear; else the headings with
-    /// non-negative progress along `desired` that do; else the one heading of greatest clearance
-    /// (moving away beats waiting, which lets an obstacle walk into the agent). `None` outside
-    /// danger, keeping `allowed`.
-    pub(super) fn dodge(
-        &self,
-        clearances: &[f32; HEADINGS],
-        allowed: &[bool; ACTIONS],
-        group: &templar::symmetry::SymmetryGroup,
-        element: usize,
-        desired: Vec2,
-    ) -> ([bool; ACTIONS], bool) {
-        let need = self.spec.world.obstacle_speed_ratio * self.spec.agent.step_length + SIDE_MARGIN;
-        let world_of = |a: usize| world_action(group, element, a).unwrap_or(WAIT);
-        let pick = |keep: &dyn Fn(usize) -> bool| {
-            let mut out = [false; ACTIONS];
-            let mut any = false;
-            for (a, slot) in out.iter_mut().enumerate() {
-                let world = world_of(a);
-                if world < HEADINGS && clearances[world] >= need && keep(a) {
-                    *slot = true;
-                    any = true;
-                }
-            }
-            any.then_some(out)
-        };
-        if let Some(out) = pick(&|a| allowed[a]) {
-            return (out, false);
-        }
-        if let Some(out) = pick(&|a| heading_vector(world_of(a)).dot(desired) >= -1e-3) {
-            return (out, false);
-        }
-        if !self.params.dodge_retreat {
-            return (*allowed, false);
-        }
-        // Backwards: the safe heading of most progress (a sidestep rather than a retreat), else
-        // the heading of greatest clearance.
-        let progress = |w: usize| heading_vector(w).dot(desired);
-        let best = (0..HEADINGS)
-            .filter(|&w| clearances[w] >= need)
-            .max_by(|&a, &b| progress(a).total_cmp(&progress(b)))
-            .or_else(|| (0..HEADINGS).max_by(|&a, &b| clearances[a].total_cmp(&clearances[b])))
-            .unwrap_or(0);
-        let mut out = [false; ACTIONS];
-        for (a, slot) in out.iter_mut().enumerate() {
-            *slot = world_of(a) == best;
-        }
-        (out, true)
     }
 }
 
