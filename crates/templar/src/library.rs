@@ -11,8 +11,11 @@
 //! checks. Files are written atomically ([`write_atomic`]) and never overwritten without `force`.
 //!
 //! Schema history: version 1 had no `kind` and no `checksum`; version 2 requires both (a
-//! version 1 file is refused as such: retrain it).
+//! version 1 file is refused as such: retrain it). Within version 2, `extensions` (what a
+//! domain learns beside the capabilities, by name) is optional: a file without it loads, and
+//! is written back without it, byte for byte.
 
+use std::collections::BTreeMap;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -263,6 +266,10 @@ pub struct CapabilityLibrary {
     pub joint_rule: JointRule,
     /// Context transitions under capabilities and simplices.
     pub transitions: TransitionModel,
+    /// What the domain learned beside the capabilities, by name (the core neither reads nor
+    /// checks it: the domain does); absent from the file when empty.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub extensions: BTreeMap<String, serde_json::Value>,
 }
 
 impl CapabilityLibrary {
@@ -286,6 +293,7 @@ impl CapabilityLibrary {
             joint: JointEvidence::default(),
             joint_rule: JointRule::default(),
             transitions: TransitionModel::new(outcomes, 0.0),
+            extensions: BTreeMap::new(),
         }
     }
 

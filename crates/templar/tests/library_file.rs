@@ -110,6 +110,31 @@ fn save_load_save_is_lossless_to_the_byte() {
 }
 
 #[test]
+fn a_domain_extension_round_trips_and_a_file_without_one_has_no_such_field() {
+    let d = dir();
+    let (plain, extended) = (d.path().join("plain.json"), d.path().join("extended.json"));
+    let lib = library();
+    lib.save(&plain, false).unwrap();
+    let text = fs::read_to_string(&plain).unwrap();
+    assert!(!text.contains("extensions"), "an empty map is left out");
+    let mut with = lib.clone();
+    with.extensions.insert(
+        "predictor".into(),
+        serde_json::json!({"cells": [1, 2.5, 0.07500000298023224]}),
+    );
+    with.save(&extended, false).unwrap();
+    let loaded = CapabilityLibrary::load(&extended).unwrap();
+    assert_eq!(loaded, with);
+    assert_ne!(loaded.checksum().unwrap(), lib.checksum().unwrap());
+    // Without the extension the file is the plain one again, byte for byte (its checksum too).
+    let mut without = loaded;
+    without.extensions.clear();
+    let again = d.path().join("again.json");
+    without.save(&again, false).unwrap();
+    assert_eq!(fs::read(&again).unwrap(), text.as_bytes());
+}
+
+#[test]
 fn an_existing_file_is_kept_without_force_and_replaced_with_it() {
     let d = dir();
     let path = d.path().join("lib.json");
