@@ -1,8 +1,8 @@
 //! Loading a capability library for this domain: the core's checks
 //! ([`CapabilityLibrary::from_bytes`]: kind, version, indices, counts, checksum), then what only
 //! the navigation domain knows: the provenance spec must be a valid spec that fits the data
-//! (its ray count is the prototypes' length) and every prototype and fine unit holds normalised
-//! range readings in [0, 1]. A grid library (`provenance.producer` of the grid domain) is
+//! (its ray count is the prototypes' length), every prototype and fine unit holds normalised
+//! range readings in [0, 1], and a stored contact predicate fits its cells. A grid library (`provenance.producer` of the grid domain) is
 //! refused here with a message that says so; [`load_any`] reads either domain's library for
 //! commands that only print it.
 
@@ -11,6 +11,7 @@ use std::path::Path;
 use anyhow::{Context, Result, bail};
 use templar::library::CapabilityLibrary;
 use templar_grid::spec::GridSpec;
+use templar_nav::contact::ContactPredictor;
 use templar_nav::experiment::ExperimentSpec;
 
 /// `provenance.producer` of a library the grid domain trained.
@@ -77,6 +78,7 @@ pub fn check(library: CapabilityLibrary, path: &Path) -> Result<Loaded> {
             );
         }
     }
+    ContactPredictor::from_library(&library).with_context(|| path.display().to_string())?;
     Ok(Loaded { library, spec })
 }
 

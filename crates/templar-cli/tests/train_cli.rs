@@ -1,5 +1,6 @@
-//! `templar train` then `templar show` in fresh processes: the library round-trips and the
-//! table names every (landmark, predicate).
+//! `templar train` then `templar show` in fresh processes: the library round-trips, the table
+//! names every (landmark, predicate) and the learned contact predicate; a library without the
+//! predicate (an older file) still loads, and the agent that needs it says to retrain.
 
 use std::process::Command;
 
@@ -50,6 +51,48 @@ fn train_then_show_round_trips_the_library() {
     assert_eq!(rows, library.contexts.len() * 4, "{table}");
     let f_vector = format!("{:?}", library.complex.f_vector());
     assert!(table.contains(&format!("f-vector {f_vector}")), "{table}");
+    let contact = templar_nav::contact::ContactPredictor::from_library(&library)
+        .unwrap()
+        .expect("training learns the contact predicate");
+    for table_name in ["moving", "waiting"] {
+        let line = format!("contact predicate, {table_name}: 288 cells");
+        assert!(table.contains(&line), "{table}");
+    }
+    assert!(contact.assessment.samples > 0);
+
+    // The same library as an older templar wrote it: no contact predicate.
+    let old = dir.path().join("old.json");
+    let mut without = library.clone();
+    without.extensions.clear();
+    without.save(&old, false).unwrap();
+    let old_str = old.to_str().unwrap();
+    let shown = templar(&["show", old_str]);
+    assert!(shown.status.success());
+    assert!(
+        !String::from_utf8(shown.stdout)
+            .unwrap()
+            .contains("contact predicate")
+    );
+    let eval = templar(&[
+        "--config",
+        config,
+        "eval",
+        "--quiet",
+        "--library",
+        old_str,
+        "--agents",
+        "complex+contact",
+        "--worlds",
+        "1",
+        "--out",
+        dir.path().join("eval").to_str().unwrap(),
+    ]);
+    assert!(!eval.status.success());
+    let stderr = String::from_utf8_lossy(&eval.stderr);
+    assert!(
+        stderr.contains("complex+contact") && stderr.contains("retrain"),
+        "{stderr}"
+    );
 
     // A second run refuses to overwrite, and leaves the file as it was.
     let before = std::fs::read(&out).unwrap();

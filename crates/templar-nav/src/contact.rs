@@ -391,7 +391,7 @@ impl ContactModel {
 }
 
 /// The contact predictor's errors on held-out rollouts ([`ContactModel::assess`]).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Assessment {
     /// Held-out steps.
     pub samples: usize,
@@ -414,6 +414,107 @@ impl Assessment {
     /// The share of the contacts the model rated unsafe.
     pub fn recall(&self) -> f64 {
         1.0 - self.safe_contacts as f64 / self.contacts.max(1) as f64
+    }
+}
+
+/// The learned contact predicate as training stores it with the capability library (under
+/// [`ContactPredictor::KEY`] of its `extensions`): the moving and the waiting table, and their
+/// errors on rollouts held out from the estimate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContactPredictor {
+    /// `P(contact | moving along a heading)`.
+    pub moving: ContactModel,
+    /// `P(contact | waiting)` ([`ContactModel::wait`]).
+    pub waiting: ContactModel,
+    /// The probability at most which the assessment counts a move as safe.
+    pub threshold: f32,
+    /// The moving table's errors on the held-out rollouts.
+    pub assessment: Assessment,
+    /// The waiting table's.
+    pub wait_assessment: Assessment,
+}
+
+/// A stored contact predictor that cannot be used; the message names the field.
+#[derive(Debug, Error)]
+pub enum StoredContactError {
+    /// The entry does not parse as a predictor.
+    #[error("extensions.contact: {0}")]
+    Format(#[source] serde_json::Error),
+    /// A table does not fit its cells, or is of the wrong kind.
+    #[error("extensions.contact.{table}: {what}")]
+    Table {
+        /// `moving` or `waiting`.
+        table: &'static str,
+        /// Why.
+        what: String,
+    },
+    /// The threshold or an assessment's counts are impossible.
+    #[error("extensions.contact.{field}: {what}")]
+    Assessment {
+        /// The field.
+        field: &'static str,
+        /// Why.
+        what: String,
+    },
+}
+
+impl ContactPredictor {
+    /// Its key in the library's `extensions` (the errors' field paths name it).
+    pub const KEY: &'static str = "contact";
+
+    /// The predictor stored in `library`, `None` if it was trained without one; checked.
+    pub fn from_library(
+        library: &templar::library::CapabilityLibrary,
+    ) -> Result<Option<Self>, StoredContactError> {
+        let Some(value) = library.extensions.get(Self::KEY) else {
+            return Ok(None);
+        };
+        let predictor = Self::deserialize(value).map_err(StoredContactError::Format)?;
+        predictor.check()?;
+        Ok(Some(predictor))
+    }
+
+    /// Stores the predictor in `library` (replacing any).
+    pub fn attach(&self, library: &mut templar::library::CapabilityLibrary) {
+        // Structs of numbers only: no map key that JSON cannot hold, so this cannot fail.
+        let value = serde_json::to_value(self).expect("a contact predictor serialises");
+        library.extensions.insert(Self::KEY.to_owned(), value);
+    }
+
+    /// Checks the tables' counts and kinds, the threshold and the assessments' counts.
+    pub fn check(&self) -> Result<(), StoredContactError> {
+        for (table, model, wait) in [
+            ("moving", &self.moving, false),
+            ("waiting", &self.waiting, true),
+        ] {
+            let fail = |what: String| StoredContactError::Table { table, what };
+            model.check().map_err(|e| fail(e.to_string()))?;
+            if model.wait != wait {
+                return Err(fail(format!("wait = {}, expected {wait}", model.wait)));
+            }
+        }
+        if !(0.0..=1.0).contains(&self.threshold) {
+            return Err(StoredContactError::Assessment {
+                field: "threshold",
+                what: format!("{} is not a probability", self.threshold),
+            });
+        }
+        for (field, a) in [
+            ("assessment", &self.assessment),
+            ("wait_assessment", &self.wait_assessment),
+        ] {
+            let consistent = a.contacts <= a.samples
+                && a.safe <= a.samples
+                && a.safe_contacts <= a.safe.min(a.contacts)
+                && (0.0..=1.0).contains(&a.brier);
+            if !consistent {
+                return Err(StoredContactError::Assessment {
+                    field,
+                    what: format!("impossible counts {a:?}"),
+                });
+            }
+        }
+        Ok(())
     }
 }
 

@@ -5,7 +5,8 @@
 //! [`train_library`] runs the core pipeline ([`templar::train::train_library`]) on a
 //! [`Navigation`] domain built from the spec: start pools, model-based learning and
 //! feasibility, robustness in fresh worlds with the transitions, joint evidence of adjacent
-//! predicates for the complex.
+//! predicates for the complex; then, in the same worlds, the learned contact predicate
+//! ([`learn_contact`]), stored with the library.
 //!
 //! # Reward
 //!
@@ -15,11 +16,17 @@
 
 use glam::Vec2;
 use rayon::prelude::*;
+use std::time::Instant;
+
 use templar::context::ContextSet;
+use templar::library::CapabilityLibrary;
 use templar::symmetry::square;
-use templar::train::{self, Domain, Outcome, Population, Progress, Sampled, TrainParams, Trained};
+use templar::train::{
+    self, Domain, Outcome, Population, Progress, Sampled, TrainParams, TrainingTimes,
+};
 
 use crate::actions::{HEADINGS, heading_vector};
+use crate::contact::{ContactModel, ContactParams, ContactPredictor};
 use crate::experiment::{ExperimentError, ExperimentSpec};
 use crate::goals::Goals;
 use crate::motion::{self, DANGER_STATES};
@@ -177,16 +184,102 @@ impl Domain for Navigation {
     }
 }
 
+/// The probability at most which the contact predicate rates a move safe: its assessment's
+/// and the `complex+contact` agent's ([`crate::agents::complex::ComplexParams::contact`]).
+pub const CONTACT_THRESHOLD: f32 = 0.1;
+
+/// The learned contact predicate ([`crate::contact`]): its moving and waiting tables estimated
+/// from rollouts in `training` (each world on its own [`streams::CONTACT`] stream), assessed on
+/// `held_out` (training's robustness worlds: fresh, as capabilities' delta is rated).
+pub fn learn_contact(
+    nav: &NavSpec,
+    training: &[RecordedWorld],
+    held_out: &[RecordedWorld],
+) -> ContactPredictor {
+    let params = ContactParams::default();
+    let moving = ContactModel::estimate(nav, training, params);
+    let mut waiting = ContactModel::empty(params, nav.agent.step_length);
+    waiting.wait = true;
+    let waiting = waiting.estimated(nav, training);
+    ContactPredictor {
+        assessment: moving.assess(nav, held_out, CONTACT_THRESHOLD),
+        wait_assessment: waiting.assess(nav, held_out, CONTACT_THRESHOLD),
+        threshold: CONTACT_THRESHOLD,
+        moving,
+        waiting,
+    }
+}
+
+/// A navigation library with the seconds of each stage.
+#[derive(Debug, Clone)]
+pub struct Trained {
+    /// The library, the contact predictor attached.
+    pub library: CapabilityLibrary,
+    /// The core pipeline's stages.
+    pub times: TrainingTimes,
+    /// The contact predictor's estimate and assessment.
+    pub contact_seconds: f64,
+}
+
 /// Learns the library from the spec's training worlds (`explore.worlds` of
 /// [`crate::streams::WorldKind::Training`]) and robustness worlds
 /// (`training.robustness_worlds` of [`crate::streams::WorldKind::Robustness`]) for `contexts`
-/// (the perception stage's [`ContextSet`]); [`train::train_in_instances`] trains in given
-/// worlds, [`train::train_library`] for another domain (e.g. [`Navigation::without_motion`]).
+/// (the perception stage's [`ContextSet`]), with the contact predicate learned in the same
+/// worlds ([`learn_contact`]); [`train::train_in_instances`] trains in given worlds,
+/// [`train::train_library`] for another domain (e.g. [`Navigation::without_motion`]).
 pub fn train_library(
     spec: &ExperimentSpec,
     contexts: &ContextSet,
     progress: &dyn Progress,
 ) -> Result<Trained, TrainingError> {
     let domain = Navigation::new(spec).map_err(TrainingError::Spec)?;
-    Ok(train::train_library(&domain, contexts, progress)?)
+    let params = domain.params();
+    let clock = Instant::now();
+    let training = train::instances(&domain, Population::Training, params.training_instances)?;
+    let robustness =
+        train::instances(&domain, Population::Robustness, params.robustness_instances)?;
+    let generation = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let contact = learn_contact(&domain.nav, &training, &robustness);
+    let contact_seconds = clock.elapsed().as_secs_f64();
+    let mut trained = train::train_in_instances(&domain, contexts, training, robustness, progress)?;
+    trained.times.starts += generation;
+    contact.attach(&mut trained.library);
+    Ok(Trained {
+        library: trained.library,
+        times: trained.times,
+        contact_seconds,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+
+    #[test]
+    fn the_contact_predicate_is_stored_with_the_library_and_read_back_whole() {
+        let spec = ExperimentSpec::default().quick();
+        let domain = Navigation::new(&spec).unwrap();
+        let worlds = |population, count| train::instances(&domain, population, count).unwrap();
+        let predictor = learn_contact(
+            &domain.nav,
+            &worlds(Population::Training, 4),
+            &worlds(Population::Robustness, 2),
+        );
+        let a = predictor.assessment;
+        assert!(a.samples > 200 && a.contacts > 0, "{a:?}");
+        assert!(predictor.waiting.wait && !predictor.moving.wait);
+        let mut library = crate::agents::complex::open_space_library(&spec);
+        assert_eq!(ContactPredictor::from_library(&library).unwrap(), None);
+        predictor.attach(&mut library);
+        let bytes = library.to_bytes().unwrap();
+        let loaded = CapabilityLibrary::from_bytes(&bytes, Path::new("lib.json")).unwrap();
+        assert_eq!(loaded.to_bytes().unwrap(), bytes);
+        assert_eq!(
+            ContactPredictor::from_library(&loaded).unwrap(),
+            Some(predictor)
+        );
+    }
 }

@@ -3,8 +3,9 @@
 //! - delta of a capability is estimated from rollouts among moving obstacles: the same policy
 //!   rated where discs cross its path fails more often than in the same corridors without them,
 //!   and the policy learned with motion in its state fails less there than the straight walk;
-//! - a full episode: the learned capability agent, and the complex agent at its danger states,
-//!   get out of a head-on disc's way, where the straight walk collides.
+//! - a full episode: the learned capability agent, and the complex agent at its danger states
+//!   (with the learned contact predicate too: `complex+contact`), get out of a head-on disc's
+//!   way, where the straight walk collides.
 
 use std::sync::{Arc, OnceLock};
 
@@ -286,6 +287,37 @@ fn the_complex_agent_lets_the_learned_values_get_it_out_of_a_head_on_discs_way()
     assert_eq!(learned.collisions, 0, "{learned:?}");
     // ... and the agent as it runs by default gets out of it.
     let record = run(defaults);
+    assert!(record.success, "{record:?}");
+    assert_eq!(record.collisions, 0, "{record:?}");
+    assert!(record.min_clearance >= 0.0);
+}
+
+#[test]
+fn complex_with_the_learned_contact_predicate_gets_out_of_a_head_on_discs_way() {
+    use templar::train::{Population, instances};
+    use templar_nav::agents::registry::{self, RegistryError};
+    use templar_nav::training::learn_contact;
+
+    let fixture = trained();
+    let nav = fixture.spec.nav();
+    // The predicate as training learns it: in the spec's generated worlds, not these corridors.
+    let domain = Navigation::new(&fixture.spec).unwrap();
+    let worlds = |population, count| instances(&domain, population, count).unwrap();
+    let predictor = learn_contact(
+        &nav,
+        &worlds(Population::Training, 12),
+        &worlds(Population::Robustness, 4),
+    );
+    let err = registry::build("complex+contact", &fixture.spec, Some(&fixture.library))
+        .err()
+        .unwrap();
+    assert!(matches!(err, RegistryError::NoContactPredictor { .. }));
+    let mut library = (*fixture.library).clone();
+    predictor.attach(&mut library);
+    let library = Arc::new(library);
+    let world = head_on(&fixture.spec);
+    let mut agent = registry::build("complex+contact", &fixture.spec, Some(&library)).unwrap();
+    let record = run_episode(&nav, &world, agent.as_mut(), &EpisodeOptions::default()).unwrap();
     assert!(record.success, "{record:?}");
     assert_eq!(record.collisions, 0, "{record:?}");
     assert!(record.min_clearance >= 0.0);

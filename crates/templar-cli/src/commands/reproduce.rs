@@ -25,7 +25,7 @@ use templar_nav::explore::{Observations, collect_observations};
 use templar_nav::perception::{Perception, contexts_from_model, learn_contexts_with};
 use templar_nav::sim::RecordedWorld;
 use templar_nav::streams::WorldKind;
-use templar_nav::training::Navigation;
+use templar_nav::training::{Navigation, learn_contact};
 
 use super::Env;
 use super::contexts::{ContextsFile, KIND, SCHEMA_VERSION, experiment_spec};
@@ -402,7 +402,12 @@ fn learn_libraries(spec: &ExperimentSpec, quiet: bool, dir: &Path) -> Result<Lea
                 &format!("Fig. 1: landmark contexts, seed {}", spec.seed),
             );
             write_svg(dir, "fig1-landmarks", &gallery)?;
-            let library = train(spec, "", quiet, &mut stages, &worlds, None, &perception)?;
+            let mut library = train(spec, "", quiet, &mut stages, &worlds, None, &perception)?;
+            // The contact predicate, learned in the same worlds; the ablations' rows do not
+            // use it.
+            let clock = Instant::now();
+            learn_contact(&spec.nav(), &worlds.training, &worlds.robustness).attach(&mut library);
+            stages.insert("contact".into(), clock.elapsed().as_secs_f64());
             let checked = checked(&library, &dir.join("library.json"))?;
             let library = Arc::new(library);
             write_library_figures(spec, &library, dir)?;
@@ -451,6 +456,15 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
     let mut names = spec.eval.agents.clone();
     if !names.iter().any(|n| n == "capability-no-delta") {
         names.push("capability-no-delta".into());
+    }
+    // Each agent's variant with the learned contact predicate, next to it.
+    for inner in registry::WITH_CONTACT {
+        let variant = format!("{inner}+contact");
+        if let Some(at) = names.iter().position(|n| n == inner)
+            && !names.contains(&variant)
+        {
+            names.insert(at + 1, variant);
+        }
     }
     let needs_library = |name: &str| registry::NEEDS_LIBRARY.contains(&name);
     let mut baselines = Vec::new();

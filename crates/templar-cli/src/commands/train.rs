@@ -11,6 +11,7 @@ use clap::Args;
 use templar::context::ContextSet;
 use templar::library::CapabilityLibrary;
 use templar::robustness::Z_95;
+use templar_nav::contact::{Assessment, ContactPredictor};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::collect_observations;
 use templar_nav::perception::learn_contexts_with;
@@ -83,6 +84,7 @@ pub fn run(env: &Env, args: &TrainArgs) -> Result<()> {
         ("learning", t.learning),
         ("robustness", t.robustness),
         ("joint", t.joint),
+        ("contact", trained.contact_seconds),
     ]);
     let library = &trained.library;
     // Checked before the figures, written after them: a kill in between leaves the old library
@@ -221,5 +223,27 @@ pub fn library_table(library: &CapabilityLibrary) -> String {
         set.infeasible().len(),
         library.complex.f_vector()
     );
+    // Loaded libraries are checked; one that is not (a fresh training) prints what it has.
+    if let Ok(Some(contact)) = ContactPredictor::from_library(library) {
+        out.push_str(&contact_lines(&contact));
+    }
     out
+}
+
+/// The learned contact predicate: its tables' cells and steps, and the held-out assessment.
+fn contact_lines(contact: &ContactPredictor) -> String {
+    let line = |table: &str, model: &templar_nav::contact::ContactModel, a: &Assessment| {
+        let steps: u64 = model.trials.iter().map(|&t| u64::from(t)).sum();
+        format!(
+            "contact predicate, {table}: {} cells, {steps} steps; held out: {} steps, {:.1}% rated safe (p <= {}), delta {:.4}, recall {:.3}\n",
+            model.cells(),
+            a.samples,
+            100.0 * a.safe as f64 / a.samples.max(1) as f64,
+            contact.threshold,
+            a.delta(),
+            a.recall(),
+        )
+    };
+    line("moving", &contact.moving, &contact.assessment)
+        + &line("waiting", &contact.waiting, &contact.wait_assessment)
 }

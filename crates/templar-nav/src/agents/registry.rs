@@ -19,9 +19,12 @@ use crate::agents::potential_field::{
 };
 use crate::agents::replan::Replan;
 use crate::agents::shield::{Shield, ShieldParams};
-use crate::episode::Controller;
+use crate::contact::ContactPredictor;
+use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
 use crate::experiment::ExperimentSpec;
 use crate::lifelong::LifelongTrainer;
+use crate::trace::Decision;
+use crate::world::World;
 
 /// Every name [`build`] knows.
 pub const KNOWN: &[&str] = &[
@@ -35,6 +38,7 @@ pub const KNOWN: &[&str] = &[
     "complex",
     "capability+shield",
     "complex+shield",
+    "complex+contact",
 ];
 
 /// The agents that act from a capability library.
@@ -44,7 +48,12 @@ pub const NEEDS_LIBRARY: &[&str] = &[
     "complex",
     "capability+shield",
     "complex+shield",
+    "complex+contact",
 ];
+
+/// The agents whose `{name}+contact` variant also acts on the library's learned contact
+/// predicate ([`ContactPredictor`]); `reproduce` shows each next to its agent.
+pub const WITH_CONTACT: &[&str] = &["complex"];
 
 /// Why an agent could not be built.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -66,6 +75,22 @@ pub enum RegistryError {
     NotAvailable {
         /// The agent.
         name: String,
+    },
+    /// The agent acts on the library's learned contact predicate and the library has none.
+    #[error(
+        "agent `{name}` needs the learned contact predicate, which this library was trained without (by an older templar): retrain it (`templar train`)"
+    )]
+    NoContactPredictor {
+        /// The agent.
+        name: String,
+    },
+    /// The library's contact predicate cannot be used.
+    #[error("{name}: the library's contact predicate: {what}")]
+    ContactPredictor {
+        /// The agent.
+        name: String,
+        /// Why.
+        what: String,
     },
     /// The library does not fit the domain of the spec.
     #[error("{name}: {source}")]
@@ -113,6 +138,41 @@ pub fn build_with_lifelong(
     lifelong: Option<&Arc<LifelongTrainer>>,
 ) -> Result<Box<dyn Controller + Send>, RegistryError> {
     let nav = spec.nav();
+    if let Some(inner) = name.strip_suffix("+contact")
+        && WITH_CONTACT.contains(&inner)
+    {
+        let Some(library) = library else {
+            return Err(RegistryError::NeedsLibrary { name: name.into() });
+        };
+        let predictor = match ContactPredictor::from_library(library) {
+            Ok(Some(predictor)) => predictor,
+            Ok(None) => return Err(RegistryError::NoContactPredictor { name: name.into() }),
+            Err(e) => {
+                return Err(RegistryError::ContactPredictor {
+                    name: name.into(),
+                    what: e.to_string(),
+                });
+            }
+        };
+        let (moving, waiting) = (Arc::new(predictor.moving), Arc::new(predictor.waiting));
+        // One arm per agent of `WITH_CONTACT`.
+        let agent: Box<dyn Controller + Send> = match inner {
+            "complex" => Box::new(
+                ComplexAgent::new(Arc::clone(library), spec, ComplexParams::contact(spec))
+                    .map_err(|source| RegistryError::Library {
+                        name: name.into(),
+                        source,
+                    })?
+                    .with_contact_model(moving)
+                    .with_wait_contact_model(waiting),
+            ),
+            _ => return Err(RegistryError::Unknown { name: name.into() }),
+        };
+        return Ok(Box::new(Named {
+            name: name.to_owned(),
+            inner: agent,
+        }));
+    }
     if let Some(inner) = name.strip_suffix("+shield")
         && matches!(inner, "capability" | "complex")
     {
@@ -180,6 +240,33 @@ fn complex_agent(
         })
 }
 
+/// A controller under a variant's name (`complex+contact`).
+struct Named {
+    name: String,
+    inner: Box<dyn Controller + Send>,
+}
+
+impl Controller for Named {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn privileged(&self) -> bool {
+        self.inner.privileged()
+    }
+    fn reset(&mut self, world: &World, seed: u64) {
+        self.inner.reset(world, seed);
+    }
+    fn act(&mut self, percept: &Percept<'_>, privileged: Option<&Privileged<'_>>) -> Action {
+        self.inner.act(percept, privileged)
+    }
+    fn stats(&self) -> ControllerStats {
+        self.inner.stats()
+    }
+    fn explain(&self) -> Option<Decision> {
+        self.inner.explain()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -202,6 +289,65 @@ mod tests {
         assert!(matches!(err, RegistryError::Unknown { .. }));
         let message = err.to_string();
         assert!(message.contains("teleport") && message.contains("potential-field"));
+    }
+
+    /// A predictor of empty tables: the registry needs only its presence.
+    fn empty_predictor() -> ContactPredictor {
+        use crate::contact::{Assessment, ContactModel, ContactParams};
+        let moving = ContactModel::empty(ContactParams::default(), 0.15);
+        let waiting = ContactModel {
+            wait: true,
+            ..moving.clone()
+        };
+        ContactPredictor {
+            moving,
+            waiting,
+            threshold: crate::training::CONTACT_THRESHOLD,
+            assessment: Assessment::default(),
+            wait_assessment: Assessment::default(),
+        }
+    }
+
+    #[test]
+    fn every_contact_variant_is_known_and_needs_a_library() {
+        for inner in WITH_CONTACT {
+            let variant = format!("{inner}+contact");
+            assert!(KNOWN.contains(&variant.as_str()), "{variant}");
+            assert!(NEEDS_LIBRARY.contains(&variant.as_str()), "{variant}");
+            assert!(!is_privileged(&variant));
+        }
+    }
+
+    #[test]
+    fn a_contact_variant_names_the_fix_for_a_library_trained_without_the_predicate() {
+        let spec = ExperimentSpec::default();
+        let mut library = crate::agents::complex::open_space_library(&spec);
+        let old = Arc::new(library.clone());
+        let err = build("complex+contact", &spec, Some(&old)).err().unwrap();
+        assert_eq!(
+            err,
+            RegistryError::NoContactPredictor {
+                name: "complex+contact".into()
+            }
+        );
+        assert!(err.to_string().contains("retrain"), "{err}");
+        // With the predicate stored it builds under its own name, as a learned agent.
+        empty_predictor().attach(&mut library);
+        let agent = build("complex+contact", &spec, Some(&Arc::new(library.clone()))).unwrap();
+        assert_eq!(agent.name(), "complex+contact");
+        assert!(!agent.privileged());
+        // A stored predicate that does not fit its cells is refused, naming the field.
+        let mut damaged = empty_predictor();
+        damaged.waiting.trials.pop();
+        damaged.attach(&mut library);
+        let err = build("complex+contact", &spec, Some(&Arc::new(library)))
+            .err()
+            .unwrap();
+        assert!(
+            matches!(err, RegistryError::ContactPredictor { .. })
+                && err.to_string().contains("extensions.contact.waiting"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -67,6 +67,14 @@
 //!    step for `blocked_steps` steps), the success of the planned edge out of its place is
 //!    multiplied by `blocked_success_factor`, Dijkstra is re-run, and the plan's direction
 //!    (not the guidance) is followed for the next `2 * blocked_steps` steps.
+//!
+//! # Registered variants ([`crate::agents::registry`])
+//!
+//! `complex` ([`ComplexParams::from_spec`]); `complex+shield` ([`ComplexParams::shielded`]
+//! behind the rule-based shield, [`crate::agents::shield`]); `complex+contact`
+//! ([`ComplexParams::contact`] with the library's learned contact predicate,
+//! [`crate::contact::ContactPredictor`]: its moving and waiting tables rate the learned move
+//! at a danger).
 
 mod danger;
 mod places;
@@ -210,6 +218,19 @@ impl ComplexParams {
             wait_for_obstacles: false,
             learned_in_danger: false,
             danger_progress_weight: None,
+            ..Self::from_spec(spec)
+        }
+    }
+
+    /// The agent with the learned contact predicate (`complex+contact`): [`Self::from_spec`]
+    /// whose learned move at a danger takes only moves the predicate rates at most
+    /// [`crate::training::CONTACT_THRESHOLD`] (0.1) and loses their probability from its score
+    /// (weight 1); the registry gives it the waiting table too. Chosen on 1000 validation
+    /// worlds, seeds 2012 and 2013 (BENCHMARKS.md, "A learned contact predicate").
+    pub fn contact(spec: &ExperimentSpec) -> Self {
+        Self {
+            contact_threshold: Some(crate::training::CONTACT_THRESHOLD),
+            contact_weight: 1.0,
             ..Self::from_spec(spec)
         }
     }
