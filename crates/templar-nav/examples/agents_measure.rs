@@ -179,7 +179,7 @@ fn main() {
     // the spec's training worlds (CONTACT_WORLDS of them, default `explore.worlds`; horizon
     // CONTACT_HORIZON), and assessed on as many held-out training-population worlds.
     let contact = contact_model(&spec);
-    let wait_contact = wait_contact_model(&spec);
+    let wait_contact = wait_contact_model(&spec, &contact);
     let library = Arc::new(library);
     let mut nav = spec.nav();
     if std::env::var("NOOBS").is_ok() {
@@ -303,6 +303,25 @@ fn main() {
         let mut agent = Traced { inner: make(k) };
         let record = run_episode_with(&plan, &nav, &world, &mut agent, &EpisodeOptions::default());
         println!("success {} steps {}", record.success, record.steps);
+        return;
+    }
+    // TAIL=n: where the extra length of the complex agent's n worst-error episodes comes from
+    // (see `tail`).
+    if let Some(n) = std::env::var("TAIL").ok().and_then(|v| v.parse().ok()) {
+        let agent = |_: usize| {
+            let agent = ComplexAgent::new(
+                library.clone(),
+                &spec,
+                complex_params(ComplexParams::from_spec(&spec)),
+            )
+            .unwrap()
+            .with_contact_model(contact.clone());
+            match wait_contact.clone() {
+                Some(m) => agent.with_wait_contact_model(m),
+                None => agent,
+            }
+        };
+        tail(&agent, &spec, &nav, (kind, offset), worlds, n);
         return;
     }
     // DIAG=1: the complex agent's collision steps split by what it was doing (see `diagnose`).
@@ -468,7 +487,13 @@ fn contact_model(spec: &ExperimentSpec) -> Arc<ContactModel> {
         params.starts = s;
     }
     let clock = Instant::now();
-    let model = ContactModel::estimate(&spec.nav(), &recorded_worlds(spec, 0, count), params);
+    let worlds = recorded_worlds(spec, 0, count);
+    let mut model = ContactModel::estimate(&spec.nav(), &worlds, params);
+    // CONTACT_REFINE=k: k times re-estimated with rollouts that follow the previous model's
+    // decisions (threshold CONTACT_FOLLOW, default 0.1) after each rated move.
+    for _ in 0..refinements() {
+        model = model.refined(&model, &spec.nav(), &worlds, follow_threshold());
+    }
     let seconds = clock.elapsed().as_secs_f64();
     let trials: u32 = model.trials.iter().sum();
     let contacts: u32 = model.contacts.iter().sum();
@@ -502,12 +527,35 @@ fn contact_model(spec: &ExperimentSpec) -> Arc<ContactModel> {
     Arc::new(model)
 }
 
-/// The waiting table of the contact predictor (CONTACT_WAIT=1).
-fn wait_contact_model(spec: &ExperimentSpec) -> Option<Arc<ContactModel>> {
+fn refinements() -> usize {
+    std::env::var("CONTACT_REFINE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0)
+}
+
+fn follow_threshold() -> f32 {
+    std::env::var("CONTACT_FOLLOW")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.1)
+}
+
+/// The waiting table of the contact predictor (CONTACT_WAIT=1); with CONTACT_REFINE, its
+/// rollouts follow `moves`' decisions after waiting.
+fn wait_contact_model(spec: &ExperimentSpec, moves: &ContactModel) -> Option<Arc<ContactModel>> {
     std::env::var("CONTACT_WAIT").ok()?;
-    let mut m = ContactModel::empty(ContactParams::default(), spec.nav().agent.step_length);
+    let mut m = ContactModel::empty(moves.params, spec.nav().agent.step_length);
     m.wait = true;
     let worlds = recorded_worlds(spec, 0, spec.explore.worlds);
+    if refinements() > 0 {
+        return Some(Arc::new(m.refined(
+            moves,
+            &spec.nav(),
+            &worlds,
+            follow_threshold(),
+        )));
+    }
     Some(Arc::new(m.estimated(&spec.nav(), &worlds)))
 }
 
@@ -542,6 +590,17 @@ fn complex_params(mut params: ComplexParams) -> ComplexParams {
     }
     if std::env::var("WAIT").is_ok() {
         params.wait_for_obstacles = true;
+    }
+    // CONTACT_NEAREST=1: at a danger, the safe move nearest the desired direction.
+    if std::env::var("CONTACT_NEAREST").is_ok() {
+        params.contact_nearest = true;
+    }
+    // CONTACT_WAIT_PROGRESS=c: waiting's progress under CONTACT_NEAREST.
+    if let Some(c) = std::env::var("CONTACT_WAIT_PROGRESS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        params.contact_wait_progress = c;
     }
     if std::env::var("CORNERED").is_ok() {
         params.unfiltered_when_cornered = true;
@@ -778,6 +837,191 @@ fn diagnose(
     }
     for (k, v) in total {
         println!("{k:40} {v:8} {:.3}/ep", v as f64 / worlds as f64);
+    }
+}
+
+/// The complex agent's `n` worst path errors over `worlds` episodes, their extra length split
+/// by what each step did. A step's loss is its travel minus what it took off the static
+/// shortest distance to the goal (the guidance's), so an episode's losses add up to its extra
+/// length. Steps are classed as the learned move at a danger (by its angle to the desired
+/// direction), the blend or fallback along the guidance or along the plan where the two
+/// disagree, a blocked replan's detour, the final capability; "return" marks the non-danger
+/// steps within 10 steps after a learned move's run. Runs at a danger are counted with the
+/// obstacle nearest at their start: "same obstacle" when the previous run's was the same one.
+fn tail(
+    agent: &(dyn Fn(usize) -> ComplexAgent + Sync),
+    spec: &ExperimentSpec,
+    nav: &templar_nav::spec::NavSpec,
+    (kind, offset): (WorldKind, u64),
+    worlds: usize,
+    n: usize,
+) {
+    use std::collections::BTreeMap;
+
+    let episodes: Vec<(usize, f32, f32, BTreeMap<String, f64>)> = (0..worlds)
+        .into_par_iter()
+        .map(|i| {
+            let seed = streams::world_seed(spec.seed, kind, offset + i as u64);
+            let world = World::generate(nav, seed).expect("world");
+            let plan = WorldPlan::new(nav, &world).expect("plan");
+            let mut diagnosed = Diagnosed {
+                agent: agent(i),
+                steps: Vec::new(),
+            };
+            let options = EpisodeOptions {
+                record_trace: true,
+                ..EpisodeOptions::default()
+            };
+            let record = run_episode_with(&plan, nav, &world, &mut diagnosed, &options);
+            let trace = record.trace.expect("trace");
+            let mut tally: BTreeMap<String, f64> = BTreeMap::new();
+            let Some(error) = record.path_error else {
+                return (i, f32::NEG_INFINITY, 0.0, tally);
+            };
+            let mut add = |k: &str, v: f64| *tally.entry(k.to_string()).or_insert(0.0) += v;
+            let distance = |p: glam::Vec2| plan.guidance.at(p).map_or(f32::NAN, |(_, d)| d);
+            let mut since_run = usize::MAX;
+            let mut previous: Option<(bool, usize)> = None; // (in a run, its obstacle)
+            let mut planned_before = None;
+            for (t, step) in trace.steps.iter().enumerate() {
+                let next = trace.steps.get(t + 1).map_or(trace.end, |s| s.position);
+                let loss =
+                    step.position.distance(next) - (distance(step.position) - distance(next));
+                let e = diagnosed.steps.get(t).copied().unwrap_or_default();
+                let nearest = step
+                    .obstacles
+                    .iter()
+                    .enumerate()
+                    .min_by(|a, b| {
+                        a.1.distance(step.position)
+                            .total_cmp(&b.1.distance(step.position))
+                    })
+                    .map_or(usize::MAX, |(k, _)| k);
+                let class = if e.learned_move {
+                    if step.action.speed == 0.0 {
+                        "learned wait".to_string()
+                    } else {
+                        let heading = glam::Vec2::from_angle(step.action.heading);
+                        let angle = heading.angle_to(e.desired).abs().to_degrees();
+                        let bin = [23.0, 46.0, 91.0, 181.0]
+                            .iter()
+                            .take_while(|&&b| angle >= b)
+                            .count();
+                        let bins = ["<23", "23-45", "45-90", ">90"];
+                        format!("learned {} deg", bins[bin.min(3)])
+                    }
+                } else if e.detour {
+                    "detour (blocked replan)".into()
+                } else if e.desired == glam::Vec2::ZERO {
+                    "final".into()
+                } else if since_run <= 10 {
+                    format!("return {}", if e.planned { "plan" } else { "guidance" })
+                } else if e.planned {
+                    "blend along the plan".into()
+                } else {
+                    "blend along the guidance".into()
+                };
+                add(&format!("loss {class}"), f64::from(loss));
+                if class == "learned >90 deg"
+                    && let Some(f) = e.side_risk
+                {
+                    let bin = if f.is_infinite() {
+                        "walls"
+                    } else if f <= 0.1 {
+                        "<=0.1"
+                    } else {
+                        ">0.1"
+                    };
+                    let w = e
+                        .wait_risk
+                        .map_or("?", |w| if w <= 0.1 { "<=0.1" } else { ">0.1" });
+                    add(
+                        &format!("steps {class}, least side risk {bin}, wait risk {w}"),
+                        1.0,
+                    );
+                }
+                if class.starts_with("learned")
+                    && let Some(f) = e.forward_risk
+                {
+                    let bin = if f.is_infinite() {
+                        "walls"
+                    } else if f <= 0.05 {
+                        "<=0.05"
+                    } else if f <= 0.1 {
+                        "<=0.1"
+                    } else if f <= 0.3 {
+                        "<=0.3"
+                    } else {
+                        ">0.3"
+                    };
+                    add(&format!("steps {class}, least forward risk {bin}"), 1.0);
+                    let (risk, _) = e.contact_risk.unwrap_or_default();
+                    let chosen = if risk <= 0.05 {
+                        "<=0.05"
+                    } else if risk <= 0.1 {
+                        "<=0.1"
+                    } else {
+                        ">0.1"
+                    };
+                    add(&format!("steps {class}, chosen risk {chosen}"), 1.0);
+                }
+                add(&format!("steps {class}"), 1.0);
+                if e.desired != glam::Vec2::ZERO {
+                    if planned_before.is_some_and(|p| p != e.planned) {
+                        add("desired flips plan/guidance", 1.0);
+                    }
+                    planned_before = Some(e.planned);
+                }
+                if e.learned_move {
+                    if !previous.is_some_and(|(run, _)| run) {
+                        add("danger runs", 1.0);
+                        if previous.is_some_and(|(_, o)| o == nearest) {
+                            add("danger runs, same obstacle as the last run", 1.0);
+                        }
+                    }
+                    previous = Some((true, nearest));
+                    since_run = 0;
+                } else {
+                    if let Some((run, o)) = previous.as_mut()
+                        && *run
+                    {
+                        *run = false;
+                        let _ = o;
+                    }
+                    since_run = since_run.saturating_add(1);
+                }
+            }
+            let excess = record.path_length - record.optimal_length.unwrap_or(0.0);
+            (i, error, excess, tally)
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..episodes.len()).collect();
+    order.sort_by(|&a, &b| episodes[b].1.total_cmp(&episodes[a].1));
+    let mut total: BTreeMap<String, f64> = BTreeMap::new();
+    // TAIL_SKIP=m: from the (m+1)-th worst on (the median's neighbourhood, say).
+    let skip = std::env::var("TAIL_SKIP")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    for &k in order.iter().skip(skip).take(n) {
+        let (i, error, excess, tally) = &episodes[k];
+        let losses: f64 = tally
+            .iter()
+            .filter(|(k, _)| k.starts_with("loss"))
+            .map(|(_, v)| v)
+            .sum();
+        println!("world {i} error {error:.3} extra {excess:.2} m (losses {losses:.2} m)");
+        if std::env::var("TAIL_PRINT").is_ok() {
+            for (k, v) in tally {
+                println!("    {k:44} {v:8.2}");
+            }
+        }
+        for (k, v) in tally {
+            *total.entry(k.clone()).or_insert(0.0) += v;
+        }
+    }
+    for (k, v) in total {
+        println!("{k:48} {v:8.2}");
     }
 }
 

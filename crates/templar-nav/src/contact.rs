@@ -206,6 +206,21 @@ pub struct ContactModel {
     /// Whether the table is of waiting (the features of the ring around the agent).
     #[serde(default)]
     pub wait: bool,
+    /// How the rollouts acted after each rated move: `None`, the move was held for the
+    /// horizon; otherwise as the agent would ([`ContactModel::refined`]).
+    #[serde(default)]
+    pub following: Option<Following>,
+}
+
+/// What a refined predictor's rollouts do after the rated move, within the horizon: the agent's
+/// next decisions as a predictor rates them (the heading nearest the rollout's desired
+/// direction among those rated at most `threshold`; the least risky if none is).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Following {
+    /// The contact probability up to which the followed decisions take a heading as safe.
+    pub threshold: f32,
+    /// How many predictors the rollouts followed in turn (1: the held-heading one's).
+    pub iterations: usize,
 }
 
 fn bin(edges: &[f32], x: f32) -> usize {
@@ -231,6 +246,7 @@ impl ContactModel {
             trials: Vec::new(),
             contacts: Vec::new(),
             wait: false,
+            following: None,
         };
         model.trials = vec![0; model.cells()];
         model.contacts = vec![0; model.cells()];
@@ -300,6 +316,133 @@ impl ContactModel {
             model.contacts[cell] += u32::from(contact);
         }
         model
+    }
+
+    /// `P(contact within the horizon | this move now, then the agent's next decisions)`,
+    /// estimated afresh in `worlds`: a table of this one's kind (moves or [`Self::wait`]) and
+    /// bins, whose rollouts rate a random move (or waiting) every `horizon` steps and between
+    /// them decide as `policy` rates the headings ([`Following`]; each rollout keeps one
+    /// random desired direction). Held headings rate following or passing an obstacle as
+    /// risky though the next decision would turn; this rates the move by what comes after it.
+    /// Iterated (each model's rollouts following the previous one) it converges on the
+    /// agent's own use of it.
+    pub fn refined(
+        &self,
+        policy: &ContactModel,
+        nav: &NavSpec,
+        worlds: &[RecordedWorld],
+        threshold: f32,
+    ) -> Self {
+        let mut model = Self {
+            trials: vec![0; self.cells()],
+            contacts: vec![0; self.cells()],
+            following: Some(Following {
+                threshold,
+                iterations: policy.following.map_or(1, |f| f.iterations + 1),
+            }),
+            ..self.clone()
+        };
+        let per_world: Vec<Vec<Sample>> = worlds
+            .par_iter()
+            .map(|w| model.following_samples(policy, nav, w, threshold))
+            .collect();
+        for (cell, contact) in per_world.concat() {
+            model.trials[cell] += 1;
+            model.contacts[cell] += u32::from(contact);
+        }
+        model
+    }
+
+    /// The heading nearest `desired` (of [`HEADINGS`]) among those this model rates at most
+    /// `threshold` from `tracker`'s scans, or the least risky one if none is.
+    pub fn decide(
+        &self,
+        tracker: &ContactTracker,
+        desired: Vec2,
+        threshold: f32,
+        radius: f32,
+        step: f32,
+    ) -> usize {
+        let risk: [f32; HEADINGS] =
+            std::array::from_fn(|a| self.probability(&tracker.features(a, radius, step)));
+        let nearest = (0..HEADINGS)
+            .filter(|&a| risk[a] <= threshold)
+            .max_by(|&a, &b| {
+                let (ca, cb) = (
+                    heading_vector(a).dot(desired),
+                    heading_vector(b).dot(desired),
+                );
+                // Ties to the lower heading.
+                ca.total_cmp(&cb).then(b.cmp(&a))
+            });
+        nearest.unwrap_or_else(|| {
+            (0..HEADINGS)
+                .min_by(|&a, &b| risk[a].total_cmp(&risk[b]).then(a.cmp(&b)))
+                .unwrap_or(0)
+        })
+    }
+
+    fn following_samples(
+        &self,
+        policy: &ContactModel,
+        nav: &NavSpec,
+        world: &RecordedWorld,
+        threshold: f32,
+    ) -> Vec<Sample> {
+        let ContactParams {
+            horizon,
+            hold,
+            starts,
+        } = self.params;
+        let horizon = horizon.max(1);
+        let mut rng = streams::world_stream(world.world.seed, streams::CONTACT);
+        let (radius, step) = (nav.agent.radius, nav.agent.step_length);
+        let max_range = nav.sensors.max_range;
+        let mut out = Vec::new();
+        let mut tracker = ContactTracker::default();
+        for start in rollout::sample_starts(&world.world, nav, starts) {
+            let desired = heading_vector(rng.random_range(0..HEADINGS));
+            let noise = rng.random::<u64>();
+            let mut sim = world.simulation(nav, start.start.position, start.start.time, noise);
+            let (mut ranges, mut walls) = (vec![0.0; sim.rays()], vec![0.0; sim.rays()]);
+            tracker.reset();
+            // The rated moves' (step, cell); per step taken, whether it met an obstacle.
+            let mut rated: Vec<(usize, usize)> = Vec::with_capacity(hold);
+            let mut collided = Vec::with_capacity(1 + hold * horizon);
+            // One decision first, so that every rated move has a scan history.
+            'rollout: for t in 0..1 + hold * horizon {
+                sim.observe_with_walls(&mut ranges, &mut walls);
+                tracker.observe(&ranges, &walls, sim.position(), max_range);
+                let a = if t % horizon == 1 % horizon && t > 0 {
+                    let a = if self.wait {
+                        crate::actions::WAIT
+                    } else {
+                        rng.random_range(0..HEADINGS)
+                    };
+                    rated.push((t, self.cell(&tracker.features(a, radius, step))));
+                    a
+                } else {
+                    policy.decide(&tracker, desired, threshold, radius, step)
+                };
+                match sim.step(command(a)).cause {
+                    Some(CollisionCause::Wall) => break 'rollout,
+                    Some(_) => {
+                        collided.push(true);
+                        break 'rollout;
+                    }
+                    None => collided.push(false),
+                }
+            }
+            for (t, cell) in rated {
+                let ahead = &collided[t.min(collided.len())..(t + horizon).min(collided.len())];
+                let contact = ahead.iter().any(|&c| c);
+                if !contact && ahead.len() < horizon {
+                    break;
+                }
+                out.push((cell, contact));
+            }
+        }
+        out
     }
 
     /// The cells and outcomes of the rollouts in `worlds` (in world order).
@@ -674,6 +817,78 @@ mod tests {
             towards > 2.0 * away,
             "closing in {towards}, moving off {away}"
         );
+    }
+
+    #[test]
+    fn rated_by_the_next_decisions_a_move_meets_fewer_contacts_than_held_and_it_repeats() {
+        let (nav, worlds) = training_worlds(12);
+        let held = ContactModel::estimate(&nav, &worlds, ContactParams::default());
+        let refined = held.refined(&held, &nav, &worlds, 0.1);
+        refined.check().unwrap();
+        assert_eq!(
+            refined.following,
+            Some(Following {
+                threshold: 0.1,
+                iterations: 1
+            })
+        );
+        let again = refined.refined(&refined, &nav, &worlds, 0.1);
+        assert_eq!(again.following.map(|f| f.iterations), Some(2));
+        let rate = |m: &ContactModel| {
+            let trials: u32 = m.trials.iter().sum();
+            assert!(trials > 2000, "{trials} rated moves");
+            f64::from(m.contacts.iter().sum::<u32>()) / f64::from(trials)
+        };
+        // After a random move the followed decisions turn from what they rate risky.
+        assert!(
+            rate(&refined) < 0.8 * rate(&held),
+            "{} vs {}",
+            rate(&refined),
+            rate(&held)
+        );
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let alone = one.install(|| held.refined(&held, &nav, &worlds, 0.1));
+        assert_eq!(alone, refined);
+    }
+
+    #[test]
+    fn the_followed_decision_is_the_safe_heading_nearest_the_desired_direction() {
+        let (rays, max_range, radius, step) = (32, 2.0, 0.15, 0.15);
+        let mut tracker = ContactTracker::default();
+        let scan = scan_of_disc(rays, Vec2::new(0.8, 0.0), 0.2, max_range);
+        tracker.observe(&scan, &vec![1.0; rays], Vec2::ZERO, max_range);
+        // Everything with an obstacle return in its corridor is risky, the rest safe.
+        let mut model = ContactModel::empty(ContactParams::default(), step);
+        for a in 0..HEADINGS {
+            let f = tracker.features(a, radius, step);
+            let cell = model.cell(&f);
+            model.trials[cell] = 100;
+            model.contacts[cell] = if f.gap.is_finite() || f.side_gap.is_finite() {
+                90
+            } else {
+                0
+            };
+        }
+        let east = Vec2::X;
+        let chosen = model.decide(&tracker, east, 0.1, radius, step);
+        let f = tracker.features(chosen, radius, step);
+        assert!(
+            f.gap.is_infinite() && f.side_gap.is_infinite(),
+            "{chosen} {f:?}"
+        );
+        // The nearest of the safe ones (North-East or its mirror image, South-East): no safe
+        // heading is nearer East.
+        assert!(chosen == 2 || chosen == 14, "{chosen}");
+        let cos = heading_vector(chosen).dot(east);
+        assert!((0..HEADINGS).all(|a| {
+            let f = tracker.features(a, radius, step);
+            f.gap.is_finite() || f.side_gap.is_finite() || heading_vector(a).dot(east) <= cos
+        }));
+        // West is open: it is taken as it is.
+        assert_eq!(model.decide(&tracker, -east, 0.1, radius, step), 8);
     }
 
     #[test]

@@ -55,6 +55,24 @@ pub(super) fn learned_move(
         .or_else(|| best(&|_| true))
 }
 
+/// The move of most `progress` among the `actions` that `safe` admits, ties to the lower
+/// `risk`, then to the lowest action; `None` if it admits none.
+pub(super) fn nearest_safe(
+    actions: usize,
+    progress: impl Fn(usize) -> f32,
+    risk: &[f32],
+    safe: &dyn Fn(usize) -> bool,
+) -> Option<usize> {
+    let mut chosen: Option<(usize, f32, f32)> = None;
+    for a in (0..actions).filter(|&a| safe(a)) {
+        let (p, r) = (progress(a), risk.get(a).copied().unwrap_or(1.0));
+        if chosen.is_none_or(|(_, bp, br)| p > bp || (p == bp && r < br)) {
+            chosen = Some((a, p, r));
+        }
+    }
+    chosen.map(|(a, _, _)| a)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -132,5 +150,18 @@ mod tests {
             learned_move(&[(&p, 1.0)], 0, flat, &[&|a| a == 5, &|a| a != 3], false),
             Some(5)
         );
+    }
+
+    #[test]
+    fn the_safe_move_of_most_progress_is_taken_ties_to_the_less_risky() {
+        let risk = [0.3, 0.05, 0.08, 0.01];
+        let safe = |a: usize| risk[a] <= 0.1;
+        let progress = [1.0, 0.5, 0.5, 0.2];
+        assert_eq!(nearest_safe(4, |a| progress[a], &risk, &safe), Some(1));
+        assert_eq!(
+            nearest_safe(4, |a| progress[a], &risk, &|a| a >= 2),
+            Some(2)
+        );
+        assert_eq!(nearest_safe(4, |a| progress[a], &risk, &|_| false), None);
     }
 }

@@ -179,6 +179,15 @@ pub struct ComplexParams {
     /// With a contact predictor, the learned move acts at a near danger only when a heading
     /// next to the desired direction has a learned contact probability above this.
     pub contact_gate: Option<f32>,
+    /// With a contact predictor and [`Self::contact_threshold`], the learned move at a danger
+    /// deviates only as much as the predicate requires: among the moves rated at most the
+    /// threshold that clear the walls (waiting included with a waiting table, as progress 0),
+    /// the one nearest the desired direction; the learned values decide only where none is.
+    pub contact_nearest: bool,
+    /// The progress [`Self::contact_nearest`] credits waiting with (a move whose cosine to the
+    /// desired direction is below it yields to waiting when both are rated safe): waiting
+    /// adds no length, a move aside does.
+    pub contact_wait_progress: f32,
     /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
     /// headings stay at the strictest safety level (so that only waiting may be left, letting
     /// the obstacle pass); otherwise they relax as they do beside walls. Off by default since
@@ -256,6 +265,8 @@ impl Default for ComplexParams {
             contact_weight: 0.0,
             contact_blend_threshold: None,
             contact_gate: None,
+            contact_nearest: false,
+            contact_wait_progress: 0.0,
             wait_for_obstacles: false,
             unfiltered_when_cornered: false,
         }
@@ -276,6 +287,18 @@ pub struct Execution {
     /// With a contact predictor, the learned contact probability of the learned move's choice
     /// and the least of any move's.
     pub contact_risk: Option<(f32, f32)>,
+    /// With a contact predictor at a learned move, the least learned contact probability of
+    /// the headings making progress (within 90 degrees of the desired direction) that clear
+    /// the walls, infinite if no such heading clears them.
+    pub forward_risk: Option<f32>,
+    /// The same within about 105 degrees (sidesteps included).
+    pub side_risk: Option<f32>,
+    /// With a contact predictor at a learned move, waiting's learned contact probability.
+    pub wait_risk: Option<f32>,
+    /// The desired direction of the step (zero when the final capability acted).
+    pub desired: Vec2,
+    /// The desired direction was the plan's, not the guidance (they disagreed).
+    pub planned: bool,
 }
 
 /// The complex agent (see the module docs).
@@ -421,10 +444,41 @@ impl ComplexAgent {
         let walls = |a: usize| self.clear_of_walls(position, world(a));
         let safe = |a: usize| threshold.is_none_or(|t| risk[a] <= t) && walls(a);
         let may_wait = self.wait_contact.is_some();
-        let a = danger::learned_move(&members, state, bonus, &[&safe, &walls], may_wait)?;
+        let nearest =
+            (self.params.contact_nearest && self.contact.is_some() && threshold.is_some())
+                .then(|| {
+                    let progress = |a: usize| {
+                        world(a).map_or(0.0, |h| {
+                            if h < HEADINGS {
+                                heading_vector(h).dot(desired)
+                            } else {
+                                self.params.contact_wait_progress
+                            }
+                        })
+                    };
+                    danger::nearest_safe(ACTIONS, progress, &risk, &|a| {
+                        safe(a) && (may_wait || world(a).is_none_or(|h| h < HEADINGS))
+                    })
+                })
+                .flatten();
+        let a = match nearest {
+            Some(a) => a,
+            None => danger::learned_move(&members, state, bonus, &[&safe, &walls], may_wait)?,
+        };
         if self.contact.is_some() {
             let least = (0..HEADINGS).map(|a| risk[a]).fold(f32::INFINITY, f32::min);
             self.execution.contact_risk = Some((risk[a], least));
+            let least_within = |cos: f32| {
+                (0..HEADINGS)
+                    .filter(|&h| heading_vector(h).dot(desired) > cos)
+                    .filter(|&h| self.clear_of_walls(position, Some(h)))
+                    .map(|h| self.contact_risk(Some(h)))
+                    .fold(f32::INFINITY, f32::min)
+            };
+            let (forward, side) = (least_within(1e-3), least_within(-0.25));
+            self.execution.forward_risk = Some(forward);
+            self.execution.side_risk = Some(side);
+            self.execution.wait_risk = Some(self.contact_risk(Some(WAIT)));
         }
         self.memo.chosen.extend(applicable);
         self.execution.learned_move = true;
@@ -483,6 +537,7 @@ impl ComplexAgent {
         if guidance.dot(planned) >= GUIDANCE_AGREEMENT.cos() {
             guidance
         } else {
+            self.execution.planned = true;
             planned
         }
     }
@@ -560,6 +615,7 @@ impl Controller for ComplexAgent {
             self.stats.unfamiliar_steps += 1;
         }
         let desired = self.desired(percept, &id);
+        self.execution.desired = desired;
         // The danger does not bar the way: the headings next to the desired one are rated safe.
         let way_clear = self.contact.is_some()
             && self.params.contact_gate.is_some_and(|t| {
