@@ -221,9 +221,53 @@ fn main() {
     {
         capability_params.watchdog_steps = (w > 0).then_some(w);
     }
+    // CAP_CONTACT=t, CAP_CONTACT_FALLBACK=t, CAP_CONTACT_FINAL=t, CAP_CONTACT_WEIGHT=w: where
+    // the capability agent consults the contact predictor (its executed action, its fallback
+    // along the guidance, its final approach), CAP_CONTACT_BACKWARD=1|0 (its moves against
+    // the predicate where no forward one is safe); CAP_CONTACT_DEFAULT=1 starts from
+    // `CapabilityParams::with_contact()`; CONTACT_WAIT=1 rates waiting by the waiting table.
+    if std::env::var("CAP_CONTACT_DEFAULT").is_ok() {
+        let tuned = CapabilityParams::with_contact();
+        capability_params.contact_threshold = tuned.contact_threshold;
+        capability_params.contact_fallback_threshold = tuned.contact_fallback_threshold;
+        capability_params.contact_final_threshold = tuned.contact_final_threshold;
+        capability_params.contact_weight = tuned.contact_weight;
+        capability_params.contact_backward = tuned.contact_backward;
+    }
+    if let Ok(v) = std::env::var("CAP_CONTACT_BACKWARD") {
+        capability_params.contact_backward = v == "1";
+    }
+    let threshold = |k: &str| {
+        let t = std::env::var(k).ok()?.parse::<f32>().ok()?;
+        Some((t >= 0.0).then_some(t))
+    };
+    if let Some(t) = threshold("CAP_CONTACT") {
+        capability_params.contact_threshold = t;
+    }
+    if let Some(t) = threshold("CAP_CONTACT_FALLBACK") {
+        capability_params.contact_fallback_threshold = t;
+    }
+    if let Some(t) = threshold("CAP_CONTACT_FINAL") {
+        capability_params.contact_final_threshold = t;
+    }
+    if let Some(w) = std::env::var("CAP_CONTACT_WEIGHT")
+        .ok()
+        .and_then(|v| v.parse::<f32>().ok())
+    {
+        capability_params.contact_weight = w;
+    }
+    let capability = || {
+        let agent = CapabilityAgent::new(library.clone(), &spec, capability_params)
+            .unwrap()
+            .with_contact_model(contact.clone());
+        match wait_contact.clone() {
+            Some(m) => agent.with_wait_contact_model(m),
+            None => agent,
+        }
+    };
     let make = |k: usize| -> Box<dyn Controller + Send> {
         match k {
-            0 => Box::new(CapabilityAgent::new(library.clone(), &spec, capability_params).unwrap()),
+            0 => Box::new(capability()),
             1 => Box::new(
                 CapabilityAgent::new(
                     library.clone(),

@@ -77,6 +77,7 @@ use templar::policy::TabularPolicy;
 use thiserror::Error;
 
 use crate::actions::command as action_command;
+use crate::contact::{ContactModel, ContactTracker};
 use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
 use crate::experiment::ExperimentSpec;
 use crate::lifelong::{LifelongLearner, LifelongReport};
@@ -139,6 +140,26 @@ pub struct CapabilityParams {
     /// path error %): `None` 58.1, 33.3 / 52.3, 44.4; 1.0 61.6, 33.3 / 57.2, 44.6; 1.5 62.0,
     /// 33.4 / 57.9, 44.9; 2.0 61.5, 33.7 / 57.8, 45.6 (BENCHMARKS.md, "The agents at a danger").
     pub wall_reach: Option<f32>,
+    /// With a contact predictor ([`CapabilityAgent::with_contact_model`]), the executed
+    /// capability takes only actions whose learned contact probability is at most this, unless
+    /// no move is left (waiting is rated by the waiting table, or kept without one); `None`:
+    /// not filtered.
+    pub contact_threshold: Option<f32>,
+    /// With a contact predictor, the fallback along the guidance (and the watchdog's walk)
+    /// heads along the heading nearest the guidance whose learned contact probability is at
+    /// most this, or waits where the waiting table rates waiting so, or else walks the guidance
+    /// as without it; `None`: walks the guidance.
+    pub contact_fallback_threshold: Option<f32>,
+    /// The same for the final capability's straight approach to the goal in sight.
+    pub contact_final_threshold: Option<f32>,
+    /// Where [`CapabilityParams::contact_threshold`] leaves no action of the executed
+    /// capability, its actions against its predicate (barred by `forward_only`) rated at most
+    /// the threshold are taken instead.
+    pub contact_backward: bool,
+    /// With a contact predictor, each choice above loses this times its learned contact
+    /// probability: the executed capability's action values (scaled to their state's span), the
+    /// fallback's and the final approach's cosine with their direction.
+    pub contact_weight: f32,
 }
 
 impl Default for CapabilityParams {
@@ -152,7 +173,32 @@ impl Default for CapabilityParams {
             learned_in_danger: true,
             learned_fallback_in_danger: None,
             wall_reach: Some(1.5),
+            contact_threshold: None,
+            contact_fallback_threshold: None,
+            contact_final_threshold: None,
+            contact_backward: false,
+            contact_weight: 0.0,
         }
+    }
+}
+
+impl CapabilityParams {
+    /// The defaults with the learned contact predicate consulted (the agent needs a model:
+    /// [`CapabilityAgent::with_contact_model`]).
+    pub fn with_contact() -> Self {
+        Self {
+            contact_threshold: Some(0.1),
+            contact_fallback_threshold: Some(0.1),
+            contact_final_threshold: Some(0.1),
+            ..Self::default()
+        }
+    }
+
+    fn consults_contact(&self) -> bool {
+        self.contact_threshold.is_some()
+            || self.contact_fallback_threshold.is_some()
+            || self.contact_final_threshold.is_some()
+            || self.contact_weight != 0.0
     }
 }
 
@@ -259,6 +305,27 @@ pub fn command(library: &CapabilityLibrary, id: &Identification, canonical: usiz
     action_command(world)
 }
 
+/// The action among `allowed` (every one if none is) of highest value in `values`, scaled to
+/// their span as [`blend_among`] does, less `penalty(a)`; ties to the lowest action.
+fn penalised_greedy(values: &[f32], allowed: &[bool], penalty: impl Fn(usize) -> f32) -> usize {
+    let lo = values.iter().copied().fold(f32::INFINITY, f32::min);
+    let hi = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let span = hi - lo;
+    let any = allowed.iter().any(|&a| a);
+    let mut best: Option<(usize, f32)> = None;
+    for (a, &v) in values.iter().enumerate() {
+        if any && !allowed.get(a).copied().unwrap_or(false) {
+            continue;
+        }
+        let scaled = if span > 0.0 { (v - lo) / span } else { 0.5 };
+        let s = scaled - penalty(a);
+        if best.is_none_or(|(_, b)| s > b) {
+            best = Some((a, s));
+        }
+    }
+    best.map_or(WAIT, |(a, _)| a)
+}
+
 /// World actions that left the agent where it was, since it last moved.
 #[derive(Debug, Clone, Copy, Default)]
 struct StuckMemory {
@@ -324,6 +391,9 @@ pub struct CapabilityAgent {
     walls_sensor: Option<RangeSensor>,
     walls: Vec<f32>,
     motion: MotionTracker,
+    contact: Option<Arc<ContactModel>>,
+    wait_contact: Option<Arc<ContactModel>>,
+    contact_tracker: ContactTracker,
     memo: DecisionMemo,
 }
 
@@ -355,8 +425,89 @@ impl CapabilityAgent {
             walls_sensor: None,
             walls: Vec::new(),
             motion: MotionTracker::default(),
+            contact: None,
+            wait_contact: None,
+            contact_tracker: ContactTracker::default(),
             memo: DecisionMemo::default(),
         })
+    }
+
+    /// The agent rating its moves by `model`'s learned contact probability too, where its
+    /// params say ([`CapabilityParams::contact_threshold`] and the fields after it).
+    pub fn with_contact_model(mut self, model: Arc<ContactModel>) -> Self {
+        self.contact = Some(model);
+        self
+    }
+
+    /// Waiting rated by `model` (a [`ContactModel::wait`] table), subject to the same
+    /// thresholds and weight as the moves.
+    pub fn with_wait_contact_model(mut self, model: Arc<ContactModel>) -> Self {
+        self.wait_contact = Some(model);
+        self
+    }
+
+    /// The learned probability that world action `a` meets an obstacle soon; `None` without a
+    /// predictor, and for waiting without a waiting table.
+    fn contact_risk(&self, a: usize) -> Option<f32> {
+        let model = if a < HEADINGS {
+            self.contact.as_deref()?
+        } else {
+            self.contact.as_ref().and(self.wait_contact.as_deref())?
+        };
+        let f = self
+            .contact_tracker
+            .features(a, self.radius, self.step_length);
+        Some(model.probability(&f))
+    }
+
+    /// `action` (along `direction`) if its heading's learned contact probability is at most
+    /// `threshold`; else the heading that best keeps to `direction` among those that are
+    /// (unmasked, clear of the walls), or waiting if it is; else `action`. Every candidate loses
+    /// [`CapabilityParams::contact_weight`] times its probability.
+    fn contact_safe(
+        &self,
+        action: Action,
+        direction: Vec2,
+        threshold: Option<f32>,
+        position: Vec2,
+    ) -> Action {
+        let (Some(t), Some(_)) = (threshold, self.contact.as_ref()) else {
+            return action;
+        };
+        let w = self.params.contact_weight;
+        let risk = |a: usize| self.contact_risk(a).unwrap_or(0.0);
+        let index = world_index(&action);
+        if index >= HEADINGS || (risk(index) <= t && w == 0.0) {
+            return action;
+        }
+        let reach = self.params.wall_reach.map(|r| r * self.step_length);
+        let open = |h: usize| {
+            !self.stuck.masked[h]
+                && reach.is_none_or(|r| {
+                    self.boundary.is_empty()
+                        || clear_of_walls(position, h, r, self.radius, &self.boundary)
+                })
+        };
+        let score = |h: usize| heading_vector(h).dot(direction) - w * risk(h);
+        // The action itself, at its own heading's score, unless it is rated too risky.
+        let own = (risk(index) <= t).then(|| (None, score(index)));
+        let others = (0..HEADINGS)
+            .filter(|&h| h != index && open(h) && risk(h) <= t)
+            .map(|h| (Some(h), score(h)));
+        // Ties keep the action itself, then the lowest heading.
+        let best = own
+            .into_iter()
+            .chain(others)
+            .fold(None::<(Option<usize>, f32)>, |best, c| match best {
+                Some(b) if b.1 >= c.1 => Some(b),
+                _ => Some(c),
+            });
+        match best {
+            Some((None, _)) => action,
+            Some((Some(h), _)) => action_command(h),
+            None if self.contact_risk(WAIT).is_some_and(|r| r <= t) => action_command(WAIT),
+            None => action,
+        }
     }
 
     /// Learns new contexts from observations that stay unfamiliar (`--lifelong`).
@@ -475,8 +626,20 @@ impl CapabilityAgent {
         false
     }
 
+    /// Full speed along `direction`, or along the unmasked world heading nearest it; with a
+    /// contact predictor, see [`CapabilityParams::contact_fallback_threshold`].
+    fn guided(&self, direction: Vec2, position: Vec2) -> Action {
+        let action = self.unmasked_heading(direction);
+        self.contact_safe(
+            action,
+            direction,
+            self.params.contact_fallback_threshold,
+            position,
+        )
+    }
+
     /// Full speed along `direction`, or along the unmasked world heading nearest it.
-    fn guided(&self, direction: Vec2) -> Action {
+    fn unmasked_heading(&self, direction: Vec2) -> Action {
         let action = heading_action(direction);
         let index = world_index(&action);
         if !self.stuck.masked[index] {
@@ -500,7 +663,9 @@ impl CapabilityAgent {
         {
             self.counters.final_steps += 1;
             self.commitment = None;
-            return action;
+            let to_goal = (percept.goal - percept.position).normalize_or_zero();
+            let threshold = self.params.contact_final_threshold;
+            return self.contact_safe(action, to_goal, threshold, percept.position);
         }
         let guidance = if percept.guidance.length_squared() > 0.0 {
             percept.guidance
@@ -510,11 +675,11 @@ impl CapabilityAgent {
         if self.watchdog(percept.static_distance) {
             self.counters.fallback_steps += 1;
             self.commitment = None;
-            return self.guided(guidance);
+            return self.guided(guidance, percept.position);
         }
         let Ok(id) = self.library.contexts.identify(percept.ranges) else {
             self.counters.fallback_steps += 1;
-            return self.guided(guidance);
+            return self.guided(guidance, percept.position);
         };
         self.memo.identification = Some(id);
         if !id.familiar {
@@ -541,7 +706,7 @@ impl CapabilityAgent {
                         return self.execute(&id, c, p, percept.ranges, percept.position, guidance);
                     }
                     self.counters.fallback_steps += 1;
-                    return self.guided(guidance);
+                    return self.guided(guidance, percept.position);
                 };
                 self.stats.decisions += 1;
                 self.commitment = Some(Commitment {
@@ -620,14 +785,14 @@ impl CapabilityAgent {
         self.memo.chosen.push(capability);
         let Some(policy) = self.library.capabilities.get(capability).map(|c| &c.policy) else {
             self.counters.fallback_steps += 1;
-            return self.guided(guidance);
+            return self.guided(guidance, position);
         };
         // The identification is the library's and the policy its landmark's, so the state is in
         // range; were it not, the guidance is followed (counted) rather than a made-up state.
         let Some(state) = self.fine_state(id, ranges, policy) else {
             debug_assert!(false, "fine state outside the capability's policy");
             self.counters.fallback_steps += 1;
-            return self.guided(guidance);
+            return self.guided(guidance, position);
         };
         let group = self.library.contexts.group();
         let forward = predicate_vector(predicate);
@@ -651,7 +816,40 @@ impl CapabilityAgent {
                 allowed = open;
             }
         }
-        let canonical = if allowed.iter().all(|&a| a) {
+        let world = |a: usize| world_action(group, id.element, a).unwrap_or(WAIT);
+        if let Some(t) = self.params.contact_threshold
+            && self.contact.is_some()
+        {
+            let rated = |a: usize| self.contact_risk(world(a)).is_none_or(|r| r <= t);
+            // A move, or waiting rated by the waiting table.
+            let any_rated = |set: &[bool; ACTIONS]| {
+                (0..ACTIONS).any(|a| set[a] && self.contact_risk(world(a)).is_some())
+            };
+            let safe: [bool; ACTIONS] = std::array::from_fn(|a| allowed[a] && rated(a));
+            if any_rated(&safe) {
+                allowed = safe;
+            } else if self.params.contact_backward {
+                let reach = self.params.wall_reach.map(|r| r * self.step_length);
+                let wider: [bool; ACTIONS] = std::array::from_fn(|a| {
+                    let world = world(a);
+                    !self.stuck.masked[world]
+                        && rated(a)
+                        && reach.is_none_or(|r| {
+                            self.boundary.is_empty()
+                                || clear_of_walls(position, world, r, self.radius, &self.boundary)
+                        })
+                });
+                if any_rated(&wider) {
+                    allowed = wider;
+                }
+            }
+        }
+        let w = self.params.contact_weight;
+        let canonical = if w != 0.0 && self.contact.is_some() {
+            let risk: [f32; ACTIONS] =
+                std::array::from_fn(|a| self.contact_risk(world(a)).unwrap_or(0.0));
+            penalised_greedy(policy.values(state), &allowed, |a| w * risk[a])
+        } else if allowed.iter().all(|&a| a) {
             policy.greedy(state)
         } else {
             // `allowed` has an entry per action, so the blend has a best one.
@@ -688,6 +886,7 @@ impl Controller for CapabilityAgent {
             self.max_range,
         ));
         self.motion.reset();
+        self.contact_tracker.reset();
         self.commitment = None;
         self.stuck = StuckMemory::default();
         self.best_distance = f32::INFINITY;
@@ -710,6 +909,14 @@ impl Controller for CapabilityAgent {
                 percept.position,
                 self.max_range,
             );
+            if self.contact.is_some() && self.params.consults_contact() {
+                (self.contact_tracker).observe(
+                    percept.ranges,
+                    &self.walls,
+                    percept.position,
+                    self.max_range,
+                );
+            }
         }
         self.memo.start(self.counters);
         let action = self.decide(percept);
@@ -767,6 +974,134 @@ mod tests {
         assert_eq!(at(3.0 * per + 0.4 * per, 1.0), 3);
         assert_eq!(at(-0.4 * per, 1.0), 0);
         assert_eq!(at(-per, 1.0), HEADINGS - 1);
+    }
+
+    #[test]
+    fn a_contact_penalty_outweighs_a_smaller_lead_in_value_only() {
+        let values = [1.0, 0.9, 0.0, 0.5];
+        let all = [true; 4];
+        // Scaled: 1.0, 0.9, 0.0, 0.5; action 0 loses 0.2, more than its lead of 0.1.
+        assert_eq!(
+            penalised_greedy(&values, &all, |a| [0.2, 0.0, 0.0, 0.0][a]),
+            1
+        );
+        assert_eq!(
+            penalised_greedy(&values, &all, |a| [0.05, 0.0, 0.0, 0.0][a]),
+            0
+        );
+        // Only the allowed ones compete; none allowed means all do.
+        let some = [false, false, true, true];
+        assert_eq!(penalised_greedy(&values, &some, |_| 0.0), 3);
+        assert_eq!(penalised_greedy(&values, &[false; 4], |_| 0.0), 0);
+        // Equal values tie to the lowest action.
+        assert_eq!(penalised_greedy(&[0.3; 4], &all, |_| 0.0), 0);
+    }
+
+    /// A contact table that rates a move risky (p ~ 0.99) when its corridor's free travel is
+    /// below two steps, and safe (p ~ 0.01) otherwise.
+    fn corridor_model(step: f32) -> ContactModel {
+        let mut model = ContactModel::empty(crate::contact::ContactParams::default(), step);
+        let per_gap = model.cells() / (model.gap_edges.len() + 1);
+        let risky_bins = model.gap_edges.iter().filter(|&&e| e <= 2.0 * step).count();
+        for cell in 0..model.cells() {
+            model.trials[cell] = 100;
+            model.contacts[cell] = if cell / per_gap < risky_bins { 100 } else { 0 };
+        }
+        model
+    }
+
+    /// The first actions of an agent with `params` (and `corridor_model` if `with_model`) in an
+    /// open room where nothing serves a predicate (the fallback along the guidance acts), with
+    /// the goal due East behind an obstacle 0.5 m ahead.
+    fn fallback_actions(params: CapabilityParams, with_model: bool) -> Vec<Action> {
+        use crate::scene::Disc;
+        let spec = ExperimentSpec::default();
+        let library = Arc::new(crate::agents::complex::open_space_library(&spec));
+        let mut agent = CapabilityAgent::new(library, &spec, params).unwrap();
+        if with_model {
+            let model = corridor_model(spec.agent.step_length);
+            agent = agent.with_contact_model(Arc::new(model));
+        }
+        let boundary = vec![
+            Vec2::ZERO,
+            Vec2::new(8.0, 0.0),
+            Vec2::new(8.0, 8.0),
+            Vec2::new(0.0, 8.0),
+        ];
+        let world = World {
+            seed: 3,
+            boundary: boundary.clone(),
+            obstacles: Vec::new(),
+            start: Vec2::new(2.0, 4.0),
+            goal: Vec2::new(7.0, 4.0),
+        };
+        agent.reset(&world, 1);
+        let max_range = spec.sensors.max_range;
+        // Its readings are normalised by the range, as the agent's are.
+        let sensor = RangeSensor::with_rays(&boundary, spec.sensors.rays, max_range);
+        let obstacle = [Disc {
+            center: Vec2::new(2.5, 4.0),
+            radius: 0.2,
+        }];
+        (0..2)
+            .map(|step| {
+                let ranges = sensor.scan_vec(world.start, &obstacle);
+                let percept = Percept {
+                    step,
+                    ranges: &ranges,
+                    position: world.start,
+                    goal: world.goal,
+                    guidance: Vec2::X,
+                    static_distance: 5.0,
+                };
+                agent.act(&percept, None)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_fallback_turns_off_the_guidance_from_a_move_rated_as_a_contact() {
+        // The agent stays where it is between the two scans: not counted as stuck.
+        let blind = CapabilityParams {
+            escape_stuck: false,
+            ..CapabilityParams::default()
+        };
+        let walked = fallback_actions(blind, true);
+        let east = |a: &Action| a.speed > 0.0 && a.heading.abs() < 1e-3;
+        assert!(walked.iter().all(east), "{walked:?}");
+        let params = CapabilityParams {
+            contact_fallback_threshold: Some(0.1),
+            ..blind
+        };
+        let rated = fallback_actions(params, true);
+        for a in &rated {
+            let h = world_index(a);
+            assert!(h < HEADINGS && h != 0, "{a:?}");
+            // It turns off the guidance, not back: a heading 22.5 degrees off clears the disc.
+            let cos = heading_vector(h).x;
+            assert!((0.5..0.95).contains(&cos), "heading {h}, cos {cos}");
+        }
+        // Without a model the threshold changes nothing.
+        assert_eq!(fallback_actions(params, false), walked);
+    }
+
+    #[test]
+    fn a_contact_model_changes_nothing_unless_the_params_consult_it() {
+        use crate::episode::{EpisodeOptions, run_episode};
+        let spec = ExperimentSpec::default();
+        let nav = spec.nav();
+        let library = Arc::new(crate::agents::complex::open_space_library(&spec));
+        let model = Arc::new(corridor_model(spec.agent.step_length));
+        for seed in 0..3 {
+            let world = World::generate(&nav, seed).unwrap();
+            let run = |agent: &mut CapabilityAgent| {
+                run_episode(&nav, &world, agent, &EpisodeOptions::default()).unwrap()
+            };
+            let new = || CapabilityAgent::new(library.clone(), &spec, CapabilityParams::default());
+            let plain = run(&mut new().unwrap());
+            let attached = run(&mut new().unwrap().with_contact_model(model.clone()));
+            assert_eq!(plain, attached, "world {seed}");
+        }
     }
 
     #[test]
