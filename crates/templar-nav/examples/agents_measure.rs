@@ -224,7 +224,8 @@ fn main() {
     // CAP_CONTACT=t, CAP_CONTACT_FALLBACK=t, CAP_CONTACT_FINAL=t, CAP_CONTACT_WEIGHT=w: where
     // the capability agent consults the contact predictor (its executed action, its fallback
     // along the guidance, its final approach), CAP_CONTACT_BACKWARD=1|0 (its moves against
-    // the predicate where no forward one is safe); CAP_CONTACT_DEFAULT=1 starts from
+    // the predicate where no forward one is safe), CAP_CONTACT_WAIT_FIRST=1|0 (wait before
+    // turning, with CONTACT_WAIT=1); CAP_CONTACT_DEFAULT=1 starts from
     // `CapabilityParams::with_contact()`; CONTACT_WAIT=1 rates waiting by the waiting table.
     if std::env::var("CAP_CONTACT_DEFAULT").is_ok() {
         let tuned = CapabilityParams::with_contact();
@@ -233,9 +234,13 @@ fn main() {
         capability_params.contact_final_threshold = tuned.contact_final_threshold;
         capability_params.contact_weight = tuned.contact_weight;
         capability_params.contact_backward = tuned.contact_backward;
+        capability_params.contact_wait_first = tuned.contact_wait_first;
     }
     if let Ok(v) = std::env::var("CAP_CONTACT_BACKWARD") {
         capability_params.contact_backward = v == "1";
+    }
+    if let Ok(v) = std::env::var("CAP_CONTACT_WAIT_FIRST") {
+        capability_params.contact_wait_first = v == "1";
     }
     let threshold = |k: &str| {
         let t = std::env::var(k).ok()?.parse::<f32>().ok()?;

@@ -62,6 +62,19 @@
 //! masked like stuck ones (unless every action would be). The fine states blur a wall between
 //! rays; obstacles are left to the policies.
 //!
+//! # The learned contact predicate
+//!
+//! With a contact predictor attached ([`CapabilityAgent::with_contact_model`], a
+//! [`ContactModel`]: `P(contact within 2 steps | moving along heading a)`, learned from rollouts
+//! among moving obstacles) the agent can rate each world action by it, in the three places
+//! where it acts: the executed capability (a threshold on its actions, a weight against its
+//! values, its backward moves where no forward one is safe), the fallback along the guidance
+//! and the final approach (the heading nearest the direction among those rated at most a
+//! threshold). Waiting is rated by the waiting table ([`CapabilityAgent::with_wait_contact_model`]).
+//! All of it is off by default; [`CapabilityParams::with_contact`] is the setting that paid:
+//! the weight in the executed capability (where each mode paid: BENCHMARKS.md, "The capability
+//! agent and the learned contact predicate").
+//!
 //! Unfamiliar observations (`d >= tau`) still use the closest context and are counted in
 //! [`ControllerStats::unfamiliar_steps`]. Nothing is learned on test worlds unless a
 //! [`LifelongLearner`] is attached.
@@ -156,6 +169,10 @@ pub struct CapabilityParams {
     /// capability, its actions against its predicate (barred by `forward_only`) rated at most
     /// the threshold are taken instead.
     pub contact_backward: bool,
+    /// Where a threshold above rates the action the agent would take a contact, it waits if
+    /// the waiting table rates waiting at most the threshold (waiting adds no path length),
+    /// before it looks for another move.
+    pub contact_wait_first: bool,
     /// With a contact predictor, each choice above loses this times its learned contact
     /// probability: the executed capability's action values (scaled to their state's span), the
     /// fallback's and the final approach's cosine with their direction.
@@ -177,19 +194,21 @@ impl Default for CapabilityParams {
             contact_fallback_threshold: None,
             contact_final_threshold: None,
             contact_backward: false,
+            contact_wait_first: false,
             contact_weight: 0.0,
         }
     }
 }
 
 impl CapabilityParams {
-    /// The defaults with the learned contact predicate consulted (the agent needs a model:
-    /// [`CapabilityAgent::with_contact_model`]).
+    /// The defaults with the learned contact predicate consulted where it paid on validation
+    /// worlds: the executed capability's action values lose 0.7 times each action's contact
+    /// probability. The agent needs both tables ([`CapabilityAgent::with_contact_model`],
+    /// [`CapabilityAgent::with_wait_contact_model`]): without the waiting table waiting is not
+    /// penalised, and it is taken where an obstacle approaches.
     pub fn with_contact() -> Self {
         Self {
-            contact_threshold: Some(0.1),
-            contact_fallback_threshold: Some(0.1),
-            contact_final_threshold: Some(0.1),
+            contact_weight: 0.7,
             ..Self::default()
         }
     }
@@ -480,6 +499,9 @@ impl CapabilityAgent {
         if index >= HEADINGS || (risk(index) <= t && w == 0.0) {
             return action;
         }
+        if self.params.contact_wait_first && risk(index) > t && self.may_wait(t) {
+            return action_command(WAIT);
+        }
         let reach = self.params.wall_reach.map(|r| r * self.step_length);
         let open = |h: usize| {
             !self.stuck.masked[h]
@@ -505,9 +527,14 @@ impl CapabilityAgent {
         match best {
             Some((None, _)) => action,
             Some((Some(h), _)) => action_command(h),
-            None if self.contact_risk(WAIT).is_some_and(|r| r <= t) => action_command(WAIT),
+            None if self.may_wait(t) => action_command(WAIT),
             None => action,
         }
+    }
+
+    /// Whether waiting is unmasked and the waiting table rates it at most `threshold`.
+    fn may_wait(&self, threshold: f32) -> bool {
+        !self.stuck.masked[WAIT] && self.contact_risk(WAIT).is_some_and(|r| r <= threshold)
     }
 
     /// Learns new contexts from observations that stay unfamiliar (`--lifelong`).
@@ -820,6 +847,13 @@ impl CapabilityAgent {
         if let Some(t) = self.params.contact_threshold
             && self.contact.is_some()
         {
+            if self.params.contact_wait_first && self.may_wait(t) {
+                // `allowed` has an entry per action, so the blend has a best one.
+                let preferred = blend_among(&[(policy, 1.0)], state, &allowed).unwrap_or(WAIT);
+                if self.contact_risk(world(preferred)).is_some_and(|r| r > t) {
+                    return action_command(WAIT);
+                }
+            }
             let rated = |a: usize| self.contact_risk(world(a)).is_none_or(|r| r <= t);
             // A move, or waiting rated by the waiting table.
             let any_rated = |set: &[bool; ACTIONS]| {
@@ -1083,6 +1117,66 @@ mod tests {
         }
         // Without a model the threshold changes nothing.
         assert_eq!(fallback_actions(params, false), walked);
+    }
+
+    #[test]
+    fn the_executed_capability_yields_a_move_rated_as_a_contact_to_a_nearby_safe_one() {
+        use crate::scene::Disc;
+        use templar::capability::Capability;
+        use templar::robustness::Robustness;
+        let spec = ExperimentSpec::default();
+        // One capability, East, whose values are the cosine of each heading with East.
+        let mut library = crate::agents::complex::open_space_library(&spec);
+        let q = (0..ACTIONS)
+            .map(|a| heading_vector(a).dot(Vec2::X))
+            .collect();
+        let policy = TabularPolicy::from_table(1, ACTIONS, q).unwrap();
+        let east = Capability::new(0, 0, policy, Robustness::new(95, 100));
+        library.capabilities.insert(east).unwrap();
+        let library = Arc::new(library);
+        let boundary = vec![
+            Vec2::ZERO,
+            Vec2::new(8.0, 0.0),
+            Vec2::new(8.0, 8.0),
+            Vec2::new(0.0, 8.0),
+        ];
+        let world = World {
+            seed: 3,
+            boundary: boundary.clone(),
+            obstacles: Vec::new(),
+            start: Vec2::new(2.0, 4.0),
+            goal: Vec2::new(7.0, 4.0),
+        };
+        let sensor = RangeSensor::with_rays(&boundary, spec.sensors.rays, spec.sensors.max_range);
+        let obstacle = [Disc {
+            center: Vec2::new(2.5, 4.0),
+            radius: 0.2,
+        }];
+        let ranges = sensor.scan_vec(world.start, &obstacle);
+        let model = Arc::new(corridor_model(spec.agent.step_length));
+        let act = |params: CapabilityParams| {
+            let agent = CapabilityAgent::new(library.clone(), &spec, params).unwrap();
+            let mut agent = agent.with_contact_model(model.clone());
+            agent.reset(&world, 1);
+            let percept = Percept {
+                step: 0,
+                ranges: &ranges,
+                position: world.start,
+                goal: world.goal,
+                guidance: Vec2::X,
+                static_distance: 5.0,
+            };
+            let first = agent.act(&percept, None);
+            let risky = |a: &Action| agent.contact_risk(world_index(a)).unwrap_or(0.0) > 0.5;
+            (first, risky(&first))
+        };
+        let (blind, blind_risky) = act(CapabilityParams::default());
+        assert_eq!(world_index(&blind), 0, "{blind:?}");
+        assert!(blind_risky, "East is rated a contact");
+        let (rated, rated_risky) = act(CapabilityParams::with_contact());
+        let h = world_index(&rated);
+        assert!(h < HEADINGS && h != 0 && !rated_risky, "{rated:?}");
+        assert!(heading_vector(h).x > 0.5, "heading {h} keeps to East");
     }
 
     #[test]
