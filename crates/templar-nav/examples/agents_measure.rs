@@ -597,7 +597,8 @@ fn wait_contact_model(spec: &ExperimentSpec, moves: &ContactModel) -> Option<Arc
     let mut m = ContactModel::empty(moves.params, spec.nav().agent.step_length);
     m.wait = true;
     let worlds = recorded_worlds(spec, 0, spec.explore.worlds);
-    if refinements() > 0 {
+    // CONTACT_REFINE_WAIT=1: only the waiting table follows the moves' decisions.
+    if refinements() > 0 || std::env::var("CONTACT_REFINE_WAIT").is_ok() {
         return Some(Arc::new(m.refined(
             moves,
             &spec.nav(),

@@ -213,6 +213,22 @@ impl ComplexParams {
         }
     }
 
+    /// The agent with the learned contact predicate ([`ComplexAgent::with_contact_model`] and
+    /// [`ComplexAgent::with_wait_contact_model`]): at a danger, among the moves rated at most
+    /// 0.1 (waiting included), the one nearest the desired direction, waiting preferred to a
+    /// move of cosine below 0.7; the learned values (weight 1 on the probability) only where
+    /// none is rated safe. Tuned on validation worlds (BENCHMARKS.md, "The contact
+    /// predicate's detours").
+    pub fn contact(spec: &ExperimentSpec) -> Self {
+        Self {
+            contact_threshold: Some(0.1),
+            contact_weight: 1.0,
+            contact_nearest: true,
+            contact_wait_progress: 0.7,
+            ..Self::from_spec(spec)
+        }
+    }
+
     /// The agent behind the shield (`complex+shield`): [`Self::from_spec`] without its own
     /// clearance filter and waiting for obstacles, which fight the shield's velocity
     /// obstacle (it waits or turns away where the shield would pass), and without the learned
