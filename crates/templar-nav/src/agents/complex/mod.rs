@@ -213,15 +213,16 @@ impl ComplexParams {
         }
     }
 
-    /// The agent with the learned contact predicate ([`ComplexAgent::with_contact_model`] and
-    /// [`ComplexAgent::with_wait_contact_model`]): at a danger, among the moves rated at most
-    /// 0.1 (waiting included), the one nearest the desired direction, waiting preferred to a
+    /// The agent with the learned contact predicate (`complex+contact`;
+    /// [`ComplexAgent::with_contact_model`] and [`ComplexAgent::with_wait_contact_model`]): at a
+    /// danger, among the moves rated at most [`crate::training::CONTACT_THRESHOLD`] (0.1,
+    /// waiting included), the one nearest the desired direction, waiting preferred to a
     /// move of cosine below 0.7; the learned values (weight 1 on the probability) only where
     /// none is rated safe. Tuned on validation worlds (BENCHMARKS.md, "The contact
     /// predicate's detours").
     pub fn contact(spec: &ExperimentSpec) -> Self {
         Self {
-            contact_threshold: Some(0.1),
+            contact_threshold: Some(crate::training::CONTACT_THRESHOLD),
             contact_weight: 1.0,
             contact_nearest: true,
             contact_wait_progress: 0.7,
@@ -243,19 +244,6 @@ impl ComplexParams {
             wait_for_obstacles: false,
             learned_in_danger: false,
             danger_progress_weight: None,
-            ..Self::from_spec(spec)
-        }
-    }
-
-    /// The agent with the learned contact predicate (`complex+contact`): [`Self::from_spec`]
-    /// whose learned move at a danger takes only moves the predicate rates at most
-    /// [`crate::training::CONTACT_THRESHOLD`] (0.1) and loses their probability from its score
-    /// (weight 1); the registry gives it the waiting table too. Chosen on 1000 validation
-    /// worlds, seeds 2012 and 2013 (BENCHMARKS.md, "A learned contact predicate").
-    pub fn contact(spec: &ExperimentSpec) -> Self {
-        Self {
-            contact_threshold: Some(crate::training::CONTACT_THRESHOLD),
-            contact_weight: 1.0,
             ..Self::from_spec(spec)
         }
     }
