@@ -297,6 +297,12 @@ pub enum LearnError {
     /// `replan_every` must be at least 1.
     #[error("replan_every must be >= 1 (got 0)")]
     ReplanEvery,
+    /// `settled_sweeps` must be at least 1.
+    #[error("settled_sweeps must be >= 1 (got 0)")]
+    SettledSweeps,
+    /// `tolerance` must be finite and >= 0.
+    #[error("tolerance must be finite and >= 0 (got {0})")]
+    Tolerance(f32),
 }
 
 /// Learns a policy for a [`LocalTask`]. Object-safe, so a domain can hold a `Box<dyn
@@ -598,6 +604,13 @@ impl ModelBased {
         if self.params.replan_every == 0 {
             return Err(LearnError::ReplanEvery);
         }
+        if self.params.settled_sweeps == 0 {
+            return Err(LearnError::SettledSweeps);
+        }
+        let tolerance = self.params.tolerance;
+        if !(tolerance.is_finite() && tolerance >= 0.0) {
+            return Err(LearnError::Tolerance(tolerance));
+        }
         Ok(())
     }
 
@@ -633,7 +646,8 @@ pub struct ModelBasedParams {
     pub epsilon_end: f32,
     /// Value of untried state-action pairs (optimism that drives exploration).
     pub initial_q: f32,
-    /// Value-iteration sweeps per replanning (>= 1).
+    /// Value-iteration sweeps per replanning (>= 1). A replanning starts from the previous
+    /// one's values, so it only has to carry the last rollouts' news.
     pub sweeps: u32,
     /// Replan after this many rollouts (>= 1).
     pub replan_every: u64,
@@ -643,10 +657,32 @@ pub struct ModelBasedParams {
     /// that files written before the field existed re-serialise (and checksum) unchanged.
     #[serde(skip_serializing_if = "is_on")]
     pub settled_solve: bool,
+    /// Sweeps of the settled solve (>= 1), which starts from scratch. Written only when not
+    /// [`SETTLED_SWEEPS`], the value before the field existed.
+    #[serde(skip_serializing_if = "is_settled_sweeps")]
+    pub settled_sweeps: u32,
+    /// A solve stops after the first sweep that moves no state's value by this much or more
+    /// (finite, >= 0). Written only when not [`TOLERANCE`], the value before the field existed.
+    #[serde(skip_serializing_if = "is_tolerance")]
+    pub tolerance: f32,
 }
+
+/// The default [`ModelBasedParams::settled_sweeps`].
+pub const SETTLED_SWEEPS: u32 = 200;
+
+/// The default [`ModelBasedParams::tolerance`].
+pub const TOLERANCE: f32 = 1e-5;
 
 fn is_on(flag: &bool) -> bool {
     *flag
+}
+
+fn is_settled_sweeps(sweeps: &u32) -> bool {
+    *sweeps == SETTLED_SWEEPS
+}
+
+fn is_tolerance(tolerance: &f32) -> bool {
+    tolerance.to_bits() == TOLERANCE.to_bits()
 }
 
 impl Default for ModelBasedParams {
@@ -660,6 +696,8 @@ impl Default for ModelBasedParams {
             sweeps: 50,
             replan_every: 5,
             settled_solve: true,
+            settled_sweeps: SETTLED_SWEEPS,
+            tolerance: TOLERANCE,
         }
     }
 }
@@ -734,7 +772,7 @@ impl EmpiricalModel {
     /// Gauss-Seidel value iteration in place on `q`, over the visited states in ascending
     /// order (the rows of the others stay as `q` has them). `untried` says what the pairs
     /// without experience are worth.
-    fn solve(&self, q: &mut TabularPolicy, gamma: f32, untried: Untried, sweeps: u32) {
+    fn solve(&self, q: &mut TabularPolicy, gamma: f32, untried: Untried, stop: Stop) {
         // The model compiled once per solve: every sweep reads each pair's counts, already as
         // f32, from one array in sweep order instead of a vector per pair (the same products
         // and sums in the same order, so the same bits).
@@ -766,7 +804,7 @@ impl EmpiricalModel {
                     .fold(f32::NEG_INFINITY, f32::max);
             }
         }
-        for _ in 0..sweeps {
+        for _ in 0..stop.sweeps {
             let mut change = 0.0f32;
             for (&s, row) in self.visited.iter().zip(rows.chunks_exact(self.actions)) {
                 let (mut best, mut worst) = (f32::NEG_INFINITY, f32::INFINITY);
@@ -795,11 +833,19 @@ impl EmpiricalModel {
                 change = change.max((best - value[s]).abs());
                 value[s] = best;
             }
-            if change < 1e-5 {
+            if change < stop.tolerance {
                 break;
             }
         }
     }
+}
+
+/// When a solve stops: after `sweeps` sweeps, or after the first sweep whose largest change of
+/// a state's value is below `tolerance`.
+#[derive(Clone, Copy, Debug)]
+struct Stop {
+    sweeps: u32,
+    tolerance: f32,
 }
 
 /// One (state, action) pair of a solve: where its value goes, its next states' slice of the
@@ -860,10 +906,6 @@ impl PolicyLearner for ModelBased {
     }
 }
 
-/// The final settled solve starts from scratch, so it gets this many times the sweeps of a
-/// replanning (it stops early once the values no longer change).
-const SETTLED_SWEEPS_FACTOR: u32 = 4;
-
 /// Model-based learning from the shared rollouts: record every transition, and re-solve the
 /// empirical model every `replan_every` rollouts so exploitation follows the current model.
 struct ModelPlanner<'a> {
@@ -874,16 +916,23 @@ struct ModelPlanner<'a> {
 impl ModelPlanner<'_> {
     fn solve(&self, policy: &mut TabularPolicy) {
         let l = &self.learner.params;
+        let stop = Stop {
+            sweeps: l.sweeps,
+            tolerance: l.tolerance,
+        };
         self.model
-            .solve(policy, l.gamma, Untried::Optimistic(l.initial_q), l.sweeps);
+            .solve(policy, l.gamma, Untried::Optimistic(l.initial_q), stop);
     }
 
-    /// The final solve without optimism ([`Untried::Settled`]), from scratch and with more
+    /// The final solve without optimism ([`Untried::Settled`]), from scratch and with its own
     /// sweeps: values start at [`SETTLED_UNKNOWN`], not at the optimistic ones.
     fn solve_settled(&self, policy: &mut TabularPolicy) {
         let l = &self.learner.params;
-        let sweeps = l.sweeps.saturating_mul(SETTLED_SWEEPS_FACTOR);
-        self.model.solve(policy, l.gamma, Untried::Settled, sweeps);
+        let stop = Stop {
+            sweeps: l.settled_sweeps,
+            tolerance: l.tolerance,
+        };
+        self.model.solve(policy, l.gamma, Untried::Settled, stop);
     }
 }
 
@@ -1054,12 +1103,12 @@ mod tests {
         model.record(1, 0, &step(1, -1.0, true));
         model.record(0, 1, &step(2, 0.0, false));
         let mut q = TabularPolicy::new(3, 2, 1.0).unwrap();
-        model.solve(&mut q, 0.5, Untried::Optimistic(1.0), 50);
+        model.solve(&mut q, 0.5, Untried::Optimistic(1.0), stop(50));
         // Optimism: state 1's untried action is worth 1, so reaching it looks good.
         assert_eq!(q.values(1), &[-1.0, 1.0]);
         assert_eq!(q.values(0), &[0.5, 0.5]);
         let mut q = TabularPolicy::new(3, 2, 1.0).unwrap();
-        model.solve(&mut q, 0.5, Untried::Settled, 200);
+        model.solve(&mut q, 0.5, Untried::Settled, stop(200));
         // Settled: state 1 is worth its only tried action, the unknown state 2 is worth 0.
         assert_eq!(q.values(1), &[-1.0, -1.0]);
         assert_eq!(q.values(0), &[-0.5, 0.0]);
@@ -1124,6 +1173,13 @@ mod tests {
         }
     }
 
+    fn stop(sweeps: u32) -> Stop {
+        Stop {
+            sweeps,
+            tolerance: TOLERANCE,
+        }
+    }
+
     #[test]
     fn the_compiled_solve_equals_the_per_pair_sweep_bit_for_bit() {
         use rand::SeedableRng;
@@ -1145,7 +1201,7 @@ mod tests {
             for (untried, sweeps) in [(Untried::Optimistic(1.0), 50), (Untried::Settled, 200)] {
                 let mut compiled = TabularPolicy::new(states, actions, 1.0).unwrap();
                 let mut reference = compiled.clone();
-                model.solve(&mut compiled, 0.95, untried, sweeps);
+                model.solve(&mut compiled, 0.95, untried, stop(sweeps));
                 per_pair_solve(&model, &mut reference, 0.95, untried, sweeps);
                 let bits = |p: &TabularPolicy| p.q.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&compiled), bits(&reference));
@@ -1172,6 +1228,88 @@ mod tests {
     }
 
     #[test]
+    fn the_stop_parameters_are_written_only_when_not_the_defaults() {
+        let default = ModelBasedParams::default();
+        let json = serde_json::to_string(&default).unwrap();
+        assert!(
+            !json.contains("settled_sweeps") && !json.contains("tolerance"),
+            "{json}"
+        );
+        let set = ModelBasedParams {
+            settled_sweeps: 40,
+            tolerance: 1e-3,
+            ..default
+        };
+        let json = serde_json::to_string(&set).unwrap();
+        assert!(json.contains(r#""settled_sweeps":40"#), "{json}");
+        assert_eq!(
+            serde_json::from_str::<ModelBasedParams>(&json).unwrap(),
+            set
+        );
+    }
+
+    #[test]
+    fn a_solve_stopped_at_a_tolerance_is_within_its_bound_of_the_fixed_point() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (states, actions, gamma) = (40, 5, 0.95f32);
+        let mut stopped_early = 0;
+        for _ in 0..20 {
+            let mut model = EmpiricalModel::new(states, actions);
+            for _ in 0..300 {
+                let step = Step {
+                    state: rng.random_range(0..states),
+                    reward: rng.random_range(-1.0..0.5),
+                    done: rng.random_range(0..8) == 0,
+                    success: false,
+                };
+                model.record(
+                    rng.random_range(0..states),
+                    rng.random_range(0..actions),
+                    &step,
+                );
+            }
+            for untried in [Untried::Optimistic(1.0), Untried::Settled] {
+                let mut exact = TabularPolicy::new(states, actions, 1.0).unwrap();
+                let mut loose = exact.clone();
+                let tight = Stop {
+                    sweeps: 2000,
+                    tolerance: 0.0,
+                };
+                model.solve(&mut exact, gamma, untried, tight);
+                let tolerance = 1e-2;
+                // A sweep is a max-norm contraction by gamma: once it moves no value by
+                // `tolerance`, every value is within gamma / (1 - gamma) * tolerance of the
+                // fixed point (and a little float slack).
+                let bound = gamma / (1.0 - gamma) * tolerance + 1e-4;
+                model.solve(
+                    &mut loose,
+                    gamma,
+                    untried,
+                    Stop {
+                        sweeps: 2000,
+                        tolerance,
+                    },
+                );
+                let gap = exact
+                    .q
+                    .iter()
+                    .zip(&loose.q)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0f32, f32::max);
+                assert!(gap <= bound, "gap {gap} > bound {bound}");
+                if gap > 0.0 {
+                    stopped_early += 1;
+                }
+            }
+        }
+        assert!(
+            stopped_early > 0,
+            "the tolerance never stopped a solve early"
+        );
+    }
+
+    #[test]
     fn model_based_parameters_are_checked_by_variant() {
         let params = ModelBasedParams::default();
         assert_eq!(params.check(20).unwrap().max_steps, 20);
@@ -1186,6 +1324,18 @@ mod tests {
             ..params
         };
         assert_eq!(bad.check(20), Err(LearnError::ReplanEvery));
+        let bad = ModelBasedParams {
+            settled_sweeps: 0,
+            ..params
+        };
+        assert_eq!(bad.check(20), Err(LearnError::SettledSweeps));
+        for tolerance in [-1e-3, f32::NAN, f32::INFINITY] {
+            let bad = ModelBasedParams {
+                tolerance,
+                ..params
+            };
+            assert!(matches!(bad.check(20), Err(LearnError::Tolerance(_))));
+        }
         let bad = ModelBasedParams {
             gamma: 2.0,
             ..params

@@ -77,7 +77,7 @@ pub struct TrainingSpecError {
 const MOVED: [(&str, &str); 1] = [(
     "learner",
     "training.model_based (fields: episodes, gamma, epsilon_start, epsilon_end, initial_q, \
-     sweeps, replan_every, settled_solve; the step cap is training.step_budget)",
+     sweeps, replan_every, settled_solve, settled_sweeps, tolerance; the step cap is training.step_budget)",
 )];
 
 /// Upper limits: far above any experiment's, low enough that a typo (`1e12`) is refused up
@@ -176,6 +176,16 @@ impl TrainingSpec {
                 LearnError::ReplanEvery => {
                     ("training.model_based.replan_every", &m.replan_every, ">= 1")
                 }
+                LearnError::SettledSweeps => (
+                    "training.model_based.settled_sweeps",
+                    &m.settled_sweeps,
+                    ">= 1",
+                ),
+                LearnError::Tolerance(_) => (
+                    "training.model_based.tolerance",
+                    &m.tolerance,
+                    "finite, >= 0",
+                ),
                 // Only the step cap is left, and `step_budget` was checked above.
                 _ => ("training.step_budget", &self.step_budget, ">= 1"),
             };
@@ -357,6 +367,10 @@ mod tests {
                 "training.joint_rollouts",
             ),
             (&|t| t.model_based.sweeps = 0, "training.model_based.sweeps"),
+            (
+                &|t| t.model_based.tolerance = -1.0,
+                "training.model_based.tolerance",
+            ),
             (
                 &|t| t.admission_lower_bound = 1.0,
                 "training.admission_lower_bound",
