@@ -716,6 +716,12 @@ impl ModelBasedParams {
         self
     }
 
+    /// Sets `sweeps`, the sweeps per replanning.
+    pub fn sweeps(mut self, sweeps: u32) -> Self {
+        self.sweeps = sweeps;
+        self
+    }
+
     /// The learner with rollouts capped at `max_steps`, every parameter checked.
     pub fn check(&self, max_steps: u64) -> Result<ModelBased, LearnError> {
         let learner = ModelBased {

@@ -48,9 +48,13 @@ impl Default for TrainingSpec {
         Self {
             step_budget: 20,
             starts_per_world: 200,
+            // 10 sweeps per replanning, not 50: each starts from the last one's values and the
+            // settled solve still converges from scratch, so fewer only changes which actions
+            // the exploration tries (BENCHMARKS.md, "The training solve ... session 7").
             model_based: ModelBasedParams::default()
                 .episodes(3000)
-                .epsilon(0.5, 0.02),
+                .epsilon(0.5, 0.02)
+                .sweeps(10),
             feasibility_min_success: 0.3,
             robustness_worlds: 50,
             robustness_rollouts: 200,
