@@ -295,6 +295,7 @@ fn the_complex_agent_lets_the_learned_values_get_it_out_of_a_head_on_discs_way()
 #[test]
 fn complex_with_the_learned_contact_predicate_gets_out_of_a_head_on_discs_way() {
     use templar::train::{Population, instances};
+    use templar_nav::agents::complex::{ComplexAgent, ComplexParams};
     use templar_nav::agents::registry::{self, RegistryError};
     use templar_nav::training::learn_contact;
 
@@ -321,4 +322,27 @@ fn complex_with_the_learned_contact_predicate_gets_out_of_a_head_on_discs_way() 
     assert!(record.success, "{record:?}");
     assert_eq!(record.collisions, 0, "{record:?}");
     assert!(record.min_clearance >= 0.0);
+    // The predicate is what gets it out of the way: with the rule filters off and the learned
+    // move weighing progress more (3 instead of 0.85; from 1.5 up it meets the disc), the agent
+    // without the predicate collides, and with the predicate's rating it does not.
+    let rules_off = |params: ComplexParams| ComplexParams {
+        clearance: None,
+        wait_for_obstacles: false,
+        danger_progress_weight: Some(3.0),
+        ..params
+    };
+    let run = |params: ComplexParams, contact: bool| {
+        let mut agent = ComplexAgent::new(fixture.library.clone(), &fixture.spec, params).unwrap();
+        if contact {
+            agent = agent
+                .with_contact_model(Arc::new(predictor.moving.clone()))
+                .with_wait_contact_model(Arc::new(predictor.waiting.clone()));
+        }
+        run_episode(&nav, &world, &mut agent, &EpisodeOptions::default()).unwrap()
+    };
+    let without = run(rules_off(ComplexParams::from_spec(&fixture.spec)), false);
+    assert!(without.collisions > 0, "{without:?}");
+    let with = run(rules_off(ComplexParams::contact(&fixture.spec)), true);
+    assert!(with.success, "{with:?}");
+    assert_eq!(with.collisions, 0, "{with:?}");
 }
