@@ -116,17 +116,20 @@ fn reproduce_writes_every_artefact_and_summary_key() {
         }
         assert_eq!(row["episodes"], WORLDS, "{name}");
     }
-    // The complex agent with the learned contact predicate, a learned row next to complex.
+    // Each agent with the learned contact predicate, a learned row next to its agent.
     let order: Vec<&str> = summary["agent_order"]
         .as_array()
         .unwrap()
         .iter()
         .map(|n| n.as_str().unwrap())
         .collect();
-    let at = order.iter().position(|&n| n == "complex").unwrap();
-    assert_eq!(order.get(at + 1), Some(&"complex+contact"), "{order:?}");
-    assert_eq!(agents["complex+contact"]["episodes"], WORLDS);
-    assert_eq!(agents["complex+contact"]["privileged"], false);
+    for inner in ["capability", "complex"] {
+        let variant = format!("{inner}+contact");
+        let at = order.iter().position(|&n| n == inner).unwrap();
+        assert_eq!(order.get(at + 1), Some(&variant.as_str()), "{order:?}");
+        assert_eq!(agents[&variant]["episodes"], WORLDS);
+        assert_eq!(agents[&variant]["privileged"], false);
+    }
     let library: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("library.json")).unwrap()).unwrap();
     assert!(library["extensions"]["contact"]["moving"]["trials"].is_array());

@@ -38,6 +38,7 @@ pub const KNOWN: &[&str] = &[
     "complex",
     "capability+shield",
     "complex+shield",
+    "capability+contact",
     "complex+contact",
 ];
 
@@ -48,12 +49,13 @@ pub const NEEDS_LIBRARY: &[&str] = &[
     "complex",
     "capability+shield",
     "complex+shield",
+    "capability+contact",
     "complex+contact",
 ];
 
 /// The agents whose `{name}+contact` variant also acts on the library's learned contact
 /// predicate ([`ContactPredictor`]); `reproduce` shows each next to its agent.
-pub const WITH_CONTACT: &[&str] = &["complex"];
+pub const WITH_CONTACT: &[&str] = &["capability", "complex"];
 
 /// Why an agent could not be built.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -166,6 +168,15 @@ pub fn build_with_lifelong(
                     .with_contact_model(moving)
                     .with_wait_contact_model(waiting),
             ),
+            "capability" => Box::new(
+                CapabilityAgent::new(Arc::clone(library), spec, CapabilityParams::with_contact())
+                    .map_err(|source| RegistryError::Library {
+                        name: name.into(),
+                        source,
+                    })?
+                    .with_contact_model(moving)
+                    .with_wait_contact_model(waiting),
+            ),
             _ => return Err(RegistryError::Unknown { name: name.into() }),
         };
         return Ok(Box::new(Named {
@@ -240,7 +251,7 @@ fn complex_agent(
         })
 }
 
-/// A controller under a variant's name (`complex+contact`).
+/// A controller under a variant's name (`complex+contact`, `capability+contact`).
 struct Named {
     name: String,
     inner: Box<dyn Controller + Send>,
@@ -333,9 +344,13 @@ mod tests {
         assert!(err.to_string().contains("retrain"), "{err}");
         // With the predicate stored it builds under its own name, as a learned agent.
         empty_predictor().attach(&mut library);
-        let agent = build("complex+contact", &spec, Some(&Arc::new(library.clone()))).unwrap();
-        assert_eq!(agent.name(), "complex+contact");
-        assert!(!agent.privileged());
+        for variant in ["capability+contact", "complex+contact"] {
+            let agent = build(variant, &spec, Some(&Arc::new(library.clone()))).unwrap();
+            assert_eq!(agent.name(), variant);
+            assert!(!agent.privileged());
+            let err = build(variant, &spec, Some(&old)).err().unwrap();
+            assert!(matches!(err, RegistryError::NoContactPredictor { .. }));
+        }
         // A stored predicate that does not fit its cells is refused, naming the field.
         let mut damaged = empty_predictor();
         damaged.waiting.trials.pop();
