@@ -1167,13 +1167,14 @@ mod tests {
                 static_distance: 5.0,
             };
             let first = agent.act(&percept, None);
-            let risky = |a: &Action| agent.contact_risk(world_index(a)).unwrap_or(0.0) > 0.5;
-            (first, risky(&first))
+            // Rated from the scan the agent observed (it observes only when it consults).
+            let risky = |a: usize| agent.contact_risk(a).unwrap_or(0.0) > 0.5;
+            (first, risky(world_index(&first)), risky(0))
         };
-        let (blind, blind_risky) = act(CapabilityParams::default());
+        let (blind, _, _) = act(CapabilityParams::default());
         assert_eq!(world_index(&blind), 0, "{blind:?}");
-        assert!(blind_risky, "East is rated a contact");
-        let (rated, rated_risky) = act(CapabilityParams::with_contact());
+        let (rated, rated_risky, east_risky) = act(CapabilityParams::with_contact());
+        assert!(east_risky, "East is rated a contact");
         let h = world_index(&rated);
         assert!(h < HEADINGS && h != 0 && !rated_risky, "{rated:?}");
         assert!(heading_vector(h).x > 0.5, "heading {h} keeps to East");
