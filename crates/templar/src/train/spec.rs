@@ -48,13 +48,14 @@ impl Default for TrainingSpec {
         Self {
             step_budget: 20,
             starts_per_world: 200,
-            // 10 sweeps per replanning, not 50: each starts from the last one's values and the
-            // settled solve still converges from scratch, so fewer only changes which actions
-            // the exploration tries (BENCHMARKS.md, "The training solve ... session 7").
+            // 50 sweeps per replanning (the learner's default). 10 cut the paper-default
+            // run's CPU by 8%, but over 5 training seeds the capability agent's collision-free
+            // rate fell from 61.0% to 57.9% (one seed 60.0 -> 47.3), and the contact settings
+            // were tuned on 50-sweep libraries (BENCHMARKS.md, "The training solve ... session
+            // 7"): set `training.model_based.sweeps` to try it.
             model_based: ModelBasedParams::default()
                 .episodes(3000)
-                .epsilon(0.5, 0.02)
-                .sweeps(10),
+                .epsilon(0.5, 0.02),
             feasibility_min_success: 0.3,
             robustness_worlds: 50,
             robustness_rollouts: 200,
