@@ -236,9 +236,11 @@ const MAX_GNG_NODES: usize = 100_000;
 const MAX_GNG_EPOCHS: usize = 10_000;
 /// The exploration's observation matrix: at most 2^28 readings (1 GiB of f32).
 const MAX_OBSERVATION_FLOATS: u128 = 1 << 28;
-/// What `eval.agents` accepts, for its error message.
-const AGENT_NAMES: &str =
-    "optimal, replan, dwa, potential-field, orca, capability, capability-no-delta, complex";
+/// What `eval.agents` accepts, for its error message: `optimal` and every name of
+/// [`crate::agents::registry::KNOWN`] (a test keeps the two in step).
+const AGENT_NAMES: &str = "optimal, oracle, replan, dwa, potential-field, orca, capability, \
+     capability-no-delta, complex, capability+shield, complex+shield, capability+contact, \
+     complex+contact";
 
 /// A field of the experiment spec is out of range.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -420,6 +422,14 @@ impl ExperimentSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_agents_error_message_names_every_known_agent() {
+        let listed: Vec<&str> = AGENT_NAMES.split(", ").collect();
+        let mut known = vec![crate::eval::OPTIMAL];
+        known.extend_from_slice(crate::agents::registry::KNOWN);
+        assert_eq!(listed, known);
+    }
 
     #[test]
     fn defaults_are_the_papers_and_valid() {
