@@ -311,11 +311,17 @@ impl ContactModel {
     /// This model's counts plus those of the rollouts in `worlds` (waiting if [`Self::wait`]).
     pub fn estimated(self, nav: &NavSpec, worlds: &[RecordedWorld]) -> Self {
         let mut model = self;
-        for (cell, contact) in model.samples(nav, worlds) {
-            model.trials[cell] += 1;
-            model.contacts[cell] += u32::from(contact);
-        }
+        let samples = model.samples(nav, worlds);
+        model.count(samples);
         model
+    }
+
+    /// Adds each `(cell, contact)` outcome to the counts.
+    fn count(&mut self, samples: impl IntoIterator<Item = Sample>) {
+        for (cell, contact) in samples {
+            self.trials[cell] += 1;
+            self.contacts[cell] += u32::from(contact);
+        }
     }
 
     /// `P(contact within the horizon | this move now, then the agent's next decisions)`,
@@ -346,10 +352,7 @@ impl ContactModel {
             .par_iter()
             .map(|w| model.following_samples(policy, nav, w, threshold))
             .collect();
-        for (cell, contact) in per_world.concat() {
-            model.trials[cell] += 1;
-            model.contacts[cell] += u32::from(contact);
-        }
+        model.count(per_world.concat());
         model
     }
 

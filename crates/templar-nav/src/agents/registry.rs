@@ -157,23 +157,21 @@ pub fn build_with_lifelong(
             }
         };
         let (moving, waiting) = (Arc::new(predictor.moving), Arc::new(predictor.waiting));
+        let unfit = |source| RegistryError::Library {
+            name: name.into(),
+            source,
+        };
         // One arm per agent of `WITH_CONTACT`.
         let agent: Box<dyn Controller + Send> = match inner {
             "complex" => Box::new(
                 ComplexAgent::new(Arc::clone(library), spec, ComplexParams::contact(spec))
-                    .map_err(|source| RegistryError::Library {
-                        name: name.into(),
-                        source,
-                    })?
+                    .map_err(unfit)?
                     .with_contact_model(moving)
                     .with_wait_contact_model(waiting),
             ),
             "capability" => Box::new(
                 CapabilityAgent::new(Arc::clone(library), spec, CapabilityParams::with_contact())
-                    .map_err(|source| RegistryError::Library {
-                        name: name.into(),
-                        source,
-                    })?
+                    .map_err(unfit)?
                     .with_contact_model(moving)
                     .with_wait_contact_model(waiting),
             ),
