@@ -323,13 +323,18 @@ impl Lanes {
     }
 }
 
-/// A yaw-rate sample of the window: `omega`, its turn per sub-step, and the heading every
-/// rollout starts from.
+/// A sample `(v, omega)` of the window, with the part of its cost known before the clearance
+/// scan: the heading error and the speed deficit.
 #[derive(Debug, Clone, Copy)]
-struct Turn {
+struct Candidate {
+    /// Position in PythonRobotics' sample order (speeds outer, yaw rates inner): the first
+    /// sample of the lowest cost wins, as there.
+    index: usize,
+    speed: f32,
     omega: f32,
-    turn: Vec2,
-    heading: Vec2,
+    /// `to_goal_cost_gain * heading error + speed_cost_gain * speed deficit`: the cost without
+    /// its clearance term, hence a lower bound of it.
+    base: f32,
 }
 
 fn wrap_angle(a: f32) -> f32 {
@@ -350,8 +355,12 @@ pub struct Dwa {
     /// The kept points as coordinate lanes, padded to a multiple of [`LANES`] (see
     /// [`Lanes`]).
     lanes: Lanes,
-    /// The yaw-rate samples of the last decision (kept for its allocation).
-    turns: Vec<Turn>,
+    /// Per yaw-rate sample, the heading after each sub-step (shared by every speed sample).
+    headings: Vec<Vec2>,
+    /// Per sample, the position after each sub-step.
+    rollouts: Vec<Vec2>,
+    /// The samples of the last decision (the buffers are kept for their allocations).
+    candidates: Vec<Candidate>,
     yaw: f32,
     speed: f32,
     yaw_rate: f32,
@@ -369,7 +378,9 @@ impl Dwa {
             directions: ray_directions(spec.sensors.rays),
             points: Vec::with_capacity(spec.sensors.rays),
             lanes: Lanes::default(),
-            turns: Vec::new(),
+            headings: Vec::new(),
+            rollouts: Vec::new(),
+            candidates: Vec::new(),
             yaw: 0.0,
             speed: 0.0,
             yaw_rate: 0.0,
@@ -381,49 +392,17 @@ impl Dwa {
         &self.params
     }
 
-    /// Rolls `(v, omega)` out from `start`; returns the cost, or `None` if it collides.
-    /// `sample` holds `omega`'s turn per sub-step and the heading at the start, computed once
-    /// per decision rather than per sample (the same values).
-    fn evaluate(
-        &self,
-        start: Vec2,
-        target: Vec2,
-        v: f32,
-        sample: Turn,
-        desired_speed: f32,
-        collision_distance: f32,
-    ) -> Option<f32> {
+    /// Sub-steps of a rollout.
+    fn rollout_steps(&self) -> usize {
         let p = &self.params;
-        let dt = 1.0 / p.sub_steps as f32;
-        let n = (p.predict_time * p.sub_steps as f32).ceil().max(1.0) as usize;
-        let mut pos = start;
-        let yaw = self.yaw + sample.omega * dt * n as f32;
-        // Rotating the heading vector by a fixed complex factor avoids trigonometry per sub-step.
-        let turn = sample.turn;
-        let mut heading = sample.heading;
-        let mut min_sq = f32::INFINITY;
-        let collision_sq = collision_distance * collision_distance;
-        let check = !self.lanes.is_empty();
-        for _ in 0..n {
-            heading = turn.rotate(heading);
-            pos += heading * (v * dt);
-            if check {
-                // The nearest point of this sub-step decides both the collision and the
-                // clearance: the same answer as checking point by point, in SIMD lanes.
-                let d = self.lanes.nearest_squared(pos);
-                if d < collision_sq {
-                    return None;
-                }
-                min_sq = min_sq.min(d);
-            }
-        }
-        let to_target = target - pos;
-        let heading_error = if to_target.length_squared() > 1e-12 {
-            wrap_angle(to_target.y.atan2(to_target.x) - yaw).abs()
-        } else {
-            0.0
-        };
-        let speed_deficit = (desired_speed - v).abs() / self.max_speed;
+        (p.predict_time * p.sub_steps as f32).ceil().max(1.0) as usize
+    }
+
+    /// The cost of a sample whose rollout came no closer to a point than `sqrt(min_sq)`
+    /// (`f32::INFINITY`: no point to come close to). Rounding is monotone, so a larger `min_sq`
+    /// never gives a larger cost: with a partial minimum this is a lower bound of the cost.
+    fn cost(&self, base: f32, min_sq: f32) -> f32 {
+        let p = &self.params;
         let clearance = if !min_sq.is_finite() {
             0.0
         } else if p.margin_in_cost {
@@ -434,12 +413,47 @@ impl Dwa {
         } else {
             self.radius / min_sq.sqrt().max(1e-6)
         };
-        Some(
-            p.to_goal_cost_gain * heading_error
-                + p.speed_cost_gain * speed_deficit
-                + p.obstacle_cost_gain * clearance,
-        )
+        base + p.obstacle_cost_gain * clearance
     }
+
+    /// The cost of `candidate`'s rollout `path`, or `None` if it collides or cannot beat
+    /// `best` (cost, index). The sub-steps are scanned from the last: the minimum and the
+    /// collision do not depend on the order, and the end of a rollout is where it usually
+    /// meets what lies ahead.
+    fn scan(
+        &self,
+        candidate: &Candidate,
+        path: &[Vec2],
+        collision_sq: f32,
+        best: Option<(f32, usize)>,
+    ) -> Option<f32> {
+        if self.lanes.is_empty() {
+            return Some(self.cost(candidate.base, f32::INFINITY));
+        }
+        let mut min_sq = f32::INFINITY;
+        for &pos in path.iter().rev() {
+            // The nearest point of this sub-step decides both the collision and the
+            // clearance: the same answer as checking point by point, in SIMD lanes.
+            let d = self.lanes.nearest_squared(pos);
+            if d < collision_sq {
+                return None;
+            }
+            if d < min_sq {
+                min_sq = d;
+                if best.is_some_and(|b| {
+                    !beats((self.cost(candidate.base, min_sq), candidate.index), b)
+                }) {
+                    return None;
+                }
+            }
+        }
+        Some(self.cost(candidate.base, min_sq))
+    }
+}
+
+/// Whether (cost, index) `a` comes before `b`: the lower cost, then the earlier sample.
+fn beats(a: (f32, usize), b: (f32, usize)) -> bool {
+    a.0 < b.0 || (a.0 == b.0 && a.1 < b.1)
 }
 
 impl Controller for Dwa {
@@ -497,32 +511,76 @@ impl Controller for Dwa {
             .retain(|q| q.distance_squared(start) <= reach_sq);
         self.lanes.fill(&self.points);
 
-        // The yaw-rate samples' turns, shared by every speed sample.
+        // Every sample's rollout, and its cost without the clearance term. A yaw-rate
+        // sample's headings are the same for every speed: rotated once, by a fixed complex
+        // factor per sub-step rather than trigonometry.
         let dt = 1.0 / p.sub_steps as f32;
-        let heading = Vec2::from_angle(self.yaw);
-        let mut turns = std::mem::take(&mut self.turns);
-        turns.clear();
-        turns.extend((0..p.yaw_rate_samples).map(|j| {
-            let omega = w_min + (w_max - w_min) * j as f32 / (p.yaw_rate_samples - 1) as f32;
-            Turn {
-                omega,
-                turn: Vec2::from_angle(omega * dt),
-                heading,
-            }
-        }));
-        let mut best: Option<(f32, f32, f32)> = None;
+        let n = self.rollout_steps();
+        let start_heading = Vec2::from_angle(self.yaw);
+        let mut headings = std::mem::take(&mut self.headings);
+        headings.clear();
+        let omegas = (0..p.yaw_rate_samples)
+            .map(|j| w_min + (w_max - w_min) * j as f32 / (p.yaw_rate_samples - 1) as f32);
+        for omega in omegas.clone() {
+            let turn = Vec2::from_angle(omega * dt);
+            let mut heading = start_heading;
+            headings.extend((0..n).map(|_| {
+                heading = turn.rotate(heading);
+                heading
+            }));
+        }
+        let mut rollouts = std::mem::take(&mut self.rollouts);
+        let mut candidates = std::mem::take(&mut self.candidates);
+        rollouts.clear();
+        candidates.clear();
         for i in 0..p.speed_samples {
             let v = v_min + (v_max - v_min) * i as f32 / (p.speed_samples - 1) as f32;
-            for &sample in &turns {
-                if let Some(cost) =
-                    self.evaluate(start, target, v, sample, desired_speed, collision_distance)
-                    && best.is_none_or(|(c, _, _)| cost < c)
-                {
-                    best = Some((cost, v, sample.omega));
-                }
+            let speed_deficit = (desired_speed - v).abs() / self.max_speed;
+            for (j, omega) in omegas.clone().enumerate() {
+                let mut pos = start;
+                rollouts.extend(headings[j * n..(j + 1) * n].iter().map(|&heading| {
+                    pos += heading * (v * dt);
+                    pos
+                }));
+                let yaw = self.yaw + omega * dt * n as f32;
+                let to_target = target - pos;
+                let heading_error = if to_target.length_squared() > 1e-12 {
+                    wrap_angle(to_target.y.atan2(to_target.x) - yaw).abs()
+                } else {
+                    0.0
+                };
+                candidates.push(Candidate {
+                    index: candidates.len(),
+                    speed: v,
+                    omega,
+                    base: p.to_goal_cost_gain * heading_error + p.speed_cost_gain * speed_deficit,
+                });
             }
         }
-        self.turns = turns;
+        // Branch and bound: the cheapest bases first, and a sample whose cost bound cannot
+        // beat the best so far is dropped (its cost could only be higher, or equal and later).
+        // The choice is the full window's: the first sample of the lowest cost.
+        candidates.sort_unstable_by(|a, b| a.base.total_cmp(&b.base).then(a.index.cmp(&b.index)));
+        let collision_sq = collision_distance * collision_distance;
+        let mut best: Option<(f32, usize)> = None;
+        let mut chosen = None;
+        for candidate in &candidates {
+            if best.is_some_and(|b| !beats((candidate.base, candidate.index), b)) {
+                if best.is_some_and(|(c, _)| candidate.base > c) {
+                    break;
+                }
+                continue;
+            }
+            let path = &rollouts[candidate.index * n..(candidate.index + 1) * n];
+            if let Some(cost) = self.scan(candidate, path, collision_sq, best) {
+                best = Some((cost, candidate.index));
+                chosen = Some((cost, candidate.speed, candidate.omega));
+            }
+        }
+        self.headings = headings;
+        self.rollouts = rollouts;
+        self.candidates = candidates;
+        let best = chosen;
         let (v, mut w) = match best {
             Some((_, v, w)) => (v, w),
             None => (0.0, -p.max_delta_yaw_rate),
@@ -559,6 +617,155 @@ mod tests {
             guidance,
             static_distance: 10.0,
         }
+    }
+
+    /// The window as it was scored before the branch and bound: every sample rolled out and
+    /// scanned in full, sub-steps in order, the first of the lowest cost kept.
+    fn full_window_act(dwa: &mut Dwa, percept: &Percept<'_>) -> Action {
+        let p = dwa.params.clone();
+        let mut points = Vec::new();
+        hit_points(percept, &dwa.directions, dwa.max_range, &mut points);
+        let start = percept.position;
+        let target = guidance_target(percept, p.lookahead * dwa.max_range);
+        let remaining = distance_to_goal(percept);
+        let slow = p.slow_distance * dwa.radius;
+        let desired_speed = if slow > 0.0 {
+            dwa.max_speed * (remaining / slow).min(1.0)
+        } else {
+            dwa.max_speed
+        };
+        let current_clearance = points
+            .iter()
+            .map(|q| start.distance(*q))
+            .fold(f32::INFINITY, f32::min);
+        let collision_distance =
+            (dwa.radius * (1.0 + p.safety_margin)).min(current_clearance * 0.999);
+        let v_min = (dwa.speed - p.max_accel * dwa.max_speed).max(p.min_speed * dwa.max_speed);
+        let v_max = (dwa.speed + p.max_accel * dwa.max_speed).min(dwa.max_speed);
+        let w_min = (dwa.yaw_rate - p.max_delta_yaw_rate).max(-p.max_yaw_rate);
+        let w_max = (dwa.yaw_rate + p.max_delta_yaw_rate).min(p.max_yaw_rate);
+        let reach = v_min.abs().max(v_max.abs()) * p.predict_time
+            + collision_distance.max(0.0)
+            + 2.0 * dwa.radius;
+        points.retain(|q| q.distance_squared(start) <= reach * reach);
+        let dt = 1.0 / p.sub_steps as f32;
+        let n = (p.predict_time * p.sub_steps as f32).ceil().max(1.0) as usize;
+        let mut best: Option<(f32, f32, f32)> = None;
+        for i in 0..p.speed_samples {
+            let v = v_min + (v_max - v_min) * i as f32 / (p.speed_samples - 1) as f32;
+            'sample: for j in 0..p.yaw_rate_samples {
+                let omega = w_min + (w_max - w_min) * j as f32 / (p.yaw_rate_samples - 1) as f32;
+                let turn = Vec2::from_angle(omega * dt);
+                let mut heading = Vec2::from_angle(dwa.yaw);
+                let mut pos = start;
+                let mut min_sq = f32::INFINITY;
+                for _ in 0..n {
+                    heading = turn.rotate(heading);
+                    pos += heading * (v * dt);
+                    for q in &points {
+                        let d = pos.distance_squared(*q);
+                        if d < collision_distance * collision_distance {
+                            continue 'sample;
+                        }
+                        min_sq = min_sq.min(d);
+                    }
+                }
+                let yaw = dwa.yaw + omega * dt * n as f32;
+                let to_target = target - pos;
+                let heading_error = if to_target.length_squared() > 1e-12 {
+                    wrap_angle(to_target.y.atan2(to_target.x) - yaw).abs()
+                } else {
+                    0.0
+                };
+                let speed_deficit = (desired_speed - v).abs() / dwa.max_speed;
+                let clearance = if !min_sq.is_finite() {
+                    0.0
+                } else {
+                    let gap = min_sq.sqrt() - dwa.radius * (1.0 + p.safety_margin);
+                    dwa.radius / gap.max(0.05 * dwa.radius)
+                };
+                let cost = p.to_goal_cost_gain * heading_error
+                    + p.speed_cost_gain * speed_deficit
+                    + p.obstacle_cost_gain * clearance;
+                if best.is_none_or(|(c, _, _)| cost < c) {
+                    best = Some((cost, v, omega));
+                }
+            }
+        }
+        let (v, mut w) = best.map_or((0.0, -p.max_delta_yaw_rate), |(_, v, w)| (v, w));
+        let stuck = p.stuck_threshold * dwa.max_speed;
+        if best.is_some() && v.abs() < stuck && dwa.speed.abs() < stuck && remaining > slow {
+            w = -p.max_delta_yaw_rate;
+        }
+        dwa.speed = v;
+        dwa.yaw_rate = w;
+        dwa.yaw = wrap_angle(dwa.yaw + w);
+        let heading = if v < 0.0 {
+            wrap_angle(dwa.yaw + PI)
+        } else {
+            dwa.yaw
+        };
+        Action {
+            heading,
+            speed: (v.abs() / dwa.max_speed).clamp(0.0, 1.0),
+        }
+    }
+
+    #[test]
+    fn the_bounded_window_chooses_what_the_full_window_chooses() {
+        use rand::{Rng, SeedableRng};
+        let spec = NavSpec::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let (mut moved, mut stood) = (0, 0);
+        for case in 0..400 {
+            let mut dwa = Dwa::new(&spec, DwaParams::default()).unwrap();
+            dwa.yaw = rng.random_range(-PI..PI);
+            dwa.speed = rng.random_range(-0.5..1.0) * dwa.max_speed;
+            dwa.yaw_rate = rng.random_range(-0.7..0.7);
+            // Open space, a few walls and discs, or crowded (every sample collides).
+            let near = [0.0, 0.3, 0.9][case % 3];
+            let ranges: Vec<f32> = (0..spec.sensors.rays)
+                .map(|_| {
+                    if rng.random_bool(near) {
+                        rng.random_range(0.02..0.5)
+                    } else {
+                        1.0
+                    }
+                })
+                .collect();
+            let guidance = Vec2::from_angle(rng.random_range(-PI..PI));
+            let mut p = percept(&ranges, guidance);
+            p.static_distance = rng.random_range(0.1..10.0);
+            let mut reference = dwa.clone();
+            let ours = dwa.act(&p, None);
+            let theirs = full_window_act(&mut reference, &p);
+            assert_eq!(
+                ours.heading.to_bits(),
+                theirs.heading.to_bits(),
+                "case {case}"
+            );
+            assert_eq!(ours.speed.to_bits(), theirs.speed.to_bits(), "case {case}");
+            assert_eq!(
+                (
+                    dwa.speed.to_bits(),
+                    dwa.yaw_rate.to_bits(),
+                    dwa.yaw.to_bits()
+                ),
+                (
+                    reference.speed.to_bits(),
+                    reference.yaw_rate.to_bits(),
+                    reference.yaw.to_bits()
+                ),
+                "case {case}"
+            );
+            if ours.speed > 0.0 {
+                moved += 1;
+            } else {
+                stood += 1;
+            }
+        }
+        // Both outcomes were exercised: a move chosen, and standing (every sample collides).
+        assert!(moved > 100 && stood > 10, "moved {moved}, stood {stood}");
     }
 
     #[test]
