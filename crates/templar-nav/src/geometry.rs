@@ -278,6 +278,47 @@ pub fn swept_disc_clear_of_walls(from: Vec2, to: Vec2, radius: f32, polygon: &[V
         })
 }
 
+/// A wall seen from a point `from`, for the segments that start there: whether such a segment
+/// certainly keeps `reach` from the wall, as [`segment_segment_distance`] computes it, without
+/// computing it. The bound is the segment's distance from the wall's line (below the distance
+/// from the wall): when both ends lie on one side, the nearer end's. [`rounding_slack`] covers
+/// the rounding, so a `true` is the exact test's answer; `false` means "compute it".
+#[derive(Debug, Clone, Copy)]
+pub struct WallFrom {
+    /// The wall's ends.
+    pub a: Vec2,
+    /// See `a`.
+    pub b: Vec2,
+    ab: DVec2,
+    /// `ab x (from - a)`: the signed distance of `from` from the line, times `|ab|`.
+    cross_from: f64,
+    /// `(reach + slack) |ab|`, in the units of `cross_from`.
+    bound: f64,
+}
+
+impl WallFrom {
+    /// The wall `a-b` from `from`, for `reach`; `magnitude` bounds every coordinate of the
+    /// segments that will be asked about and of the wall.
+    pub fn new(from: Vec2, a: Vec2, b: Vec2, reach: f32, magnitude: f32) -> Self {
+        let ab = d(b) - d(a);
+        let slack = rounding_slack(Vec2::splat(magnitude));
+        Self {
+            a,
+            b,
+            ab,
+            cross_from: ab.perp_dot(d(from) - d(a)),
+            bound: (f64::from(reach) + f64::from(slack)) * ab.length(),
+        }
+    }
+
+    /// Whether `segment_segment_distance(from, to, a, b) >= reach` is certain.
+    pub fn certainly_beyond(&self, to: Vec2) -> bool {
+        let cross_to = self.ab.perp_dot(d(to) - d(self.a));
+        (cross_to > 0.0) == (self.cross_from > 0.0)
+            && self.cross_from.abs().min(cross_to.abs()) > self.bound
+    }
+}
+
 /// How far below the true distance between two segments with coordinates up to `magnitude`
 /// the computed [`segment_segment_distance`] (in `f32`), or a lower bound computed on the way,
 /// can fall: a few ulps of the coordinates and of the length, with a wide margin.
@@ -474,5 +515,46 @@ mod tests {
             clear > cases / 5 && clear < cases * 4 / 5,
             "{clear} of {cases}"
         );
+    }
+
+    /// A wall seen from a point never certifies a reach the exact distance misses: random walls
+    /// and moves at scales from 1 m to 100 m, reaches at, just below and just above the exact
+    /// distance (where a too-small slack would fail), and the bound certifies many of the others.
+    #[test]
+    fn a_wall_from_a_point_certifies_only_reaches_the_exact_distance_keeps() {
+        use rand::Rng;
+        let mut rng = crate::streams::world_stream(13, crate::streams::SWEEP);
+        let (mut cases, mut certified, mut beyond) = (0, 0, 0);
+        for _ in 0..4000 {
+            let scale = rng.random_range(1.0f32..100.0);
+            let point = |rng: &mut rand_chacha::ChaCha8Rng| {
+                Vec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)) * scale
+            };
+            let (a, b, from) = (point(&mut rng), point(&mut rng), point(&mut rng));
+            let to =
+                from + Vec2::from_angle(rng.random_range(0.0..6.3)) * rng.random_range(0.0..0.3);
+            let exact = segment_segment_distance(from, to, a, b);
+            for reach in [
+                exact,
+                exact.next_down(),
+                exact.next_up(),
+                exact * 0.5,
+                rng.random_range(0.0..scale),
+            ] {
+                let magnitude = [a, b, from, to]
+                    .iter()
+                    .map(|p| p.abs().max_element())
+                    .fold(0.0, f32::max);
+                let wall = WallFrom::new(from, a, b, reach, magnitude);
+                let keeps = exact >= reach;
+                if wall.certainly_beyond(to) {
+                    assert!(keeps, "from {from} to {to}, wall {a} {b}, reach {reach}");
+                    certified += 1;
+                }
+                cases += 1;
+                beyond += usize::from(keeps);
+            }
+        }
+        assert!(certified > beyond / 3, "{certified} of {beyond} in {cases}");
     }
 }
