@@ -48,6 +48,7 @@
 //! is a statement about this lattice, its cell merging and the budget: a world marked
 //! unavoidable might be avoidable with finer moves.
 
+use std::collections::hash_map::Entry;
 use std::collections::{BinaryHeap, HashMap};
 use std::hash::{BuildHasherDefault, Hasher};
 
@@ -55,9 +56,8 @@ use glam::Vec2;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::dynamics;
 use crate::episode::{Action, Controller, ControllerStats, Percept, Privileged};
-use crate::geometry;
+use crate::geometry::{self, WallFrom};
 use crate::obstacles::ObstacleSim;
 use crate::planning::Guidance;
 use crate::ring;
@@ -206,69 +206,98 @@ struct Node {
     parent: u32,
 }
 
-/// Whether the step `from -> to` of a disc of `radius` clears the `walls` (edges), and whether
-/// it keeps `margin` from them too: one distance per wall answers both (the move's test, then
-/// the margin's). A wall the move touches ends the scan (the move is blocked unless it stays
-/// put, and a step that stays put keeps any margin from the walls).
-fn walls_clear(
+/// An obstacle near the expanded state, with its distance from the state (shared by every
+/// move from there).
+#[derive(Debug, Clone, Copy)]
+struct NearObstacle {
+    disc: Disc,
+    now: f32,
+}
+
+/// What the episode's rule ([`crate::dynamics::resolve_among`], walls included) says of the step
+/// `from -> to` of a disc of `radius` among the `walls` and `obstacles` near `from`: `None`
+/// if it is blocked, else whether it collides and whether it comes within `margin` of a wall
+/// or an obstacle without colliding (a graze). One distance per wall and obstacle answers
+/// both the move's test and the margin's; a wall the bound of [`WallFrom`] puts beyond the
+/// margin needs none.
+fn judge(
     from: Vec2,
     to: Vec2,
     radius: f32,
-    walls: &[(Vec2, Vec2)],
     margin: f32,
-) -> (bool, bool) {
-    let (mut clear, mut keeps) = (true, true);
-    for &(a, b) in walls {
-        let d = geometry::segment_segment_distance(from, to, a, b);
-        clear &= d >= radius;
-        keeps &= d >= radius + margin;
-        if !clear {
-            break;
+    walls: &[WallFrom],
+    obstacles: &[NearObstacle],
+) -> Option<(bool, bool)> {
+    let mut keeps = true;
+    if to == from {
+        // Waiting: nothing can block it, and it keeps its margin from the walls.
+        let collision = obstacles.iter().any(|o| o.now < o.disc.radius + radius);
+        keeps = obstacles.iter().all(|o| {
+            geometry::distance_to_segment(o.disc.center, from, to)
+                >= o.disc.radius + radius + margin
+        });
+        return Some((collision, margin > 0.0 && !collision && !keeps));
+    }
+    for wall in walls {
+        if wall.certainly_beyond(to) {
+            continue;
         }
+        let d = geometry::segment_segment_distance(from, to, wall.a, wall.b);
+        if !(d >= radius) {
+            return None;
+        }
+        keeps &= d >= radius + margin;
     }
-    (clear, keeps || from == to)
-}
-
-/// Whether the step `from -> to` of a disc of `radius` keeps `margin` from the `obstacles`
-/// after it.
-fn obstacles_keep_margin(
-    from: Vec2,
-    to: Vec2,
-    radius: f32,
-    obstacles: &[Disc],
-    margin: f32,
-) -> bool {
-    obstacles
+    for o in obstacles {
+        let reach = o.disc.radius + radius;
+        // Inside the obstacle's reach already, a move may only leave it.
+        let d = geometry::distance_to_segment(o.disc.center, from, to);
+        if o.now < reach {
+            if !(to.distance(o.disc.center) > o.now) {
+                return None;
+            }
+        } else if !(d >= reach) {
+            return None;
+        }
+        keeps &= d >= reach + margin;
+    }
+    let collision = obstacles
         .iter()
-        .all(|o| geometry::distance_to_segment(o.center, from, to) >= o.radius + radius + margin)
+        .any(|o| to.distance(o.disc.center) < o.disc.radius + radius);
+    Some((collision, margin > 0.0 && !collision && !keeps))
 }
 
-/// An entry of the open list: smallest (collisions, f) first, then the deepest.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Open {
-    collisions: u32,
-    f: f32,
-    g: f32,
-    index: u32,
-}
-
-impl Eq for Open {}
-
-impl Ord for Open {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        other
-            .collisions
-            .cmp(&self.collisions)
-            .then(other.f.total_cmp(&self.f))
-            .then(self.g.total_cmp(&other.g))
-            .then(other.index.cmp(&self.index))
+/// `x.floor() as i32`, inlined: without SSE4.1 `floor` is a library call, and the search asks
+/// for two cells per successor. Exact (truncation, then one less where it rounded up),
+/// saturating like the cast.
+fn floor_to_i32(x: f32) -> i32 {
+    let t = x as i32;
+    if (t as f32) > x {
+        t.saturating_sub(1)
+    } else {
+        t
     }
 }
 
-impl PartialOrd for Open {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
+/// The monotone map of `f32::total_cmp`'s order onto `u32`'s.
+fn ordered_bits(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b >> 31 == 1 { !b } else { b | 0x8000_0000 }
+}
+
+/// An entry of the open list: smallest (collisions, f) first, then the deepest (largest g),
+/// then the earliest; packed into one integer whose order is that one, so that the heap
+/// compares one number (the keys are distinct, so the pops are the same in any heap).
+fn open_key(collisions: u32, f: f32, g: f32, index: u32) -> u128 {
+    (u128::from(!collisions) << 96)
+        | (u128::from(!ordered_bits(f)) << 64)
+        | (u128::from(ordered_bits(g)) << 32)
+        | u128::from(!index)
+}
+
+/// The node index of an open-list key.
+fn open_index(key: u128) -> u32 {
+    !(key as u32)
 }
 
 /// What one search found.
@@ -307,11 +336,11 @@ pub struct Oracle {
     desynchronised: u64,
     // Reused search buffers.
     nodes: Vec<Node>,
-    open: BinaryHeap<Open>,
+    open: BinaryHeap<u128>,
     best: CellMap<(i32, i32, u32), (u32, f32)>,
     heuristic: CellMap<(i32, i32), f32>,
-    near_walls: Vec<(Vec2, Vec2)>,
-    near_obstacles: Vec<Disc>,
+    near_walls: Vec<WallFrom>,
+    near_obstacles: Vec<NearObstacle>,
     /// The 17 displacements of the lattice (index = action, `ring::WAIT` = zero).
     moves: [Vec2; ring::ACTIONS],
 }
@@ -394,10 +423,15 @@ impl Oracle {
         self.params.lattice_speed * self.spec.agent.step_length
     }
 
-    /// Cost to go from `p`, in lattice moves; `None` where the static map has no path.
-    fn heuristic_at(&mut self, p: Vec2) -> Option<f32> {
+    /// The merging cell of `p`.
+    fn cell_of(&self, p: Vec2) -> (i32, i32) {
         let cell = self.params.cell;
-        let key = ((p.x / cell).floor() as i32, (p.y / cell).floor() as i32);
+        (floor_to_i32(p.x / cell), floor_to_i32(p.y / cell))
+    }
+
+    /// Cost to go from `p` (in cell `key`), in lattice moves; `None` where the static map has
+    /// no path.
+    fn heuristic_at(&mut self, p: Vec2, key: (i32, i32)) -> Option<f32> {
         if let Some(&h) = self.heuristic.get(&key) {
             return h.is_finite().then_some(h);
         }
@@ -418,19 +452,13 @@ impl Oracle {
         self.open.clear();
         self.best.clear();
         let p = self.params.clone();
-        let cell = p.cell;
-        let key = |q: Vec2, t: usize| {
-            (
-                (q.x / cell).floor() as i32,
-                (q.y / cell).floor() as i32,
-                t as u32,
-            )
-        };
+        let key = |(x, y): (i32, i32), t: usize| (x, y, t as u32);
         let goal_radius = (self.spec.episode.goal_radius - p.tolerance).max(0.0);
         let step = self.lattice_step();
         let radius = self.spec.agent.radius;
         self.obstacles_at(t0);
-        let h0 = self.heuristic_at(from).unwrap_or(0.0);
+        let from_cell = self.cell_of(from);
+        let h0 = self.heuristic_at(from, from_cell).unwrap_or(0.0);
         self.nodes.push(Node {
             position: from,
             t: t0,
@@ -439,22 +467,23 @@ impl Oracle {
             h: h0,
             parent: u32::MAX,
         });
-        self.open.push(Open {
-            collisions: 0,
-            f: p.heuristic_weight * h0,
-            g: 0.0,
-            index: 0,
-        });
-        self.best.insert(key(from, t0), (0, 0.0));
+        self.open.push(open_key(0, p.heuristic_weight * h0, 0.0, 0));
+        self.best.insert(key(from_cell, t0), (0, 0.0));
+        let world_magnitude = self
+            .boundary
+            .iter()
+            .map(|q| q.abs().max_element())
+            .fold(0.0, f32::max);
         let mut closest = 0u32;
         let mut goal = None;
         let mut proved_colliding = false;
         let mut expansions = 0usize;
         while let Some(entry) = self.open.pop() {
-            let node = self.nodes[entry.index as usize];
+            let entry_index = open_index(entry);
+            let node = self.nodes[entry_index as usize];
             if self
                 .best
-                .get(&key(node.position, node.t))
+                .get(&key(self.cell_of(node.position), node.t))
                 .is_some_and(|&(c, g)| (c, g) < (node.collisions, node.g))
             {
                 continue;
@@ -464,10 +493,10 @@ impl Oracle {
             }
             let best = self.nodes[closest as usize];
             if (node.collisions, node.h) < (best.collisions, best.h) {
-                closest = entry.index;
+                closest = entry_index;
             }
             if node.position.distance(self.goal) <= goal_radius {
-                goal = Some(entry.index);
+                goal = Some(entry_index);
                 break;
             }
             if expansions >= p.expansions || node.t >= self.horizon {
@@ -481,59 +510,49 @@ impl Oracle {
             self.obstacles_at(next);
             // Only walls and obstacles within one step (plus reach) can touch a move from here.
             let near = radius + margin + step;
+            let from = node.position;
+            // Every coordinate the moves' wall tests meet: the walls', the state's plus a step.
+            let magnitude = world_magnitude.max(from.abs().max_element()) + step;
             self.near_walls.clear();
             self.near_walls.extend(
                 geometry::edges(&self.boundary)
-                    .filter(|&(a, b)| geometry::distance_to_segment(node.position, a, b) <= near),
+                    .filter(|&(a, b)| geometry::distance_to_segment(from, a, b) <= near)
+                    .map(|(a, b)| WallFrom::new(from, a, b, radius + margin, magnitude)),
             );
             self.near_obstacles.clear();
-            self.near_obstacles.extend(
-                self.future[next]
-                    .iter()
-                    .filter(|o| o.center.distance(node.position) <= near + o.radius),
-            );
+            self.near_obstacles
+                .extend(self.future[next].iter().filter_map(|&disc| {
+                    let now = disc.center.distance(from);
+                    (now <= near + disc.radius).then_some(NearObstacle { disc, now })
+                }));
             // Taken out and put back, so the heuristic cache can be updated in the loop.
             let obstacles = std::mem::take(&mut self.near_obstacles);
             let walls = std::mem::take(&mut self.near_walls);
             for action in 0..ring::ACTIONS {
-                let target = node.position + self.moves[action];
+                let target = from + self.moves[action];
                 // The search stays inside the world, so a move that touches no wall stays in it.
-                let (clear, keeps) = if action == ring::WAIT {
-                    (true, true)
-                } else {
-                    walls_clear(node.position, target, radius, &walls, margin)
-                };
-                let outcome =
-                    dynamics::resolve_among(node.position, target, radius, clear, &obstacles);
-                if outcome.blocked {
-                    continue;
-                }
-                let grazes = margin > 0.0
-                    && !outcome.collision
-                    && !(keeps
-                        && obstacles_keep_margin(
-                            node.position,
-                            target,
-                            radius,
-                            &obstacles,
-                            margin,
-                        ));
-                let Some(h) = self.heuristic_at(target) else {
+                let Some((collision, grazes)) =
+                    judge(from, target, radius, margin, &walls, &obstacles)
+                else {
                     continue;
                 };
-                let collisions = node.collisions + u32::from(outcome.collision);
+                let target_cell = self.cell_of(target);
+                let Some(h) = self.heuristic_at(target, target_cell) else {
+                    continue;
+                };
+                let collisions = node.collisions + u32::from(collision);
                 let moved = if action == ring::WAIT { 0.0 } else { 1.0 };
                 let graze = if grazes { p.margin_cost } else { 0.0 };
                 let g = node.g + moved + p.time_cost + graze;
-                let k = key(target, next);
-                if self
-                    .best
-                    .get(&k)
-                    .is_some_and(|&(c, bg)| (c, bg) <= (collisions, g))
-                {
-                    continue;
+                match self.best.entry(key(target_cell, next)) {
+                    Entry::Occupied(e) if *e.get() <= (collisions, g) => continue,
+                    Entry::Occupied(mut e) => {
+                        e.insert((collisions, g));
+                    }
+                    Entry::Vacant(e) => {
+                        e.insert((collisions, g));
+                    }
                 }
-                self.best.insert(k, (collisions, g));
                 let index = self.nodes.len() as u32;
                 self.nodes.push(Node {
                     position: target,
@@ -541,14 +560,10 @@ impl Oracle {
                     collisions,
                     g,
                     h,
-                    parent: entry.index,
+                    parent: entry_index,
                 });
-                self.open.push(Open {
-                    collisions,
-                    f: g + p.heuristic_weight * h,
-                    g,
-                    index,
-                });
+                self.open
+                    .push(open_key(collisions, g + p.heuristic_weight * h, g, index));
             }
             self.near_obstacles = obstacles;
             self.near_walls = walls;
@@ -781,6 +796,163 @@ mod tests {
         let record = run_episode_with(&plan, &spec, &world, &mut oracle, &options);
         assert_eq!(oracle.avoidable(), Some(false));
         assert!(record.collisions > 0 && record.success);
+    }
+
+    /// The successor test as it was: the walls' test, then [`dynamics::resolve_among`], then
+    /// the margin's test against every wall and obstacle.
+    fn reference_judge(
+        from: Vec2,
+        to: Vec2,
+        radius: f32,
+        margin: f32,
+        walls: &[(Vec2, Vec2)],
+        obstacles: &[Disc],
+    ) -> Option<(bool, bool)> {
+        let (mut clear, mut keeps) = (true, true);
+        if to != from {
+            for &(a, b) in walls {
+                let d = geometry::segment_segment_distance(from, to, a, b);
+                clear &= d >= radius;
+                keeps &= d >= radius + margin;
+            }
+        }
+        let outcome = crate::dynamics::resolve_among(from, to, radius, clear, obstacles);
+        if outcome.blocked {
+            return None;
+        }
+        let keeps_obstacles = obstacles.iter().all(|o| {
+            geometry::distance_to_segment(o.center, from, to) >= o.radius + radius + margin
+        });
+        let grazes = margin > 0.0 && !outcome.collision && !(keeps && keeps_obstacles);
+        Some((outcome.collision, grazes))
+    }
+
+    /// Random states among walls and obstacles placed around the margin's and the move's
+    /// reach: every move's verdict (blocked, collision, graze) is the reference's.
+    #[test]
+    fn the_shared_successor_test_judges_every_move_as_the_episode_rule() {
+        use rand::{Rng, SeedableRng};
+        let spec = NavSpec::default();
+        let oracle = Oracle::new(&spec, OracleParams::default()).unwrap();
+        let radius = spec.agent.radius;
+        let step = oracle.lattice_step();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut verdicts = [0usize; 4];
+        for case in 0..3000 {
+            let margin = if case % 4 == 0 { 0.0 } else { 0.03 };
+            let from = Vec2::new(rng.random_range(-20.0..20.0), rng.random_range(-20.0..20.0));
+            let around = |rng: &mut rand_chacha::ChaCha8Rng, spread: f32| {
+                from + Vec2::from_angle(rng.random_range(0.0..6.3)) * rng.random_range(0.0..spread)
+            };
+            let walls: Vec<(Vec2, Vec2)> = (0..rng.random_range(0..4))
+                .map(|_| {
+                    let a = around(&mut rng, radius + margin + step);
+                    (
+                        a,
+                        a + Vec2::from_angle(rng.random_range(0.0..6.3))
+                            * rng.random_range(0.0..3.0),
+                    )
+                })
+                .collect();
+            let discs: Vec<Disc> = (0..rng.random_range(0..3))
+                .map(|_| Disc {
+                    center: around(&mut rng, 0.8),
+                    radius: rng.random_range(0.1..0.4),
+                })
+                .collect();
+            let magnitude = walls
+                .iter()
+                .flat_map(|&(a, b)| [a, b])
+                .chain([from])
+                .map(|q| q.abs().max_element())
+                .fold(0.0, f32::max)
+                + step;
+            let near: Vec<WallFrom> = walls
+                .iter()
+                .map(|&(a, b)| WallFrom::new(from, a, b, radius + margin, magnitude))
+                .collect();
+            let obstacles: Vec<NearObstacle> = discs
+                .iter()
+                .map(|&disc| NearObstacle {
+                    disc,
+                    now: disc.center.distance(from),
+                })
+                .collect();
+            for action in 0..ring::ACTIONS {
+                let to = from + oracle.moves[action];
+                let ours = judge(from, to, radius, margin, &near, &obstacles);
+                let theirs = reference_judge(from, to, radius, margin, &walls, &discs);
+                assert_eq!(ours, theirs, "case {case} action {action}");
+                verdicts[match ours {
+                    None => 0,
+                    Some((true, _)) => 1,
+                    Some((false, true)) => 2,
+                    Some((false, false)) => 3,
+                }] += 1;
+            }
+        }
+        // Blocked, colliding, grazing and clean moves all occur.
+        assert!(verdicts.iter().all(|&n| n > 1000), "{verdicts:?}");
+    }
+
+    #[test]
+    fn the_inlined_floor_is_the_floor() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let special = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            -1e-30,
+            2147483520.0,
+            -2147483648.0,
+            -2147483904.0,
+            3e9,
+            -3e9,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        let random = (0..10_000).map(|_| rng.random_range(-1e4f32..1e4));
+        for x in special.into_iter().chain(random) {
+            assert_eq!(floor_to_i32(x), x.floor() as i32, "{x}");
+        }
+    }
+
+    /// The open list's packed key orders as the entries did: (collisions, f) ascending, then
+    /// g descending, then index ascending, `f32::total_cmp` for the costs.
+    #[test]
+    fn the_packed_open_key_orders_as_the_entries() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let costs = [0.0, -0.0, 1.5, 1.5, 2.25, 1e-40, 1e30, f32::INFINITY];
+        let entry = |rng: &mut rand_chacha::ChaCha8Rng| {
+            (
+                rng.random_range(0..3u32),
+                if rng.random_bool(0.5) {
+                    costs[rng.random_range(0..costs.len())]
+                } else {
+                    rng.random_range(0.0..100.0f32)
+                },
+                costs[rng.random_range(0..costs.len())],
+                rng.random_range(0..5u32),
+            )
+        };
+        for _ in 0..20_000 {
+            let (a, b) = (entry(&mut rng), entry(&mut rng));
+            // A max-heap pops the greatest: the fewest collisions, lowest f, deepest, earliest.
+            let expected =
+                b.0.cmp(&a.0)
+                    .then(b.1.total_cmp(&a.1))
+                    .then(a.2.total_cmp(&b.2))
+                    .then(b.3.cmp(&a.3));
+            let ours = open_key(a.0, a.1, a.2, a.3).cmp(&open_key(b.0, b.1, b.2, b.3));
+            assert_eq!(ours, expected, "{a:?} {b:?}");
+            assert_eq!(open_index(open_key(a.0, a.1, a.2, a.3)), a.3);
+        }
     }
 
     #[test]
