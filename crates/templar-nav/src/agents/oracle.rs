@@ -243,7 +243,8 @@ fn judge(
             continue;
         }
         let d = geometry::segment_segment_distance(from, to, wall.a, wall.b);
-        if !(d >= radius) {
+        let clear = d >= radius;
+        if !clear {
             return None;
         }
         keeps &= d >= radius + margin;
@@ -252,11 +253,12 @@ fn judge(
         let reach = o.disc.radius + radius;
         // Inside the obstacle's reach already, a move may only leave it.
         let d = geometry::distance_to_segment(o.disc.center, from, to);
-        if o.now < reach {
-            if !(to.distance(o.disc.center) > o.now) {
-                return None;
-            }
-        } else if !(d >= reach) {
+        let passes = if o.now < reach {
+            to.distance(o.disc.center) > o.now
+        } else {
+            d >= reach
+        };
+        if !passes {
             return None;
         }
         keeps &= d >= reach + margin;
