@@ -71,9 +71,21 @@
 //! values, its backward moves where no forward one is safe), the fallback along the guidance
 //! and the final approach (the heading nearest the direction among those rated at most a
 //! threshold). Waiting is rated by the waiting table ([`CapabilityAgent::with_wait_contact_model`]).
-//! All of it is off by default; [`CapabilityParams::with_contact`] is the setting that paid:
-//! the weight in the executed capability (where each mode paid: BENCHMARKS.md, "The capability
-//! agent and the learned contact predicate").
+//! All of it is off by default; [`CapabilityParams::with_contact`] is the setting that paid
+//! (BENCHMARKS.md, "The capability agent and the learned contact predicate" and "The capability
+//! agent's detours").
+//!
+//! # Progress among the policy's moves
+//!
+//! The guiding heuristic chooses the predicate; the policy then executes its greedy action, and
+//! at a danger state (shared by every place of the landmark, blind to the goal) that is often a
+//! move across or away from the guidance where the values of many moves are alike: most of the
+//! path beyond `L*` is such moves. With `progress_weight` (off by default, on in
+//! [`CapabilityParams::with_contact`]) the executed capability's values, scaled to their
+//! state's span, gain that weight times each heading's cosine with the guidance, so the
+//! learned values still bar what they rate poorly and the heuristic picks among the rest.
+//! Alone it trades collisions for path length; with the contact predicate's threshold it does
+//! not.
 //!
 //! Unfamiliar observations (`d >= tau`) still use the closest context and are counted in
 //! [`ControllerStats::unfamiliar_steps`]. Nothing is learned on test worlds unless a
@@ -177,6 +189,11 @@ pub struct CapabilityParams {
     /// probability: the executed capability's action values (scaled to their state's span), the
     /// fallback's and the final approach's cosine with their direction.
     pub contact_weight: f32,
+    /// The executed capability's action values (scaled to their state's span) gain this times
+    /// each world heading's cosine with the guidance (waiting: 0), the guiding heuristic that
+    /// chose the predicate now also weighing the policy's moves: among moves its values rate
+    /// alike, the one toward the goal (see the module docs).
+    pub progress_weight: f32,
 }
 
 impl Default for CapabilityParams {
@@ -196,19 +213,27 @@ impl Default for CapabilityParams {
             contact_backward: false,
             contact_wait_first: false,
             contact_weight: 0.0,
+            progress_weight: 0.0,
         }
     }
 }
 
 impl CapabilityParams {
     /// The defaults with the learned contact predicate consulted where it paid on validation
-    /// worlds: the executed capability's action values lose 0.7 times each action's contact
-    /// probability. The agent needs both tables ([`CapabilityAgent::with_contact_model`],
-    /// [`CapabilityAgent::with_wait_contact_model`]): without the waiting table waiting is not
-    /// penalised, and it is taken where an obstacle approaches.
+    /// worlds: the executed capability takes only actions rated at most 0.1 (its backward ones
+    /// where no forward one is left), its values lose 0.7 times each action's contact
+    /// probability and gain 0.4 times its cosine with the guidance; the fallback along the
+    /// guidance takes the heading nearest it rated at most 0.1. The agent needs both tables
+    /// ([`CapabilityAgent::with_contact_model`], [`CapabilityAgent::with_wait_contact_model`]):
+    /// without the waiting table waiting is not penalised, and it is taken where an obstacle
+    /// approaches.
     pub fn with_contact() -> Self {
         Self {
+            contact_threshold: Some(0.1),
+            contact_backward: true,
+            contact_fallback_threshold: Some(0.1),
             contact_weight: 0.7,
+            progress_weight: 0.4,
             ..Self::default()
         }
     }
@@ -878,11 +903,31 @@ impl CapabilityAgent {
                 }
             }
         }
-        let w = self.params.contact_weight;
-        let canonical = if w != 0.0 && self.contact.is_some() {
-            let risk: [f32; ACTIONS] =
-                std::array::from_fn(|a| self.contact_risk(world(a)).unwrap_or(0.0));
-            penalised_greedy(policy.values(state), &allowed, |a| w * risk[a])
+        let w = if self.contact.is_some() {
+            self.params.contact_weight
+        } else {
+            0.0
+        };
+        let b = self.params.progress_weight;
+        let canonical = if w != 0.0 || b != 0.0 {
+            let risk: [f32; ACTIONS] = std::array::from_fn(|a| {
+                (w != 0.0)
+                    .then(|| self.contact_risk(world(a)))
+                    .flatten()
+                    .unwrap_or(0.0)
+            });
+            let direction = guidance.normalize_or_zero();
+            let progress: [f32; ACTIONS] = std::array::from_fn(|a| {
+                let world = world(a);
+                if world < HEADINGS {
+                    heading_vector(world).dot(direction)
+                } else {
+                    0.0
+                }
+            });
+            penalised_greedy(policy.values(state), &allowed, |a| {
+                w * risk[a] - b * progress[a]
+            })
         } else if allowed.iter().all(|&a| a) {
             policy.greedy(state)
         } else {
@@ -1178,6 +1223,73 @@ mod tests {
         let h = world_index(&rated);
         assert!(h < HEADINGS && h != 0 && !rated_risky, "{rated:?}");
         assert!(heading_vector(h).x > 0.5, "heading {h} keeps to East");
+    }
+
+    #[test]
+    fn progress_turns_the_executed_capability_toward_the_guidance_among_moves_valued_alike() {
+        use templar::capability::Capability;
+        use templar::robustness::Robustness;
+        let spec = ExperimentSpec::default();
+        // One capability, East: every forward heading is worth 1 except heading 2 (45 degrees,
+        // along the guidance below), worth 0; the rest 0 too.
+        let mut library = crate::agents::complex::open_space_library(&spec);
+        let q = (0..ACTIONS)
+            .map(|a| {
+                let forward = a < HEADINGS && heading_vector(a).x > 1e-3;
+                if forward && a != 2 { 1.0 } else { 0.0 }
+            })
+            .collect();
+        let policy = TabularPolicy::from_table(1, ACTIONS, q).unwrap();
+        let east = Capability::new(0, 0, policy, Robustness::new(95, 100));
+        library.capabilities.insert(east).unwrap();
+        let library = Arc::new(library);
+        let boundary = vec![
+            Vec2::ZERO,
+            Vec2::new(30.0, 0.0),
+            Vec2::new(30.0, 30.0),
+            Vec2::new(0.0, 30.0),
+        ];
+        // The goal far beyond the sensor range, so the capability acts, not the final one.
+        let world = World {
+            seed: 3,
+            boundary: boundary.clone(),
+            obstacles: Vec::new(),
+            start: Vec2::new(5.0, 5.0),
+            goal: Vec2::new(28.0, 28.0),
+        };
+        let sensor = RangeSensor::with_rays(&boundary, spec.sensors.rays, spec.sensors.max_range);
+        let ranges = sensor.scan_vec(world.start, &[]);
+        let guidance = heading_vector(2);
+        let act = |progress_weight: f32| {
+            let params = CapabilityParams {
+                progress_weight,
+                ..CapabilityParams::default()
+            };
+            let mut agent = CapabilityAgent::new(library.clone(), &spec, params).unwrap();
+            agent.reset(&world, 1);
+            let percept = Percept {
+                step: 0,
+                ranges: &ranges,
+                position: world.start,
+                goal: world.goal,
+                guidance,
+                static_distance: world.start.distance(world.goal),
+            };
+            let action = agent.act(&percept, None);
+            assert_eq!(
+                agent.counters().final_steps + agent.counters().fallback_steps,
+                0
+            );
+            world_index(&action)
+        };
+        // Without progress the policy's greedy move: the lowest of the tied headings, East.
+        assert_eq!(act(0.0), 0);
+        // With it, the tied heading nearest the guidance (22.5 degrees off); the one along
+        // the guidance stays barred by its learned value.
+        assert_eq!(act(0.4), 1);
+        // Weighed far above the values (1 against 20 x (1 - cos 22.5 deg) = 1.5), progress
+        // overrides them.
+        assert_eq!(act(20.0), 2);
     }
 
     #[test]
