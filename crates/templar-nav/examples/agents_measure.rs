@@ -235,6 +235,7 @@ fn main() {
         capability_params.contact_weight = tuned.contact_weight;
         capability_params.contact_backward = tuned.contact_backward;
         capability_params.contact_wait_first = tuned.contact_wait_first;
+        capability_params.progress_weight = tuned.progress_weight;
     }
     if let Ok(v) = std::env::var("CAP_CONTACT_BACKWARD") {
         capability_params.contact_backward = v == "1";
@@ -260,6 +261,14 @@ fn main() {
         .and_then(|v| v.parse::<f32>().ok())
     {
         capability_params.contact_weight = w;
+    }
+    // CAP_PROGRESS=b: the executed capability's scaled values gain b x each heading's cosine
+    // with the guidance.
+    if let Some(b) = std::env::var("CAP_PROGRESS")
+        .ok()
+        .and_then(|v| v.parse::<f32>().ok())
+    {
+        capability_params.progress_weight = b;
     }
     let capability = || {
         let agent = CapabilityAgent::new(library.clone(), &spec, capability_params)
@@ -371,6 +380,11 @@ fn main() {
             }
         };
         tail(&agent, &spec, &nav, (kind, offset), worlds, n);
+        return;
+    }
+    // CAP_EXCESS=1: where the capability agent's extra length goes (see `capability_excess`).
+    if std::env::var("CAP_EXCESS").is_ok() {
+        capability_excess(&capability, &spec, &nav, (kind, offset), worlds);
         return;
     }
     // DIAG=1: the complex agent's collision steps split by what it was doing (see `diagnose`).
@@ -1090,4 +1104,174 @@ fn shield_params(mut params: ShieldParams) -> ShieldParams {
     }
     params.disc_radius = knob("SHIELD_DISC").or(params.disc_radius);
     params
+}
+
+/// Where the capability agent's extra length goes over `worlds` episodes. A step's loss is its
+/// travel minus what it took off the static shortest distance to the goal (the guidance's), so
+/// an episode's losses add up to `L - (d0 - d_end)`; `L* - d0` (the frozen obstacles' detour) is
+/// the rest of `L - L*`. Steps are classed by mode (final, fallback, capability), a near
+/// danger (an obstacle within `motion::NEAR_RANGE` of the disc), and for the capability the
+/// cosine of the executed heading with the guidance and of the chosen predicate with it.
+/// Printed: each class's steps and loss per episode (in units of `L*`, mean over episodes), and
+/// the median path error with that class's loss removed.
+fn capability_excess<A: Controller + Send>(
+    make: &(dyn Fn() -> A + Sync),
+    spec: &ExperimentSpec,
+    nav: &templar_nav::spec::NavSpec,
+    (kind, offset): (WorldKind, u64),
+    worlds: usize,
+) {
+    use std::collections::BTreeMap;
+    use templar_nav::dynamics;
+    use templar_nav::ring::predicate_vector;
+    use templar_nav::trace::Mode;
+
+    struct Episode {
+        error: f32,
+        optimal: f32,
+        losses: BTreeMap<String, (u64, f32)>,
+    }
+    let episodes: Vec<Option<Episode>> = (0..worlds)
+        .into_par_iter()
+        .map(|i| {
+            let seed = streams::world_seed(spec.seed, kind, offset + i as u64);
+            let world = World::generate(nav, seed).expect("world");
+            let plan = WorldPlan::new(nav, &world).expect("plan");
+            let mut agent = make();
+            let options = EpisodeOptions {
+                record_trace: true,
+                ..EpisodeOptions::default()
+            };
+            let record = run_episode_with(&plan, nav, &world, &mut agent, &options);
+            let error = record.path_error?;
+            let optimal = record.optimal_length?;
+            let trace = record.trace.expect("trace");
+            let radius = nav.agent.radius;
+            let distance = |p: glam::Vec2| plan.guidance.at(p).map_or(f32::NAN, |(_, d)| d);
+            let mut losses: BTreeMap<String, (u64, f32)> = BTreeMap::new();
+            let mut add = |key: String, loss: f32| {
+                let e = losses.entry(key).or_insert((0, 0.0));
+                e.0 += 1;
+                e.1 += loss;
+            };
+            let d0 = distance(world.start);
+            add("snapshot L*-d0".into(), optimal - d0);
+            for (t, step) in trace.steps.iter().enumerate() {
+                let next = trace.steps.get(t + 1).map_or(trace.end, |s| s.position);
+                let travelled = step.position.distance(next);
+                let (d, dn) = (distance(step.position), distance(next));
+                let loss = if d.is_finite() && dn.is_finite() {
+                    travelled - (d - dn)
+                } else {
+                    0.0
+                };
+                let discs: Vec<templar_nav::world::Disc> = step
+                    .obstacles
+                    .iter()
+                    .zip(&world.obstacles)
+                    .map(|(&center, o)| templar_nav::world::Disc {
+                        center,
+                        radius: o.radius,
+                    })
+                    .collect();
+                let gap = dynamics::clearance(step.position, radius, &[], &discs);
+                let danger = if gap < templar_nav::motion::NEAR_RANGE {
+                    "danger"
+                } else {
+                    "clear"
+                };
+                let guidance = plan
+                    .guidance
+                    .at(step.position)
+                    .map_or(glam::Vec2::ZERO, |g| g.0);
+                let heading = glam::Vec2::from_angle(step.action.heading);
+                let moving = step.action.speed > 0.0;
+                let cos_bin = |c: f32| {
+                    if c >= 0.98 {
+                        "on (>=0.98)"
+                    } else if c >= 0.9 {
+                        "22.5 (0.9-0.98)"
+                    } else if c >= 0.7 {
+                        "45 (0.7-0.9)"
+                    } else if c > 0.0 {
+                        "67.5 (0-0.7)"
+                    } else {
+                        "back (<=0)"
+                    }
+                };
+                let decision = step.decision.as_ref();
+                let mode = decision.map_or(Mode::Fallback, |d| d.mode);
+                let blocked = moving && travelled < 0.25 * nav.agent.step_length;
+                let class = match mode {
+                    Mode::Final => "final".to_string(),
+                    Mode::Fallback => format!("fallback {danger}"),
+                    _ => {
+                        let d = decision.expect("a capability step explains itself");
+                        let predicate = d
+                            .applicable
+                            .iter()
+                            .find(|a| d.chosen.first() == Some(&a.capability))
+                            .map(|a| a.predicate);
+                        let pc = predicate.map_or(f32::NAN, |p| predicate_vector(p).dot(guidance));
+                        let how = if !moving {
+                            "wait".to_string()
+                        } else if blocked {
+                            "blocked".to_string()
+                        } else {
+                            format!("heading {}", cos_bin(heading.dot(guidance)))
+                        };
+                        let pbin = if pc >= 0.92 { "pred on" } else { "pred off" };
+                        format!("capability {danger} {how} {pbin}")
+                    }
+                };
+                add(class.clone(), loss);
+                let coarse = class.split(' ').take(2).collect::<Vec<_>>().join(" ");
+                add(format!("= {coarse}"), loss);
+            }
+            Some(Episode {
+                error,
+                optimal,
+                losses,
+            })
+        })
+        .collect();
+    let episodes: Vec<Episode> = episodes.into_iter().flatten().collect();
+    let n = episodes.len() as f64;
+    let median = |v: &mut Vec<f32>| {
+        v.sort_by(f32::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f32::NAN)
+    };
+    let mut errors: Vec<f32> = episodes.iter().map(|e| e.error).collect();
+    println!(
+        "episodes {} median error {:.4}",
+        episodes.len(),
+        median(&mut errors)
+    );
+    let mut keys: Vec<String> = episodes
+        .iter()
+        .flat_map(|e| e.losses.keys().cloned())
+        .collect();
+    keys.sort();
+    keys.dedup();
+    for key in keys {
+        let steps: u64 = episodes
+            .iter()
+            .map(|e| e.losses.get(&key).map_or(0, |l| l.0))
+            .sum();
+        let share: f64 = episodes
+            .iter()
+            .map(|e| e.losses.get(&key).map_or(0.0, |l| l.1 / e.optimal) as f64)
+            .sum::<f64>()
+            / n;
+        let mut without: Vec<f32> = episodes
+            .iter()
+            .map(|e| e.error - e.losses.get(&key).map_or(0.0, |l| l.1) / e.optimal)
+            .collect();
+        println!(
+            "{key:50} steps/ep {:7.2} loss/L* {:+.4} median without {:.4}",
+            steps as f64 / n,
+            share,
+            median(&mut without)
+        );
+    }
 }
