@@ -346,3 +346,48 @@ fn complex_with_the_learned_contact_predicate_gets_out_of_a_head_on_discs_way() 
     assert!(with.success, "{with:?}");
     assert_eq!(with.collisions, 0, "{with:?}");
 }
+
+#[test]
+fn cornered_complex_with_the_contact_predicate_lets_the_learned_values_lead_out() {
+    use templar_nav::agents::complex::{CORNERED_PROGRESS_WEIGHT, ComplexAgent, ComplexParams};
+    use templar_nav::contact::{ContactModel, ContactParams};
+
+    let fixture = trained();
+    let nav = fixture.spec.nav();
+    let world = head_on(&fixture.spec);
+    // A predictor rating every move and waiting 0.5: nothing is ever safe, so at the danger
+    // the learned values and the progress decide alone.
+    let risky = |wait: bool| {
+        let mut model = ContactModel::empty(ContactParams::default(), nav.agent.step_length);
+        model.wait = wait;
+        model.trials.fill(2);
+        model.contacts.fill(1);
+        Arc::new(model)
+    };
+    let run = |weight: f32| {
+        // The rule filters off, as above: the learned move decides at the danger.
+        let params = ComplexParams {
+            clearance: None,
+            wait_for_obstacles: false,
+            danger_progress_weight: Some(weight),
+            ..ComplexParams::contact(&fixture.spec)
+        };
+        let mut agent = ComplexAgent::new(fixture.library.clone(), &fixture.spec, params)
+            .unwrap()
+            .with_contact_model(risky(false))
+            .with_wait_contact_model(risky(true));
+        run_episode(&nav, &world, &mut agent, &EpisodeOptions::default()).unwrap()
+    };
+    let contact = ComplexParams::contact(&fixture.spec);
+    assert_eq!(
+        contact.danger_progress_weight,
+        Some(CORNERED_PROGRESS_WEIGHT)
+    );
+    let cornered = run(CORNERED_PROGRESS_WEIGHT);
+    assert!(cornered.success, "{cornered:?}");
+    assert_eq!(cornered.collisions, 0, "{cornered:?}");
+    // Weighing progress more (3, as the plain agent's learned move meets the disc from 1.5 up),
+    // it meets the disc.
+    let pulled = run(3.0);
+    assert!(pulled.collisions > 0, "{pulled:?}");
+}

@@ -115,6 +115,11 @@ pub const NAME: &str = "complex";
 /// route to count as the static shortest path's, whose exact direction is then followed.
 pub const GUIDANCE_AGREEMENT: f32 = std::f32::consts::FRAC_PI_4;
 
+/// The learned move's progress weight in [`ComplexParams::contact`], where no move is rated
+/// safe: below the plain agent's 0.85, so that the values learned at the danger state lead
+/// out (tuned on validation worlds: BENCHMARKS.md, "complex+contact cornered").
+pub const CORNERED_PROGRESS_WEIGHT: f32 = 0.3;
+
 /// Options of the complex agent.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ComplexParams {
@@ -217,15 +222,17 @@ impl ComplexParams {
     /// [`ComplexAgent::with_contact_model`] and [`ComplexAgent::with_wait_contact_model`]): at a
     /// danger, among the moves rated at most [`crate::training::CONTACT_THRESHOLD`] (0.1,
     /// waiting included), the one nearest the desired direction, waiting preferred to a
-    /// move of cosine below 0.7; the learned values (weight 1 on the probability) only where
-    /// none is rated safe. Tuned on validation worlds (BENCHMARKS.md, "The contact
-    /// predicate's detours").
+    /// move of cosine below 0.7; the learned values (weight 1 on the probability, 0.3 on the
+    /// progress, [`CORNERED_PROGRESS_WEIGHT`]) only where none is rated safe. Tuned on
+    /// validation worlds (BENCHMARKS.md, "The contact predicate's detours" and "complex+contact
+    /// cornered").
     pub fn contact(spec: &ExperimentSpec) -> Self {
         Self {
             contact_threshold: Some(crate::training::CONTACT_THRESHOLD),
             contact_weight: 1.0,
             contact_nearest: true,
             contact_wait_progress: 0.7,
+            danger_progress_weight: Some(CORNERED_PROGRESS_WEIGHT),
             ..Self::from_spec(spec)
         }
     }
