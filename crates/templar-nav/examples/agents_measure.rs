@@ -321,13 +321,10 @@ fn main() {
             ),
             4 => registry::build("potential-field", &spec, None).expect("potential-field"),
             _ => {
-                let agent = ComplexAgent::new(
-                    library.clone(),
-                    &spec,
-                    complex_params(ComplexParams::from_spec(&spec)),
-                )
-                .unwrap()
-                .with_contact_model(contact.clone());
+                let agent =
+                    ComplexAgent::new(library.clone(), &spec, complex_params(complex_base(&spec)))
+                        .unwrap()
+                        .with_contact_model(contact.clone());
                 match wait_contact.clone() {
                     Some(m) => Box::new(agent.with_wait_contact_model(m)),
                     None => Box::new(agent),
@@ -367,13 +364,10 @@ fn main() {
     // (see `tail`).
     if let Some(n) = std::env::var("TAIL").ok().and_then(|v| v.parse().ok()) {
         let agent = |_: usize| {
-            let agent = ComplexAgent::new(
-                library.clone(),
-                &spec,
-                complex_params(ComplexParams::from_spec(&spec)),
-            )
-            .unwrap()
-            .with_contact_model(contact.clone());
+            let agent =
+                ComplexAgent::new(library.clone(), &spec, complex_params(complex_base(&spec)))
+                    .unwrap()
+                    .with_contact_model(contact.clone());
             match wait_contact.clone() {
                 Some(m) => agent.with_wait_contact_model(m),
                 None => agent,
@@ -389,10 +383,10 @@ fn main() {
     }
     // DIAG=1: the complex agent's collision steps split by what it was doing (see `diagnose`).
     if std::env::var("DIAG").is_ok() {
-        let params = complex_params(ComplexParams::from_spec(&spec));
+        let params = complex_params(complex_base(&spec));
         diagnose(
             &library,
-            &contact,
+            (&contact, wait_contact.as_ref()),
             &spec,
             &nav,
             params,
@@ -623,6 +617,17 @@ fn wait_contact_model(spec: &ExperimentSpec, moves: &ContactModel) -> Option<Arc
     Some(Arc::new(m.estimated(&spec.nav(), &worlds)))
 }
 
+/// The complex agent's parameters before the knobs: `complex+contact`'s
+/// (`ComplexParams::contact`) with CONTACT_DEFAULT=1 (and CONTACT_WAIT=1 for its waiting
+/// table), else the plain agent's.
+fn complex_base(spec: &ExperimentSpec) -> ComplexParams {
+    if std::env::var("CONTACT_DEFAULT").is_ok() {
+        ComplexParams::contact(spec)
+    } else {
+        ComplexParams::from_spec(spec)
+    }
+}
+
 /// The complex agent's parameters: `params`, changed by the environment's knobs.
 fn complex_params(mut params: ComplexParams) -> ComplexParams {
     // TRANS=off|available|predicted: the transition weighting of edge success.
@@ -758,7 +763,7 @@ impl Controller for Diagnosed {
 /// episode's own rule against the obstacles' true next positions).
 fn diagnose(
     library: &Arc<CapabilityLibrary>,
-    contact: &Arc<ContactModel>,
+    (contact, wait_contact): (&Arc<ContactModel>, Option<&Arc<ContactModel>>),
     spec: &ExperimentSpec,
     nav: &templar_nav::spec::NavSpec,
     params: ComplexParams,
@@ -778,10 +783,15 @@ fn diagnose(
             let seed = streams::world_seed(spec.seed, kind, offset + i as u64);
             let world = World::generate(nav, seed).expect("world");
             let plan = WorldPlan::new(nav, &world).expect("plan");
+            let agent = ComplexAgent::new(library.clone(), spec, params)
+                .unwrap()
+                .with_contact_model(contact.clone());
+            let agent = match wait_contact {
+                Some(m) => agent.with_wait_contact_model(m.clone()),
+                None => agent,
+            };
             let mut agent = Diagnosed {
-                agent: ComplexAgent::new(library.clone(), spec, params)
-                    .unwrap()
-                    .with_contact_model(contact.clone()),
+                agent,
                 steps: Vec::new(),
             };
             let options = EpisodeOptions {
@@ -804,6 +814,9 @@ fn diagnose(
             add("steps".into());
             let mut previous_contact = false;
             let mut first_seen = false;
+            // Which causes the episode's contacts had: an episode with wall contacts only
+            // is kept clean by the walls alone.
+            let mut causes = std::collections::BTreeSet::new();
             for (t, step) in trace.steps.iter().enumerate() {
                 let Some(collision) = step.collision else {
                     previous_contact = false;
@@ -858,10 +871,29 @@ fn diagnose(
                 } else {
                     "waiting"
                 };
+                causes.insert(cause);
                 add(format!("all {cause}"));
                 add(format!("all {run} {cause}"));
                 add(format!("all {cause} {moving}"));
                 if run == "new" {
+                    if cause == "wall" {
+                        // Whether the move, noise-free, cleared the walls over 1.5 / 1 step.
+                        let heading = glam::Vec2::from_angle(step.action.heading);
+                        let clear = |reach: f32| {
+                            step.action.speed == 0.0
+                                || templar_nav::geometry::swept_disc_clear_of_walls(
+                                    step.position,
+                                    step.position + heading * reach * nav.agent.step_length,
+                                    radius,
+                                    &world.boundary,
+                                )
+                        };
+                        add(format!(
+                            "new wall doing {doing}, clear over 1.5 {} over 1 {}",
+                            clear(1.5),
+                            clear(1.0)
+                        ));
+                    }
                     // What starts a contact decides the collision-free rate.
                     add(format!("new {cause}"));
                     add(format!("new {cause} doing {doing}"));
@@ -889,6 +921,10 @@ fn diagnose(
                         println!("first contact world {i} step {t} {cause} {doing} {moving}");
                     }
                 }
+            }
+            if !causes.is_empty() {
+                let causes: Vec<&str> = causes.into_iter().collect();
+                add(format!("episodes with contacts by {}", causes.join("+")));
             }
             tally
         })
