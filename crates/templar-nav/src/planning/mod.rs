@@ -62,7 +62,7 @@ use thiserror::Error;
 
 use crate::scene::{Disc, World};
 pub(crate) use navmesh::{FreeSpace, Navmesh};
-use shapes::{ConvexShape, counter_clockwise, polygon_contains, wall_shapes};
+use shapes::{Circumscriber, ConvexShape, counter_clockwise, polygon_contains, wall_shapes};
 
 /// Why a plan could not be computed (as opposed to "no path exists", which is `None`).
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -132,16 +132,13 @@ pub(crate) fn obstacle_shapes_with(
     agent_radius: f32,
     sides: usize,
 ) -> Result<Vec<ConvexShape>, PlanError> {
+    let polygon = Circumscriber::new(sides);
     obstacles
         .iter()
         .enumerate()
         .map(|(i, disc)| {
             if disc.center.is_finite() && disc.radius.is_finite() && disc.radius >= 0.0 {
-                Ok(ConvexShape::circumscribing_with(
-                    disc.center,
-                    disc.radius + agent_radius,
-                    sides,
-                ))
+                Ok(polygon.around(disc.center, disc.radius + agent_radius))
             } else {
                 Err(PlanError::Obstacle(i))
             }

@@ -57,17 +57,7 @@ impl ConvexShape {
 
     /// The regular polygon of `sides` sides (at least 3) circumscribing the disc.
     pub fn circumscribing_with(center: Vec2, radius: f32, sides: usize) -> Self {
-        let k = sides.max(3);
-        let step = std::f32::consts::TAU / k as f32;
-        let corner = radius / (step * 0.5).cos();
-        // Rotate by half a step so that the polygon's edges (not corners) face the axes.
-        let vertices = (0..k)
-            .map(|i| {
-                let angle = (i as f32 + 0.5) * step;
-                center + corner * Vec2::new(angle.cos(), angle.sin())
-            })
-            .collect();
-        Self::from_vertices(vertices)
+        Circumscriber::new(sides).around(center, radius)
     }
 
     /// The rectangle of points within `half_width` of segment `a b` whose projection falls on it.
@@ -161,6 +151,50 @@ impl ConvexShape {
     }
 }
 
+/// The regular `k`-gon's corner directions, computed once for many discs (a planner
+/// circumscribes every obstacle at every step, and the sines and cosines are the cost). The
+/// same arithmetic as one disc at a time, so the same bits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Circumscriber {
+    /// Unit vectors from the centre to the corners, counter-clockwise.
+    directions: Vec<Vec2>,
+    /// `cos(pi / k)`, the apothem of the unit-circumradius polygon: a corner is at
+    /// `radius / apothem`.
+    apothem: f32,
+}
+
+impl Circumscriber {
+    /// The table for polygons of `sides` sides (at least 3).
+    pub fn new(sides: usize) -> Self {
+        let k = sides.max(3);
+        let step = std::f32::consts::TAU / k as f32;
+        // Rotate by half a step so that the polygon's edges (not corners) face the axes. The
+        // angles are hidden from the optimiser: folded at compile time, a sine can come out an
+        // ulp away from the run-time one, and the polygon would depend on the call site.
+        let directions = (0..k)
+            .map(|i| {
+                let angle = std::hint::black_box((i as f32 + 0.5) * step);
+                Vec2::new(angle.cos(), angle.sin())
+            })
+            .collect();
+        Self {
+            directions,
+            apothem: std::hint::black_box(step * 0.5).cos(),
+        }
+    }
+
+    /// The polygon circumscribing the disc `(center, radius)`.
+    pub fn around(&self, center: Vec2, radius: f32) -> ConvexShape {
+        let corner = radius / self.apothem;
+        ConvexShape::from_vertices(
+            self.directions
+                .iter()
+                .map(|&direction| center + corner * direction)
+                .collect(),
+        )
+    }
+}
+
 /// The boundary made counter-clockwise (the world contract says it is, but a reversed polygon
 /// costs nothing to accept).
 pub fn counter_clockwise(boundary: &[Vec2]) -> Vec<Vec2> {
@@ -184,12 +218,13 @@ pub fn wall_shapes(boundary: &[Vec2], agent_radius: f32) -> Vec<ConvexShape> {
 /// [`wall_shapes`] with corner discs of `sides` sides.
 pub fn wall_shapes_with(boundary: &[Vec2], agent_radius: f32, sides: usize) -> Vec<ConvexShape> {
     let n = boundary.len();
+    let corners = Circumscriber::new(sides);
     let mut shapes = Vec::with_capacity(2 * n);
     for i in 0..n {
         let a = boundary[i];
         let b = boundary[(i + 1) % n];
         shapes.extend(ConvexShape::edge_band(a, b, agent_radius));
-        shapes.push(ConvexShape::circumscribing_with(a, agent_radius, sides));
+        shapes.push(corners.around(a, agent_radius));
     }
     shapes
 }
@@ -225,6 +260,35 @@ mod tests {
             assert!(shape.contains(on_circle, 0.0), "{on_circle}");
             let outside = Vec2::new(1.0, 2.0) + 0.505 * Vec2::new(angle.cos(), angle.sin());
             assert!(!shape.contains(outside, 0.0), "{outside}");
+        }
+    }
+
+    #[test]
+    fn one_table_circumscribes_as_each_disc_alone() {
+        // The polygon as computed before the table, one disc at a time (at run time).
+        let alone = |center: Vec2, radius: f32, k: usize| {
+            let step = std::f32::consts::TAU / k as f32;
+            let corner = radius / std::hint::black_box(step * 0.5).cos();
+            (0..k)
+                .map(|i| {
+                    let angle = std::hint::black_box((i as f32 + 0.5) * step);
+                    center + corner * Vec2::new(angle.cos(), angle.sin())
+                })
+                .collect::<Vec<_>>()
+        };
+        for k in [3, 12, 32] {
+            let table = Circumscriber::new(k);
+            for i in 0..50 {
+                let center = Vec2::new(0.37 * i as f32 - 7.0, 13.1 - 0.29 * i as f32);
+                let radius = 0.05 + 0.11 * i as f32;
+                let shape = table.around(center, radius);
+                assert_eq!(
+                    shape.vertices,
+                    alone(center, radius, k),
+                    "{k} sides, disc {i}"
+                );
+                assert_eq!(shape, ConvexShape::circumscribing_with(center, radius, k));
+            }
         }
     }
 
