@@ -182,12 +182,16 @@ impl FreeSpace {
     /// The error means the triangulation met a constraint conflict that clean input cannot
     /// have: it is reported (the property sweep in `bench/geometry_sweep.sh` counts them, and
     /// found none), never papered over.
+    ///
+    /// Polyanya's islands are not computed: they only let a search between two islands give up
+    /// at once, and the start and goal that [`FreeSpace::separates`] does not decide (within
+    /// [`SURELY_INSIDE`] of a ring) are too few to pay for the flood over every mesh. The
+    /// search finds no path between islands either way.
     pub(crate) fn mesh(&self) -> Result<Option<Navmesh>, PlanError> {
         let Some(mut layer) = self.triangles()? else {
             return Ok(None);
         };
         merge_polygons(&mut layer);
-        layer.bake_islands_detection();
         Ok(Some(Navmesh::new(Mesh {
             layers: vec![layer],
             ..Mesh::default()
