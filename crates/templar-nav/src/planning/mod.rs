@@ -62,7 +62,10 @@ use thiserror::Error;
 
 use crate::scene::{Disc, World};
 pub(crate) use navmesh::{FreeSpace, Navmesh};
-use shapes::{Circumscriber, ConvexShape, counter_clockwise, polygon_contains, wall_shapes};
+use shapes::{
+    Circumscriber, ConvexShape, counter_clockwise, polygon_contains, wall_shapes,
+    wall_shapes_cutting,
+};
 
 /// Why a plan could not be computed (as opposed to "no path exists", which is `None`).
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -183,7 +186,7 @@ pub fn snapshot_mesh(world: &World, agent_radius: f32) -> Result<Mesh, PlanError
 /// The free space of the stationary snapshot, with the start and goal checked free.
 fn snapshot_free_space(world: &World, agent_radius: f32) -> Result<FreeSpace, PlanError> {
     let boundary = checked_boundary(world, agent_radius)?;
-    let mut shapes = wall_shapes(&boundary, agent_radius);
+    let (mut shapes, cutting) = wall_shapes_cutting(&boundary, agent_radius, CIRCLE_SIDES);
     shapes.extend(obstacle_shapes(&world.obstacles, agent_radius)?);
     if !is_free(&boundary, &shapes, world.start) {
         return Err(PlanError::StartBlocked(world.start));
@@ -191,7 +194,11 @@ fn snapshot_free_space(world: &World, agent_radius: f32) -> Result<FreeSpace, Pl
     if !is_free(&boundary, &shapes, world.goal) {
         return Err(PlanError::GoalBlocked(world.goal));
     }
-    Ok(FreeSpace::new(&boundary, &shapes))
+    // The discs of the convex corners are many of the subtraction's segments and change
+    // nothing inside the boundary.
+    Ok(FreeSpace::cut(&boundary, &shapes, |k| {
+        cutting.get(k).is_none_or(|&c| c)
+    }))
 }
 
 /// The navmesh of `free`, checked: the start and goal must be inside it.

@@ -96,6 +96,17 @@ fn overlay_options() -> IntOverlayOptions {
 impl FreeSpace {
     /// `boundary` (a simple polygon, either orientation) minus every shape of `forbidden`.
     pub(crate) fn new(boundary: &[Vec2], forbidden: &[ConvexShape]) -> Self {
+        Self::cut(boundary, forbidden, |_| true)
+    }
+
+    /// [`FreeSpace::new`] with only the shapes `cutting` (by index) subtracted: for shapes that
+    /// leave the free space as it is (a covered wall corner, `shapes::corner_covered`). The
+    /// grid is still that of every shape, so the rings are the same points.
+    pub(crate) fn cut(
+        boundary: &[Vec2],
+        forbidden: &[ConvexShape],
+        cutting: impl Fn(usize) -> bool,
+    ) -> Self {
         let extent = boundary
             .iter()
             .chain(forbidden.iter().flat_map(|s| &s.vertices))
@@ -103,7 +114,12 @@ impl FreeSpace {
             .fold(0.0, f32::max);
         let grid = Grid::for_extent(extent);
         let outer: Vec<IntPoint> = boundary.iter().map(|&p| grid.snap(p)).collect();
-        let shapes = Self::subtract(grid, &[vec![outer]], forbidden);
+        let kept = forbidden
+            .iter()
+            .enumerate()
+            .filter(|&(k, _)| cutting(k))
+            .map(|(_, s)| s);
+        let shapes = Self::subtract(grid, &[vec![outer]], kept);
         Self { grid, shapes }
     }
 
@@ -111,13 +127,17 @@ impl FreeSpace {
     pub(crate) fn without(&self, forbidden: &[ConvexShape]) -> Self {
         Self {
             grid: self.grid,
-            shapes: Self::subtract(self.grid, &self.shapes, forbidden),
+            shapes: Self::subtract(self.grid, &self.shapes, forbidden.iter()),
         }
     }
 
-    fn subtract(grid: Grid, subject: &[IntShape], forbidden: &[ConvexShape]) -> IntShapes {
+    fn subtract<'a>(
+        grid: Grid,
+        subject: &[IntShape],
+        forbidden: impl Iterator<Item = &'a ConvexShape> + Clone,
+    ) -> IntShapes {
         let edges = subject.iter().flatten().map(Vec::len).sum::<usize>()
-            + forbidden.iter().map(|s| s.vertices.len()).sum::<usize>();
+            + forbidden.clone().map(|s| s.vertices.len()).sum::<usize>();
         let mut overlay = Overlay::new_custom(edges, overlay_options(), Solver::default());
         overlay.add_shapes(subject, ShapeType::Subject);
         for shape in forbidden {
@@ -797,6 +817,41 @@ mod tests {
             }
         }
         assert!(merged > 5000, "{merged}");
+    }
+
+    #[test]
+    fn covered_wall_corners_leave_the_free_space_as_it_is() {
+        // `L*`'s free space (32-gons) on generated worlds, and `replan`'s walls (12-gons grown
+        // by its clearance), with and without the corner discs the bands cover.
+        let spec = crate::spec::NavSpec::default();
+        let radius = spec.agent.radius;
+        let (mut dropped, mut corners) = (0, 0);
+        for seed in 0..150 {
+            let world = crate::world::World::generate(&spec, seed).unwrap();
+            let boundary = crate::planning::checked_boundary(&world, radius).unwrap();
+            for (sides, grown, obstacles) in [(32, 0.0, true), (12, 0.05, false)] {
+                let (mut shapes, mut cutting) =
+                    super::super::shapes::wall_shapes_cutting(&boundary, radius + grown, sides);
+                if obstacles {
+                    let discs = crate::planning::obstacle_shapes_with(
+                        &world.obstacles,
+                        radius + grown,
+                        sides,
+                    )
+                    .unwrap();
+                    cutting.extend(discs.iter().map(|_| true));
+                    shapes.extend(discs);
+                }
+                let all = FreeSpace::new(&boundary, &shapes);
+                let cut = FreeSpace::cut(&boundary, &shapes, |k| cutting[k]);
+                assert_eq!(cut.grid, all.grid);
+                assert_eq!(cut.shapes, all.shapes, "world {seed}, {sides} sides");
+                dropped += cutting.iter().filter(|&&c| !c).count();
+                corners += boundary.len();
+            }
+        }
+        // Most corners of a random polygon are convex and not flat.
+        assert!(2 * dropped > corners, "{dropped} of {corners}");
     }
 
     #[test]

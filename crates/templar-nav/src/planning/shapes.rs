@@ -217,16 +217,63 @@ pub fn wall_shapes(boundary: &[Vec2], agent_radius: f32) -> Vec<ConvexShape> {
 
 /// [`wall_shapes`] with corner discs of `sides` sides.
 pub fn wall_shapes_with(boundary: &[Vec2], agent_radius: f32, sides: usize) -> Vec<ConvexShape> {
+    wall_shapes_cutting(boundary, agent_radius, sides).0
+}
+
+/// [`wall_shapes_with`], and for each shape whether it cuts into the free space: a corner disc
+/// the two edges' bands already cover inside the boundary ([`corner_covered`]) does not, so the
+/// boundary minus the others is the same free space.
+pub fn wall_shapes_cutting(
+    boundary: &[Vec2],
+    agent_radius: f32,
+    sides: usize,
+) -> (Vec<ConvexShape>, Vec<bool>) {
     let n = boundary.len();
     let corners = Circumscriber::new(sides);
     let mut shapes = Vec::with_capacity(2 * n);
+    let mut cutting = Vec::with_capacity(2 * n);
     for i in 0..n {
         let a = boundary[i];
         let b = boundary[(i + 1) % n];
-        shapes.extend(ConvexShape::edge_band(a, b, agent_radius));
+        if let Some(band) = ConvexShape::edge_band(a, b, agent_radius) {
+            shapes.push(band);
+            cutting.push(true);
+        }
         shapes.push(corners.around(a, agent_radius));
+        cutting.push(!corner_covered(boundary, i, agent_radius, sides));
     }
-    shapes
+    (shapes, cutting)
+}
+
+/// Whether the circumscribed `sides`-gon of radius `agent_radius` around the counter-clockwise
+/// `boundary`'s vertex `i` is inside the two edges' bands wherever it is inside the boundary.
+///
+/// At a convex corner of interior angle `theta`, a point inside the boundary and within the
+/// polygon (at most `r = agent_radius / cos(pi / sides)` from the vertex) makes an angle of at
+/// most `theta / 2` with one of the two edges, so it is at most `r sin(theta / 2)` from that
+/// edge's line and projects onto the edge if the edge is longer than `r`: inside the band of
+/// half-width `agent_radius` when `sin(theta / 2) < cos(pi / sides)`. A hundredth of the radius
+/// is kept in hand (millimetres, against the free space's grid of micrometres), so the
+/// polygon's edges stay off the bands' edges and the free space's rings do not change.
+pub fn corner_covered(boundary: &[Vec2], i: usize, agent_radius: f32, sides: usize) -> bool {
+    let n = boundary.len();
+    if n < 3 {
+        return false;
+    }
+    let vertex = boundary[i % n];
+    let (to_previous, to_next) = (
+        boundary[(i + n - 1) % n] - vertex,
+        boundary[(i + 1) % n] - vertex,
+    );
+    let reach = agent_radius / (std::f32::consts::PI / sides.max(3) as f32).cos();
+    let (previous_length, next_length) = (to_previous.length(), to_next.length());
+    if to_next.perp_dot(to_previous) <= 0.0 || previous_length.min(next_length) <= 1.01 * reach {
+        // Reflex or flat (the disc fills the gap between the bands), or an edge too short.
+        return false;
+    }
+    let cos_theta = to_previous.dot(to_next) / (previous_length * next_length);
+    let sin_half = ((1.0 - cos_theta) / 2.0).max(0.0).sqrt();
+    sin_half * reach <= 0.99 * agent_radius
 }
 
 /// Whether `point` is strictly inside the polygon (even-odd rule).
