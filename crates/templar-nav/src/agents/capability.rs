@@ -1089,6 +1089,28 @@ mod tests {
         model
     }
 
+    /// A square room of `side` metres with a corner at the origin.
+    fn room(side: f32) -> Vec<Vec2> {
+        vec![
+            Vec2::ZERO,
+            Vec2::new(side, 0.0),
+            Vec2::new(side, side),
+            Vec2::new(0.0, side),
+        ]
+    }
+
+    /// The open-space library with one capability (context 0, predicate 0, robustness 95 of
+    /// 100) whose action values are `q`.
+    fn one_capability_library(spec: &ExperimentSpec, q: Vec<f32>) -> Arc<CapabilityLibrary> {
+        use templar::capability::Capability;
+        use templar::robustness::Robustness;
+        let mut library = crate::agents::complex::open_space_library(spec);
+        let policy = TabularPolicy::from_table(1, ACTIONS, q).unwrap();
+        let capability = Capability::new(0, 0, policy, Robustness::new(95, 100));
+        library.capabilities.insert(capability).unwrap();
+        Arc::new(library)
+    }
+
     /// The first actions of an agent with `params` (and `corridor_model` if `with_model`) in an
     /// open room where nothing serves a predicate (the fallback along the guidance acts), with
     /// the goal due East behind an obstacle 0.5 m ahead.
@@ -1101,12 +1123,7 @@ mod tests {
             let model = corridor_model(spec.agent.step_length);
             agent = agent.with_contact_model(Arc::new(model));
         }
-        let boundary = vec![
-            Vec2::ZERO,
-            Vec2::new(8.0, 0.0),
-            Vec2::new(8.0, 8.0),
-            Vec2::new(0.0, 8.0),
-        ];
+        let boundary = room(8.0);
         let world = World {
             seed: 3,
             boundary: boundary.clone(),
@@ -1167,24 +1184,13 @@ mod tests {
     #[test]
     fn the_executed_capability_yields_a_move_rated_as_a_contact_to_a_nearby_safe_one() {
         use crate::scene::Disc;
-        use templar::capability::Capability;
-        use templar::robustness::Robustness;
         let spec = ExperimentSpec::default();
         // One capability, East, whose values are the cosine of each heading with East.
-        let mut library = crate::agents::complex::open_space_library(&spec);
         let q = (0..ACTIONS)
             .map(|a| heading_vector(a).dot(Vec2::X))
             .collect();
-        let policy = TabularPolicy::from_table(1, ACTIONS, q).unwrap();
-        let east = Capability::new(0, 0, policy, Robustness::new(95, 100));
-        library.capabilities.insert(east).unwrap();
-        let library = Arc::new(library);
-        let boundary = vec![
-            Vec2::ZERO,
-            Vec2::new(8.0, 0.0),
-            Vec2::new(8.0, 8.0),
-            Vec2::new(0.0, 8.0),
-        ];
+        let library = one_capability_library(&spec, q);
+        let boundary = room(8.0);
         let world = World {
             seed: 3,
             boundary: boundary.clone(),
@@ -1227,28 +1233,17 @@ mod tests {
 
     #[test]
     fn progress_turns_the_executed_capability_toward_the_guidance_among_moves_valued_alike() {
-        use templar::capability::Capability;
-        use templar::robustness::Robustness;
         let spec = ExperimentSpec::default();
         // One capability, East: every forward heading is worth 1 except heading 2 (45 degrees,
         // along the guidance below), worth 0; the rest 0 too.
-        let mut library = crate::agents::complex::open_space_library(&spec);
         let q = (0..ACTIONS)
             .map(|a| {
                 let forward = a < HEADINGS && heading_vector(a).x > 1e-3;
                 if forward && a != 2 { 1.0 } else { 0.0 }
             })
             .collect();
-        let policy = TabularPolicy::from_table(1, ACTIONS, q).unwrap();
-        let east = Capability::new(0, 0, policy, Robustness::new(95, 100));
-        library.capabilities.insert(east).unwrap();
-        let library = Arc::new(library);
-        let boundary = vec![
-            Vec2::ZERO,
-            Vec2::new(30.0, 0.0),
-            Vec2::new(30.0, 30.0),
-            Vec2::new(0.0, 30.0),
-        ];
+        let library = one_capability_library(&spec, q);
+        let boundary = room(30.0);
         // The goal far beyond the sensor range, so the capability acts, not the final one.
         let world = World {
             seed: 3,
