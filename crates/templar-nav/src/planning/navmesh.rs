@@ -548,8 +548,11 @@ impl UnionFind {
 /// holds the point (the tree's filter): the same set the tree yields. Every answer is then
 /// polyanya's: whether a point is on the mesh and which sample point is the closest one on it
 /// depend only on that set being empty, and a search handed the one polygon a point is in
-/// starts as polyanya's would. A point on an edge or a vertex is in several polygons, and
-/// which one the search starts from is the tree's order: for that point the mesh is baked and
+/// starts as polyanya's would. A path's end off the mesh (within polyanya's search distance)
+/// is read as polyanya reads it: the first of its samples around the point that is in a
+/// polygon names the polygon, and the search still starts at the point itself
+/// ([`Navmesh::reading`]). A sample on an edge or a vertex is in several polygons, and which
+/// one the search starts from is the tree's order: for that point the mesh is baked and
 /// polyanya locates it itself.
 #[derive(Debug, Clone)]
 pub(crate) struct Navmesh {
@@ -558,8 +561,21 @@ pub(crate) struct Navmesh {
     /// Polyanya's search steps, restored at the bake; until then the mesh has one, so that
     /// `get_closest_points` looks at the point itself only.
     search_steps: u32,
-    /// Points located so far (`L*` asks for the start and the goal three times each).
-    located: Vec<(Vec2, Option<Coords>)>,
+    /// Points read so far (`L*` asks for the start and the goal three times each).
+    located: Vec<(Vec2, Reading)>,
+}
+
+/// What polyanya's search starts from for a path's end: the polygons its point location finds
+/// at the first of the point's samples (the point, then a half circle at the search distance)
+/// that is in any.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Reading {
+    /// No sample is in a polygon: polyanya finds no path.
+    Off,
+    /// Exactly one polygon: the search starts at the point, in it.
+    One(Coords),
+    /// Several polygons (an edge or a vertex): the tree's order picks one.
+    Several,
 }
 
 impl Navmesh {
@@ -593,24 +609,78 @@ impl Navmesh {
             })
     }
 
-    /// The one polygon containing `point`, or `None` if there is not exactly one (or the mesh
-    /// is baked).
-    fn locate(&mut self, point: Vec2) -> Option<Coords> {
-        if self.baked {
-            return None;
-        }
+    /// How polyanya's search reads `point` as a path's end (`Mesh::candidate_polygons`: the
+    /// point, then for each further step the samples of [`Navmesh::closest_point`] in its
+    /// order), from the scan (unbaked only).
+    fn reading(&mut self, point: Vec2) -> Reading {
         if let Some(&(_, known)) = self.located.iter().find(|(p, _)| *p == point) {
             return known;
         }
-        let only = {
-            let mut found = self.polygons_at(point);
-            match (found.next(), found.next()) {
-                (Some(only), None) => Some(only),
-                _ => None,
+        let delta = self.mesh.search_delta();
+        let mut reading = Reading::Off;
+        'steps: for step in 0..self.search_steps {
+            let sample = 10;
+            for i in 0..=(sample * step) {
+                // Hidden from constant folding, as polyanya's run-time angles.
+                let angle = std::hint::black_box(
+                    i as f32 * std::f32::consts::TAU / (sample * (step + 1)) as f32,
+                );
+                let (x, y) = angle.sin_cos();
+                let at = if step == 0 {
+                    point
+                } else {
+                    point + Vec2::new(x, y) * delta * step as f32
+                };
+                let found = {
+                    let mut found = self.polygons_at(at);
+                    match (found.next(), found.next()) {
+                        (None, _) => None,
+                        (Some(only), None) => Some(Some(only)),
+                        (Some(_), Some(_)) => Some(None),
+                    }
+                };
+                match found {
+                    None => continue,
+                    Some(None) => reading = Reading::Several,
+                    Some(Some(only)) if step == 0 => reading = Reading::One(only),
+                    Some(Some(only)) => reading = Reading::One(self.at_in(point, only.polygon())),
+                }
+                break 'steps;
             }
-        };
-        self.located.push((point, only));
-        only
+        }
+        self.located.push((point, reading));
+        reading
+    }
+
+    /// The point `point` (in no polygon) as polyanya's search starts from it in `polygon`.
+    ///
+    /// Polyanya makes such a point only in its own point location. Its `get_point_layer` keeps
+    /// the point it is given and names the first polygon (in index order, unbaked) containing
+    /// it; so for that one call `polygon` is made a triangle around the point (no polygon
+    /// before it contains the point), then restored.
+    fn at_in(&mut self, point: Vec2, polygon: u32) -> Coords {
+        let layer = &mut self.mesh.layers[0];
+        let first = layer.vertices.len() as u32;
+        layer.vertices.extend(
+            [
+                Vec2::new(-1.0, -1.0),
+                Vec2::new(1.0, -1.0),
+                Vec2::new(0.0, 1.0),
+            ]
+            .map(|corner| Vertex::new(point + corner, Vec::new())),
+        );
+        let own = std::mem::replace(
+            &mut layer.polygons[polygon as usize].vertices,
+            vec![first, first + 1, first + 2],
+        );
+        let found = self.mesh.get_point_layer(point);
+        let layer = &mut self.mesh.layers[0];
+        layer.polygons[polygon as usize].vertices = own;
+        layer.vertices.truncate(first as usize);
+        debug_assert_eq!(found.len(), 1);
+        debug_assert_eq!(found[0].polygon(), polygon);
+        debug_assert_eq!(found[0].position(), point);
+        found[0]
     }
 
     /// Whether any polygon holds `point` (unbaked only).
@@ -642,10 +712,15 @@ impl Navmesh {
 
     /// The shortest path (`Mesh::path`).
     pub(crate) fn path(&mut self, from: Vec2, to: Vec2) -> Option<polyanya::Path> {
-        if let (Some(from), Some(to)) = (self.locate(from), self.locate(to)) {
+        if self.baked {
             return self.mesh.path(from, to);
         }
-        self.bake().path(from, to)
+        match (self.reading(from), self.reading(to)) {
+            // Polyanya gives up on an end it cannot place.
+            (Reading::Off, _) | (_, Reading::Off) => None,
+            (Reading::One(from), Reading::One(to)) => self.mesh.path(from, to),
+            _ => self.bake().path(from, to),
+        }
     }
 
     /// The closest point of the mesh to `point` (`Mesh::get_closest_point`: the first of its
@@ -766,7 +841,7 @@ mod tests {
         let navmesh = free.mesh().unwrap().unwrap();
         let baked = navmesh.clone().into_mesh();
         let goal = Vec2::new(9.0, 1.0);
-        let (mut on, mut closest, mut paths) = (0, 0, 0);
+        let (mut on, mut closest, mut paths, mut off_paths) = (0, 0, 0, 0);
         for i in 0..=40 {
             for j in 0..=40 {
                 let p = Vec2::new(-0.25, -0.25) + 0.25 * Vec2::new(i as f32, j as f32) * 1.03;
@@ -776,15 +851,21 @@ mod tests {
                 let expected = baked.get_closest_point(p).map(|c| c.position());
                 assert_eq!(fresh.closest_point(p), expected, "{p}");
                 closest += usize::from(expected.is_some_and(|q| q != p));
+                let mut fresh = navmesh.clone();
                 let path = fresh.path(p, goal).map(|f| (f.path, f.length));
                 assert_eq!(path, baked.path(p, goal).map(|f| (f.path, f.length)), "{p}");
                 paths += usize::from(path.is_some());
+                // From a point in no polygon, read from a sample around it without the tree.
+                off_paths += usize::from(path.is_some() && !fresh.holds(p) && !fresh.baked);
+                let back = fresh.path(goal, p).map(|f| (f.path, f.length));
+                assert_eq!(back, baked.path(goal, p).map(|f| (f.path, f.length)), "{p}");
             }
         }
         // Every kind of answer was exercised.
         assert!(on > 1000 && on < 1681, "{on}");
         assert!(closest > 10, "{closest}");
         assert!(paths > 1000, "{paths}");
+        assert!(off_paths > 10, "{off_paths}");
     }
 
     #[test]
