@@ -779,70 +779,172 @@ impl EmpiricalModel {
     /// order (the rows of the others stay as `q` has them). `untried` says what the pairs
     /// without experience are worth.
     fn solve(&self, q: &mut TabularPolicy, gamma: f32, untried: Untried, stop: Stop) {
-        // The model compiled once per solve: every sweep reads each pair's counts, already as
-        // f32, from one array in sweep order instead of a vector per pair (the same products
-        // and sums in the same order, so the same bits).
-        let mut flat: Vec<(usize, f32)> = Vec::new();
-        let mut rows: Vec<SolveRow> = Vec::with_capacity(self.visited.len() * self.actions);
-        for &s in &self.visited {
-            for a in 0..self.actions {
-                let i = s * self.actions + a;
-                let n = self.visits[i];
-                let start = flat.len();
-                if n > 0 {
-                    flat.extend(self.next[i].iter().map(|&(t, c)| (t, c as f32)));
-                }
-                rows.push(SolveRow {
-                    index: i,
-                    next: start..flat.len(),
-                    reward_sum: self.reward_sum[i],
-                    visits: (n > 0).then_some(n as f32),
-                });
-            }
-        }
-        let mut value = vec![untried.unknown(); q.states];
-        if let Untried::Optimistic(_) = untried {
-            for &s in &self.visited {
-                value[s] = q
-                    .values(s)
+        let model = CompiledModel::new(self, gamma, untried);
+        // One value per visited state in sweep order, then the value of every state never
+        // acted in, which no sweep changes.
+        let visited = self.visited.len();
+        let mut value = Vec::with_capacity(visited + 1);
+        match untried {
+            Untried::Optimistic(_) => value.extend(self.visited.iter().map(|&s| {
+                q.values(s)
                     .iter()
                     .copied()
-                    .fold(f32::NEG_INFINITY, f32::max);
+                    .fold(f32::NEG_INFINITY, f32::max)
+            })),
+            Untried::Settled => value.resize(visited, SETTLED_UNKNOWN),
+        }
+        value.push(untried.unknown());
+        if stop.sweeps > 0 {
+            // The values no sweep changes, written once.
+            for &(i, v) in &model.fixed {
+                q.q[i] = v;
+            }
+            if let Untried::Optimistic(initial) = untried {
+                for &i in &model.untried {
+                    q.q[i] = initial;
+                }
             }
         }
+        let table = &mut q.q[..];
         for _ in 0..stop.sweeps {
             let mut change = 0.0f32;
-            for (&s, row) in self.visited.iter().zip(rows.chunks_exact(self.actions)) {
-                let (mut best, mut worst) = (f32::NEG_INFINITY, f32::INFINITY);
-                for r in row {
-                    let v = match (r.visits, untried) {
-                        (None, Untried::Optimistic(initial)) => initial,
-                        // Set below, once the tried pairs are known.
-                        (None, Untried::Settled) => continue,
-                        (Some(n), _) => {
-                            let expected: f32 = flat[r.next.clone()]
-                                .iter()
-                                .map(|&(t, c)| c * value[t])
-                                .sum();
-                            (r.reward_sum + gamma * expected) / n
-                        }
-                    };
-                    q.q[r.index] = v;
-                    best = best.max(v);
-                    worst = worst.min(v);
-                }
-                if let Untried::Settled = untried {
-                    for r in row.iter().filter(|r| r.visits.is_none()) {
-                        q.q[r.index] = worst;
+            for (k, state) in model.states.iter().enumerate() {
+                // The values are finite, so these comparisons are `f32::max` and `f32::min`,
+                // and taking the fixed values first can only change the sign of a zero `best`,
+                // which no value computed from it depends on.
+                let (mut best, mut worst) = (state.best, state.worst);
+                for pair in &model.pairs[state.pairs.clone()] {
+                    let expected: f32 = model.next[pair.next.clone()]
+                        .iter()
+                        .map(|&(t, c)| c * value[t as usize])
+                        .sum();
+                    let v = (pair.reward_sum + gamma * expected) / pair.visits;
+                    table[pair.index] = v;
+                    if v > best {
+                        best = v;
+                    }
+                    if v < worst {
+                        worst = v;
                     }
                 }
-                change = change.max((best - value[s]).abs());
-                value[s] = best;
+                if let Untried::Settled = untried {
+                    for &i in &model.untried[state.untried.clone()] {
+                        table[i] = worst;
+                    }
+                }
+                change = change.max((best - value[k]).abs());
+                value[k] = best;
             }
             if change < stop.tolerance {
                 break;
             }
         }
+    }
+}
+
+/// The model compiled once per solve: every sweep reads the counts, already as f32, from one
+/// array in sweep order instead of a vector per pair, and the next states as positions in the
+/// sweep (the same products and sums in the same order, so the same bits). The pairs whose
+/// value no sweep changes are set aside: those without experience and those whose every
+/// transition ended the rollout or led to a state never acted in.
+struct CompiledModel {
+    /// Per visited state, in sweep order.
+    states: Vec<CompiledState>,
+    /// The tried pairs whose value the sweeps change.
+    pairs: Vec<SweptPair>,
+    /// (position of the next state among the visited ones, or the number of visited states
+    /// for a state never acted in; count).
+    next: Vec<(u32, f32)>,
+    /// The table index and value of every tried pair no sweep changes.
+    fixed: Vec<(usize, f32)>,
+    /// The table indices of the pairs without experience.
+    untried: Vec<usize>,
+}
+
+/// A visited state of a solve: its slices of the swept pairs and the untried ones, and the
+/// largest and smallest value among its pairs no sweep changes (the untried ones only while
+/// optimistic; infinite if none).
+struct CompiledState {
+    pairs: std::ops::Range<usize>,
+    untried: std::ops::Range<usize>,
+    best: f32,
+    worst: f32,
+}
+
+/// A tried (state, action) pair whose value the sweeps change: where its value goes, its slice
+/// of the compiled next states, its reward sum and its visits.
+struct SweptPair {
+    index: usize,
+    next: std::ops::Range<usize>,
+    reward_sum: f32,
+    visits: f32,
+}
+
+impl CompiledModel {
+    fn new(model: &EmpiricalModel, gamma: f32, untried: Untried) -> Self {
+        let visited = model.visited.len();
+        // Positions fit in u32: every visited state holds one of the recorded transitions,
+        // far fewer than 2^32 (each costs a `next` entry in memory).
+        let unknown = visited as u32;
+        let mut position = vec![unknown; model.visits.len() / model.actions.max(1)];
+        for (k, &s) in model.visited.iter().enumerate() {
+            position[s] = k as u32;
+        }
+        let mut compiled = Self {
+            states: Vec::with_capacity(visited),
+            pairs: Vec::new(),
+            next: Vec::new(),
+            fixed: Vec::new(),
+            untried: Vec::new(),
+        };
+        for &s in &model.visited {
+            let (pairs, untried_start) = (compiled.pairs.len(), compiled.untried.len());
+            let (mut best, mut worst) = (f32::NEG_INFINITY, f32::INFINITY);
+            for a in 0..model.actions {
+                let i = s * model.actions + a;
+                let n = model.visits[i];
+                if n == 0 {
+                    compiled.untried.push(i);
+                    continue;
+                }
+                let next = &model.next[i];
+                if next.iter().all(|&(t, _)| position[t] == unknown) {
+                    // What every sweep would compute, the same operations in the same order.
+                    let expected: f32 = next
+                        .iter()
+                        .map(|&(_, c)| c as f32 * untried.unknown())
+                        .sum();
+                    let v = (model.reward_sum[i] + gamma * expected) / n as f32;
+                    compiled.fixed.push((i, v));
+                    best = best.max(v);
+                    worst = worst.min(v);
+                    continue;
+                }
+                let start = compiled.next.len();
+                compiled
+                    .next
+                    .extend(next.iter().map(|&(t, c)| (position[t], c as f32)));
+                compiled.pairs.push(SweptPair {
+                    index: i,
+                    next: start..compiled.next.len(),
+                    reward_sum: model.reward_sum[i],
+                    visits: n as f32,
+                });
+            }
+            let untried_pairs = untried_start..compiled.untried.len();
+            if let Untried::Optimistic(initial) = untried
+                && !untried_pairs.is_empty()
+            {
+                best = best.max(initial);
+            }
+            compiled.states.push(CompiledState {
+                pairs: pairs..compiled.pairs.len(),
+                untried: untried_pairs,
+                best,
+                worst,
+            });
+        }
+        compiled
     }
 }
 
@@ -852,15 +954,6 @@ impl EmpiricalModel {
 struct Stop {
     sweeps: u32,
     tolerance: f32,
-}
-
-/// One (state, action) pair of a solve: where its value goes, its next states' slice of the
-/// compiled counts, its reward sum and its visits (`None` if untried).
-struct SolveRow {
-    index: usize,
-    next: std::ops::Range<usize>,
-    reward_sum: f32,
-    visits: Option<f32>,
 }
 
 /// What value iteration makes of the pairs without experience.
@@ -1123,13 +1216,14 @@ mod tests {
         assert_eq!(q.values(2), &[1.0, 1.0]);
     }
 
-    /// The sweep before the model was compiled per solve: a vector of counts per pair.
+    /// The sweep before the model was compiled per solve: a vector of counts per pair, every
+    /// pair recomputed in every sweep.
     fn per_pair_solve(
         model: &EmpiricalModel,
         q: &mut TabularPolicy,
         gamma: f32,
         untried: Untried,
-        sweeps: u32,
+        stop: Stop,
     ) {
         let mut value = vec![untried.unknown(); q.states];
         if let Untried::Optimistic(_) = untried {
@@ -1141,7 +1235,7 @@ mod tests {
                     .fold(f32::NEG_INFINITY, f32::max);
             }
         }
-        for _ in 0..sweeps {
+        for _ in 0..stop.sweeps {
             let mut change = 0.0f32;
             for &s in &model.visited {
                 let (mut best, mut worst) = (f32::NEG_INFINITY, f32::INFINITY);
@@ -1173,7 +1267,7 @@ mod tests {
                 change = change.max((best - value[s]).abs());
                 value[s] = best;
             }
-            if change < 1e-5 {
+            if change < stop.tolerance {
                 break;
             }
         }
@@ -1191,11 +1285,14 @@ mod tests {
         use rand::SeedableRng;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
         let (states, actions) = (60, 17);
+        let bits = |p: &TabularPolicy| p.q.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let mut fixed_pairs = 0;
         for _ in 0..40 {
             let mut model = EmpiricalModel::new(states, actions);
+            // Some next states are never acted in, so that some pairs' values are fixed.
             let visited: Vec<usize> = (0..12).map(|_| rng.random_range(0..states)).collect();
             for _ in 0..rng.random_range(1..400) {
-                let s = visited[rng.random_range(0..visited.len())];
+                let s = visited[rng.random_range(0..visited.len() - 2)];
                 let step = Step {
                     state: visited[rng.random_range(0..visited.len())],
                     reward: rng.random_range(-1.0..0.5),
@@ -1204,15 +1301,32 @@ mod tests {
                 };
                 model.record(s, rng.random_range(0..actions), &step);
             }
-            for (untried, sweeps) in [(Untried::Optimistic(1.0), 50), (Untried::Settled, 200)] {
+            for untried in [Untried::Optimistic(1.0), Untried::Settled] {
+                fixed_pairs += CompiledModel::new(&model, 0.95, untried).fixed.len();
+            }
+            // From the initial table, then again from the first solve's values (the next
+            // replanning's start); the tolerance 0 runs every sweep to the cap.
+            for (untried, stop) in [
+                (Untried::Optimistic(1.0), stop(50)),
+                (
+                    Untried::Optimistic(1.0),
+                    Stop {
+                        sweeps: 300,
+                        tolerance: 0.0,
+                    },
+                ),
+                (Untried::Settled, stop(200)),
+            ] {
                 let mut compiled = TabularPolicy::new(states, actions, 1.0).unwrap();
                 let mut reference = compiled.clone();
-                model.solve(&mut compiled, 0.95, untried, stop(sweeps));
-                per_pair_solve(&model, &mut reference, 0.95, untried, sweeps);
-                let bits = |p: &TabularPolicy| p.q.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&compiled), bits(&reference));
+                for _ in 0..2 {
+                    model.solve(&mut compiled, 0.95, untried, stop);
+                    per_pair_solve(&model, &mut reference, 0.95, untried, stop);
+                    assert_eq!(bits(&compiled), bits(&reference));
+                }
             }
         }
+        assert!(fixed_pairs > 0, "no pair's value was fixed");
     }
 
     #[test]
