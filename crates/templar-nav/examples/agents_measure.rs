@@ -671,6 +671,14 @@ fn complex_params(mut params: ComplexParams) -> ComplexParams {
     {
         params.contact_wait_progress = c;
     }
+    // CONTACT_WALL_MARGIN=m (0: off): under CONTACT_NEAREST, the safe moves clear of the walls
+    // with m on the radius first.
+    if let Some(m) = std::env::var("CONTACT_WALL_MARGIN")
+        .ok()
+        .and_then(|v| v.parse::<f32>().ok())
+    {
+        params.contact_wall_margin = (m > 0.0).then_some(m);
+    }
     if std::env::var("CORNERED").is_ok() {
         params.unfiltered_when_cornered = true;
     }
@@ -911,6 +919,17 @@ fn diagnose(
                             bin(risk),
                             bin(least)
                         ));
+                        // Cornered (no move rated safe): what the step before did.
+                        if risk > 0.1 {
+                            let before = t.checked_sub(1).and_then(|b| agent.steps.get(b));
+                            let what =
+                                before.map_or("none".to_string(), |e| match e.contact_risk {
+                                    Some((r, _)) => format!("learned, risk bin {}", bin(r)),
+                                    None if e.learned_move => "learned".into(),
+                                    None => "blend".into(),
+                                });
+                            add(format!("new {cause} cornered, the step before {what}"));
+                        }
                     }
                     add(format!("new {cause} {moving}"));
                 }

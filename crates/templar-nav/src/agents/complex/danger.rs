@@ -73,6 +73,20 @@ pub(super) fn nearest_safe(
     chosen.map(|(a, _, _)| a)
 }
 
+/// [`nearest_safe`] among the moves `roomy` admits too (their disc clears the walls with a
+/// margin, so that the heading noise does not take them into a wall they just pass), or among
+/// all that `safe` admits if none of them is roomy.
+pub(super) fn nearest_roomy(
+    actions: usize,
+    progress: impl Fn(usize) -> f32,
+    risk: &[f32],
+    safe: &dyn Fn(usize) -> bool,
+    roomy: &dyn Fn(usize) -> bool,
+) -> Option<usize> {
+    nearest_safe(actions, &progress, risk, &|a| safe(a) && roomy(a))
+        .or_else(|| nearest_safe(actions, &progress, risk, safe))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -163,5 +177,27 @@ mod tests {
             Some(2)
         );
         assert_eq!(nearest_safe(4, |a| progress[a], &risk, &|_| false), None);
+    }
+
+    #[test]
+    fn a_safe_move_with_room_from_the_walls_comes_before_a_nearer_one_without() {
+        let risk = [0.01, 0.05, 0.08, 0.3];
+        let safe = |a: usize| risk[a] <= 0.1;
+        let progress = [1.0, 0.7, 0.5, 0.9];
+        // 0 passes a wall too closely: 1 is the nearest with room (3 has room but is unsafe).
+        let roomy = |a: usize| a != 0;
+        assert_eq!(
+            nearest_roomy(4, |a| progress[a], &risk, &safe, &roomy),
+            Some(1)
+        );
+        // No safe move has room: the nearest safe one.
+        assert_eq!(
+            nearest_roomy(4, |a| progress[a], &risk, &safe, &|a| a == 3),
+            Some(0)
+        );
+        assert_eq!(
+            nearest_roomy(4, |a| progress[a], &risk, &|_| false, &roomy),
+            None
+        );
     }
 }

@@ -120,6 +120,12 @@ pub const GUIDANCE_AGREEMENT: f32 = std::f32::consts::FRAC_PI_4;
 /// out (tuned on validation worlds: BENCHMARKS.md, "complex+contact cornered").
 pub const CORNERED_PROGRESS_WEIGHT: f32 = 0.3;
 
+/// The margin (metres) on the agent's radius with which [`ComplexParams::contact`]'s safe
+/// moves at a danger are first sought clear of the walls: the heading noise takes a move
+/// that just clears them into them (tuned on validation worlds: BENCHMARKS.md, "complex+contact
+/// with room from the walls").
+pub const DANGER_WALL_MARGIN: f32 = 0.02;
+
 /// Options of the complex agent.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ComplexParams {
@@ -193,6 +199,10 @@ pub struct ComplexParams {
     /// desired direction is below it yields to waiting when both are rated safe): waiting
     /// adds no length, a move aside does.
     pub contact_wait_progress: f32,
+    /// With [`Self::contact_nearest`] and [`Self::wall_reach`], the safe moves whose disc,
+    /// this much (metres) wider, clears the walls over the same reach are sought first;
+    /// `None`: every safe move that clears them with the bare radius alike.
+    pub contact_wall_margin: Option<f32>,
     /// Whether, with a moving obstacle in view and the agent not yet blocked, the admissible
     /// headings stay at the strictest safety level (so that only waiting may be left, letting
     /// the obstacle pass); otherwise they relax as they do beside walls. Off by default since
@@ -222,16 +232,18 @@ impl ComplexParams {
     /// [`ComplexAgent::with_contact_model`] and [`ComplexAgent::with_wait_contact_model`]): at a
     /// danger, among the moves rated at most [`crate::training::CONTACT_THRESHOLD`] (0.1,
     /// waiting included), the one nearest the desired direction, waiting preferred to a
-    /// move of cosine below 0.7; the learned values (weight 1 on the probability, 0.3 on the
-    /// progress, [`CORNERED_PROGRESS_WEIGHT`]) only where none is rated safe. Tuned on
-    /// validation worlds (BENCHMARKS.md, "The contact predicate's detours" and "complex+contact
-    /// cornered").
+    /// move of cosine below 0.7, those with room from the walls ([`DANGER_WALL_MARGIN`])
+    /// first; the learned values (weight 1 on the probability, 0.3 on the progress,
+    /// [`CORNERED_PROGRESS_WEIGHT`]) only where none is rated safe. Tuned on validation
+    /// worlds (BENCHMARKS.md, "The contact predicate's detours", "complex+contact cornered"
+    /// and "complex+contact with room from the walls").
     pub fn contact(spec: &ExperimentSpec) -> Self {
         Self {
             contact_threshold: Some(crate::training::CONTACT_THRESHOLD),
             contact_weight: 1.0,
             contact_nearest: true,
             contact_wait_progress: 0.7,
+            contact_wall_margin: Some(DANGER_WALL_MARGIN),
             danger_progress_weight: Some(CORNERED_PROGRESS_WEIGHT),
             ..Self::from_spec(spec)
         }
@@ -278,6 +290,7 @@ impl Default for ComplexParams {
             contact_gate: None,
             contact_nearest: false,
             contact_wait_progress: 0.0,
+            contact_wall_margin: None,
             wait_for_obstacles: false,
             unfiltered_when_cornered: false,
         }
@@ -402,6 +415,27 @@ impl ComplexAgent {
         }
     }
 
+    /// Whether a move along world action `world` keeps the disc swept over `wall_reach` of a
+    /// step clear of the walls with [`ComplexParams::contact_wall_margin`] on the radius
+    /// (always without a margin, a reach, or before `reset`).
+    fn roomy(&self, position: Vec2, world: Option<usize>) -> bool {
+        let agent = &self.spec.agent;
+        match (
+            self.params.contact_wall_margin,
+            self.params.wall_reach,
+            self.model.as_ref(),
+        ) {
+            (Some(margin), Some(reach), Some(model)) => crate::agents::capability::clear_of_walls(
+                position,
+                world.unwrap_or(WAIT),
+                reach * agent.step_length,
+                agent.radius + margin,
+                &model.boundary,
+            ),
+            _ => true,
+        }
+    }
+
     /// The place model of the current episode (after `reset`).
     pub fn model(&self) -> Option<&PlaceModel> {
         self.model.as_ref()
@@ -467,9 +501,10 @@ impl ComplexAgent {
                             }
                         })
                     };
-                    danger::nearest_safe(ACTIONS, progress, &risk, &|a| {
-                        safe(a) && (may_wait || world(a).is_none_or(|h| h < HEADINGS))
-                    })
+                    let candidate =
+                        |a: usize| safe(a) && (may_wait || world(a).is_none_or(|h| h < HEADINGS));
+                    let roomy = |a: usize| self.roomy(position, world(a));
+                    danger::nearest_roomy(ACTIONS, progress, &risk, &candidate, &roomy)
                 })
                 .flatten();
         let a = match nearest {
