@@ -4,12 +4,39 @@ use serde::{Deserialize, Serialize};
 
 use crate::errors::ModelError;
 
+const LANES: usize = 8;
+
 /// Squared Euclidean distance, written with eight independent accumulators so that the compiler
 /// turns it into SIMD code (a plain fold is a serial dependency it may not reorder).
 #[inline]
 pub(crate) fn squared_distance(a: &[f32], b: &[f32]) -> f32 {
-    const LANES: usize = 8;
     let mut acc = [0.0f32; LANES];
+    let tail = add_squares(&mut acc, a, b);
+    reduce(&acc) + tail
+}
+
+/// [`squared_distance`] (the same bits) if it is below `bound`, else `None`, from the first
+/// half of the coordinates when they already reach it: every term is >= 0 and float addition
+/// is monotone, so the accumulators halfway, reduced the same way, bound the whole sum below.
+#[inline]
+pub(crate) fn squared_distance_below(a: &[f32], b: &[f32], bound: f32) -> Option<f32> {
+    let mut acc = [0.0f32; LANES];
+    let half = a.len().min(b.len()) / (2 * LANES) * LANES;
+    if half > 0 {
+        add_squares(&mut acc, &a[..half], &b[..half]);
+        if reduce(&acc) >= bound {
+            return None;
+        }
+    }
+    let tail = add_squares(&mut acc, &a[half..], &b[half..]);
+    let d = reduce(&acc) + tail;
+    (d < bound).then_some(d)
+}
+
+/// Adds `(a[i] - b[i])^2` to `acc[i % LANES]` over the whole chunks of `LANES` and returns the
+/// sum over the rest.
+#[inline]
+fn add_squares(acc: &mut [f32; LANES], a: &[f32], b: &[f32]) -> f32 {
     let ca = a.chunks_exact(LANES);
     let cb = b.chunks_exact(LANES);
     let (ra, rb) = (ca.remainder(), cb.remainder());
@@ -24,7 +51,12 @@ pub(crate) fn squared_distance(a: &[f32], b: &[f32]) -> f32 {
         let d = x - y;
         tail += d * d;
     }
-    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+    tail
+}
+
+#[inline]
+fn reduce(acc: &[f32; LANES]) -> f32 {
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
 }
 
 /// The two units nearest to `x` in a unit-major weight array with at least two units:
@@ -33,17 +65,18 @@ pub(crate) fn squared_distance(a: &[f32], b: &[f32]) -> f32 {
 pub(crate) fn two_nearest_in(weights: &[f32], dim: usize, x: &[f32]) -> (usize, f32, usize, f32) {
     let (mut s1, mut d1, mut s2, mut d2) = (0usize, f32::INFINITY, 0usize, f32::INFINITY);
     for (i, w) in weights.chunks_exact(dim).enumerate() {
-        let d = squared_distance(w, x);
-        if d < d2 {
-            if d < d1 {
-                s2 = s1;
-                d2 = d1;
-                s1 = i;
-                d1 = d;
-            } else {
-                s2 = i;
-                d2 = d;
-            }
+        // Only a unit nearer than the second nearest so far changes the answer.
+        let Some(d) = squared_distance_below(w, x, d2) else {
+            continue;
+        };
+        if d < d1 {
+            s2 = s1;
+            d2 = d1;
+            s1 = i;
+            d1 = d;
+        } else {
+            s2 = i;
+            d2 = d;
         }
     }
     (s1, d1, s2, d2)
@@ -316,6 +349,44 @@ mod tests {
         let b = vec![1.0f32; 19];
         // sum_{i=0}^{18} (i - 1)^2 = 1 + sum_{k=0}^{17} k^2 = 1 + 1785
         assert_eq!(squared_distance(&a, &b), 1786.0);
+    }
+
+    #[test]
+    fn the_bounded_distance_is_the_distance_below_its_bound() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        // The bound `partial` (the first half's sum) is reached halfway: the early answer.
+        for dim in [1, 7, 8, 15, 16, 17, 32, 36, 64] {
+            for _ in 0..200 {
+                let a: Vec<f32> = (0..dim).map(|_| rng.random_range(-2.0..2.0)).collect();
+                let b: Vec<f32> = (0..dim).map(|_| rng.random_range(-2.0..2.0)).collect();
+                let d = squared_distance(&a, &b);
+                let partial = squared_distance(&a[..dim / 16 * 8], &b[..dim / 16 * 8]);
+                for bound in [d, d * 0.5, d * 1.5, partial, f32::INFINITY] {
+                    let below = squared_distance_below(&a, &b, bound);
+                    assert_eq!(below.map(f32::to_bits), (d < bound).then_some(d.to_bits()));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn two_nearest_equals_the_full_scan() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for dim in [2, 16, 33] {
+            for units in [2, 3, 40] {
+                let w: Vec<f32> = (0..units * dim)
+                    .map(|_| rng.random_range(-1.0..1.0))
+                    .collect();
+                let x: Vec<f32> = (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let d: Vec<f32> = w.chunks(dim).map(|u| squared_distance(u, &x)).collect();
+                let mut order: Vec<usize> = (0..units).collect();
+                order.sort_by(|&i, &j| d[i].total_cmp(&d[j]).then(i.cmp(&j)));
+                let (s1, s2) = (order[0], order[1]);
+                assert_eq!(two_nearest_in(&w, dim, &x), (s1, d[s1], s2, d[s2]));
+            }
+        }
     }
 
     #[test]
