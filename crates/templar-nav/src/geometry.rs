@@ -278,6 +278,69 @@ pub fn swept_disc_clear_of_walls(from: Vec2, to: Vec2, radius: f32, polygon: &[V
         })
 }
 
+/// A point inside a polygon with its distance to the nearest wall, computed once: a disc swept
+/// near the point needs no test per wall while the point's distance, less the sweep's farthest
+/// end from the point (the triangle inequality), exceeds the radius by [`rounding_slack`]. A disc
+/// walking in the open re-uses one for many steps.
+#[derive(Debug, Clone, Copy)]
+pub struct Clearance {
+    /// The point.
+    pub at: Vec2,
+    /// Its distance to the nearest wall, rounded down; 0 (certifying nothing) outside the polygon.
+    distance: f64,
+    /// The largest coordinate of the polygon, for the slack.
+    magnitude: f32,
+}
+
+impl Clearance {
+    /// `at`'s distance to the walls of `polygon`.
+    pub fn new(at: Vec2, polygon: &[Vec2]) -> Self {
+        let p = d(at);
+        let nearest = edges(polygon)
+            .map(|(a, b)| {
+                let (a, ab) = (d(a), d(b) - d(a));
+                let len2 = ab.length_squared();
+                let t = if len2 > 0.0 {
+                    ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                p.distance(a + ab * t)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let magnitude = polygon
+            .iter()
+            .fold(0.0f32, |m, v| m.max(v.abs().max_element()));
+        // The f64 distance is within a few ulps of the truth: rounded down with a wide margin.
+        let below = nearest - 1e-9 * (1.0 + f64::from(magnitude));
+        let inside = point_in_polygon(at, polygon) && below > 0.0;
+        Self {
+            at,
+            distance: if inside { below } else { 0.0 },
+            magnitude,
+        }
+    }
+
+    /// Whether `swept_disc_clear_of_walls(from, to, radius, polygon)` is certainly `true` for
+    /// the polygon this was computed in: `to` is then inside too, as no wall lies between.
+    pub fn certifies(&self, from: Vec2, to: Vec2, radius: f32) -> bool {
+        let at = d(self.at);
+        let far2 = at.distance_squared(d(from)).max(at.distance_squared(d(to)));
+        let magnitude = self.magnitude.max(from.abs().max(to.abs()).max_element());
+        let reach = f64::from(radius) + f64::from(rounding_slack(Vec2::splat(magnitude)));
+        let room = self.distance - reach;
+        // 1e-9 covers the rounding of the squares.
+        room > 0.0 && room * room > far2 * (1.0 + 1e-9) + 1e-12
+    }
+
+    /// Whether a clearance computed at `p` could certify a step of `reach` (radius plus step
+    /// length) from there: the distance to the walls grows by at most the distance moved. Only
+    /// decides whether computing a new one may pay, never an answer.
+    pub fn may_pay_at(&self, p: Vec2, reach: f32) -> bool {
+        self.distance + d(self.at).distance(d(p)) > f64::from(reach)
+    }
+}
+
 /// A wall seen from a point `from`, for the segments that start there: whether such a segment
 /// certainly keeps `reach` from the wall, as [`segment_segment_distance`] computes it, without
 /// computing it. The bound is the segment's distance from the wall's line (below the distance
@@ -515,6 +578,66 @@ mod tests {
             clear > cases / 5 && clear < cases * 4 / 5,
             "{clear} of {cases}"
         );
+    }
+
+    /// A clearance never certifies a sweep the exact test rejects: random sweeps near random
+    /// points of polygons from 1 m to 100 m across, with radii at, just below and just above
+    /// the exact distance to the nearest wall (where a too-small slack would fail), and it
+    /// certifies many of the sweeps that are clear.
+    #[test]
+    fn a_clearance_certifies_only_sweeps_the_exact_test_clears() {
+        use rand::Rng;
+        let exact = |from: Vec2, to: Vec2, radius: f32, polygon: &[Vec2]| {
+            point_in_polygon(to, polygon)
+                && edges(polygon).all(|(a, b)| segment_segment_distance(from, to, a, b) >= radius)
+        };
+        let mut rng = crate::streams::world_stream(14, crate::streams::SWEEP);
+        let (mut certified, mut clear) = (0, 0);
+        for _ in 0..4000 {
+            let scale = rng.random_range(1.0f32..100.0);
+            let sides = rng.random_range(3..13);
+            let polygon: Vec<Vec2> = (0..sides)
+                .map(|k| {
+                    let angle = k as f32 * std::f32::consts::TAU / sides as f32;
+                    Vec2::from_angle(angle) * scale * rng.random_range(0.5f32..1.0)
+                })
+                .collect();
+            let at = Vec2::new(rng.random_range(-0.6..0.6), rng.random_range(-0.6..0.6)) * scale;
+            let clearance = Clearance::new(at, &polygon);
+            let near = |rng: &mut rand_chacha::ChaCha8Rng, reach: f32| {
+                at + Vec2::from_angle(rng.random_range(0.0..6.3)) * rng.random_range(0.0..reach)
+            };
+            let reach = rng.random_range(0.01..0.3 * scale);
+            let (from, to) = (near(&mut rng, reach), near(&mut rng, reach));
+            let nearest = edges(&polygon)
+                .map(|(a, b)| segment_segment_distance(from, to, a, b))
+                .fold(f32::INFINITY, f32::min);
+            for radius in [
+                nearest,
+                nearest.next_down(),
+                nearest.next_up(),
+                nearest * 0.5,
+                nearest * 0.1,
+                rng.random_range(0.0..scale),
+            ] {
+                let expected = exact(from, to, radius, &polygon);
+                if clearance.certifies(from, to, radius) {
+                    assert!(
+                        expected,
+                        "from {from} to {to} radius {radius} in {polygon:?}"
+                    );
+                    certified += 1;
+                }
+                clear += usize::from(expected);
+            }
+        }
+        assert!(certified > clear / 4, "{certified} of {clear}");
+        // Outside the polygon nothing is certified.
+        let far = Clearance::new(v(5.0, 5.0), &square());
+        assert!(!far.certifies(v(5.0, 5.0), v(5.0, 5.0), 0.0));
+        let inside = Clearance::new(v(1.0, 1.0), &square());
+        assert!(inside.certifies(v(1.0, 1.0), v(1.2, 1.0), 0.5));
+        assert!(!inside.certifies(v(1.0, 1.0), v(1.2, 1.0), 0.8));
     }
 
     /// A wall seen from a point never certifies a reach the exact distance misses: random walls

@@ -18,7 +18,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use crate::geometry;
+use crate::geometry::{self, Clearance};
 use crate::spec::NavSpec;
 use crate::streams;
 use crate::world::{Disc, World};
@@ -29,6 +29,9 @@ pub struct ObstacleSim {
     // Shared: an [`ObstacleWalk`] keeps a state per step.
     boundary: Arc<[Vec2]>,
     discs: Vec<Disc>,
+    /// Per disc, its distance to the walls from a recent centre: most moves in the open need
+    /// no test per wall (the answers are the wall test's).
+    clearances: Vec<Clearance>,
     headings: Vec<f32>,
     velocities: Vec<Vec2>,
     speed: f32,
@@ -55,9 +58,15 @@ impl ObstacleSim {
         let turn = (sigma > 0.0)
             .then(|| Normal::new(0.0, sigma).ok())
             .flatten();
+        let clearances = world
+            .obstacles
+            .iter()
+            .map(|disc| Clearance::new(disc.center, &world.boundary))
+            .collect();
         Self {
             boundary: world.boundary.as_slice().into(),
             discs: world.obstacles.clone(),
+            clearances,
             headings,
             velocities,
             speed,
@@ -73,12 +82,26 @@ impl ObstacleSim {
                 self.headings[i] += turn.sample(&mut self.rng);
             }
             let disc = self.discs[i];
-            let fits = |to: Vec2| {
-                geometry::swept_disc_clear_of_walls(disc.center, to, disc.radius, &self.boundary)
-            };
             let mut direction = Vec2::from_angle(self.headings[i]);
             let mut moved = None;
             let forward = disc.center + direction * self.speed;
+            let mut clearance = self.clearances[i];
+            if !clearance.certifies(disc.center, forward, disc.radius)
+                && clearance.at != disc.center
+                && clearance.may_pay_at(disc.center, disc.radius + 2.0 * self.speed)
+            {
+                clearance = Clearance::new(disc.center, &self.boundary);
+                self.clearances[i] = clearance;
+            }
+            let fits = |to: Vec2| {
+                clearance.certifies(disc.center, to, disc.radius)
+                    || geometry::swept_disc_clear_of_walls(
+                        disc.center,
+                        to,
+                        disc.radius,
+                        &self.boundary,
+                    )
+            };
             if fits(forward) {
                 moved = Some(forward);
             } else {
@@ -188,6 +211,71 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// [`ObstacleSim::step`] with the wall test on every move, as before the clearances.
+    fn step_exactly(sim: &mut ObstacleSim) {
+        for i in 0..sim.discs.len() {
+            if let Some(turn) = &sim.turn {
+                sim.headings[i] += turn.sample(&mut sim.rng);
+            }
+            let disc = sim.discs[i];
+            let fits = |to: Vec2| {
+                geometry::swept_disc_clear_of_walls(disc.center, to, disc.radius, &sim.boundary)
+            };
+            let mut direction = Vec2::from_angle(sim.headings[i]);
+            let mut moved = None;
+            let forward = disc.center + direction * sim.speed;
+            if fits(forward) {
+                moved = Some(forward);
+            } else {
+                let normal = sim.inward_normal(disc.center);
+                let reflected = direction - 2.0 * direction.dot(normal) * normal;
+                let bounced = disc.center + reflected * sim.speed;
+                if reflected.is_finite() && fits(bounced) {
+                    direction = reflected;
+                    moved = Some(bounced);
+                } else if fits(disc.center - direction * sim.speed) {
+                    direction = -direction;
+                    moved = Some(disc.center + direction * sim.speed);
+                }
+            }
+            sim.headings[i] = direction.y.atan2(direction.x);
+            match moved {
+                Some(to) => {
+                    sim.velocities[i] = to - disc.center;
+                    sim.discs[i].center = to;
+                }
+                None => sim.velocities[i] = Vec2::ZERO,
+            }
+        }
+    }
+
+    /// The clearances change no move: 20 worlds x 300 steps against the wall test on every
+    /// move, bit for bit, with bounces among them (so the walls were reached).
+    #[test]
+    fn the_clearances_give_the_walk_of_the_exact_wall_test() {
+        let spec = NavSpec::default();
+        let mut bounces = 0;
+        for seed in 0..20 {
+            let world = World::generate(&spec, seed).unwrap();
+            let mut sim = ObstacleSim::new(&world, &spec);
+            let mut exact = sim.clone();
+            for t in 0..300 {
+                let before = sim.headings.clone();
+                sim.step();
+                step_exactly(&mut exact);
+                assert_eq!(sim.discs(), exact.discs(), "seed {seed}, t = {t}");
+                assert_eq!(sim.velocities(), exact.velocities(), "seed {seed}, t = {t}");
+                assert_eq!(sim.headings, exact.headings, "seed {seed}, t = {t}");
+                bounces += before
+                    .iter()
+                    .zip(&sim.headings)
+                    .filter(|(a, b)| (*a - *b).abs() > 1.0 && (*a - *b).abs() < 5.0)
+                    .count();
+            }
+        }
+        assert!(bounces > 100, "{bounces} bounces");
     }
 
     #[test]
