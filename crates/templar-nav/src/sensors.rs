@@ -11,9 +11,10 @@
 //! loop of segments with its BVH) costs 5-8 us per scan, over the 2 us target, because a BVH
 //! walk and its dispatch per ray cost more than testing 12 segments outright. So [`RangeSensor::scan`]
 //! tests every wall segment and every disc in closed form, with the direction-independent part
-//! of each test (the segment's `t` numerator, the disc's `|m|^2 - r^2`) computed once per scan
-//! into stack arrays: about 2 us. Walls and discs out of the sensor's range (most of them: the
-//! range is 2 m) are dropped first, since they cannot lower a reading. The parry path is kept as [`RangeSensor::scan_parry`], the
+//! of each test (the segment's `t` numerator, the disc's `|m|^2 - r^2`) computed once per scan,
+//! then all the rays of one wall or disc in a branch-free loop over the directions' x and y
+//! (it vectorises). Walls and discs out of the sensor's range (most of them: the range is 2 m)
+//! are dropped first, since they cannot lower a reading. The parry path is kept as [`RangeSensor::scan_parry`], the
 //! reference the fast path is tested against (and both against an independent brute force in
 //! `tests/sensors_brute_force.rs`).
 
@@ -25,9 +26,6 @@ use crate::spec::NavSpec;
 
 use crate::geometry;
 use crate::world::{Disc, World};
-
-/// Walls and discs are processed in stack chunks of this many per scan.
-const CHUNK: usize = 16;
 
 /// A wall or disc is out of range when it is farther than `range x SLACK + SLACK_ABSOLUTE`:
 /// the slack is far above the rounding of the distances (a few ulps), so a skipped one could
@@ -42,6 +40,9 @@ pub struct RangeSensor {
     wall_starts: Vec<Vec2>,
     wall_edges: Vec<Vec2>,
     directions: Vec<Vec2>,
+    /// The directions' x and y apart, so that the loops over the rays vectorise.
+    xs: Vec<f32>,
+    ys: Vec<f32>,
     max_range: f32,
 }
 
@@ -65,9 +66,11 @@ impl RangeSensor {
         let n = boundary.len() as u32;
         let indices = (0..n).map(|i| [i, (i + 1) % n]).collect();
         let walls = Polyline::new(boundary.to_vec(), Some(indices));
-        let directions = (0..rays)
+        let directions: Vec<Vec2> = (0..rays)
             .map(|i| Vec2::from_angle(std::f32::consts::TAU * i as f32 / rays as f32))
             .collect();
+        let xs = directions.iter().map(|d| d.x).collect();
+        let ys = directions.iter().map(|d| d.y).collect();
         let wall_starts = boundary.to_vec();
         let wall_edges = (0..boundary.len())
             .map(|i| boundary[(i + 1) % boundary.len()] - boundary[i])
@@ -77,6 +80,8 @@ impl RangeSensor {
             wall_starts,
             wall_edges,
             directions,
+            xs,
+            ys,
             max_range,
         }
     }
@@ -133,42 +138,27 @@ impl RangeSensor {
     /// hit along its ray.
     fn cast_walls(&self, position: Vec2, out: &mut [f32]) {
         let range = self.max_range;
-        let directions = &self.directions[..out.len()];
+        let (xs, ys) = (&self.xs[..out.len()], &self.ys[..out.len()]);
         let reach = range * SLACK + SLACK_ABSOLUTE;
         let reach_squared = reach * reach;
-        // Per scan, not per ray: the parts of each test that do not depend on the direction,
-        // in fixed-size stack chunks so the scan never allocates.
-        for (starts, edges) in self
-            .wall_starts
-            .chunks(CHUNK)
-            .zip(self.wall_edges.chunks(CHUNK))
-        {
-            let mut to_start = [Vec2::ZERO; CHUNK];
-            let mut t_numerator = [0.0f32; CHUNK];
-            let mut edge = [Vec2::ZERO; CHUNK];
-            let mut n = 0;
-            for (&start, &along) in starts.iter().zip(edges) {
-                // A wall out of range cannot lower any reading (its hits are farther than the
-                // range every reading starts at): skipped, the same readings bit for bit.
-                let q = geometry::closest_point_on_segment(position, start, start + along);
-                if q.distance_squared(position) > reach_squared {
-                    continue;
-                }
-                to_start[n] = start - position;
-                t_numerator[n] = to_start[n].perp_dot(along);
-                edge[n] = along;
-                n += 1;
+        for (&start, &along) in self.wall_starts.iter().zip(&self.wall_edges) {
+            // A wall out of range cannot lower any reading (its hits are farther than the
+            // range every reading starts at): skipped, the same readings bit for bit.
+            let q = geometry::closest_point_on_segment(position, start, start + along);
+            if q.distance_squared(position) > reach_squared {
+                continue;
             }
-            for (direction, best) in directions.iter().zip(out.iter_mut()) {
-                for k in 0..n {
-                    let denominator = direction.perp_dot(edge[k]);
-                    let t = t_numerator[k] / denominator;
-                    let u = to_start[k].perp_dot(*direction) / denominator;
-                    // A parallel edge gives a non-finite or NaN t or u: the test fails.
-                    if t >= 0.0 && (0.0..=1.0).contains(&u) {
-                        *best = best.min(t);
-                    }
-                }
+            // Per wall, the part of the test that does not depend on the direction; then every
+            // ray in one branch-free loop (the minimum does not depend on the walls' order).
+            let to_start = start - position;
+            let t_numerator = to_start.perp_dot(along);
+            for ((&x, &y), best) in xs.iter().zip(ys).zip(out.iter_mut()) {
+                let denominator = x * along.y - y * along.x;
+                let t = t_numerator / denominator;
+                let u = (to_start.x * y - to_start.y * x) / denominator;
+                // A parallel edge gives a non-finite or NaN t or u: the test fails.
+                let hit = t >= 0.0 && (0.0..=1.0).contains(&u);
+                *best = if hit { best.min(t) } else { *best };
             }
         }
     }
@@ -177,37 +167,28 @@ impl RangeSensor {
     /// `position` is inside an obstacle, where every ray reads 0.
     fn cast_discs(&self, position: Vec2, obstacles: &[Disc], out: &mut [f32]) -> bool {
         let range = self.max_range;
-        let directions = &self.directions[..out.len()];
-        for discs in obstacles.chunks(CHUNK) {
-            let mut m = [Vec2::ZERO; CHUNK];
-            let mut c = [0.0f32; CHUNK];
-            let mut n = 0;
-            for disc in discs {
-                let offset = position - disc.center;
-                let square = offset.length_squared();
-                let c_disc = square - disc.radius * disc.radius;
-                if c_disc <= 0.0 {
-                    // Every ray starts inside an obstacle: all read 0.
-                    return true;
-                }
-                // Out of range, as for the walls.
-                let reach = (range + disc.radius) * SLACK + SLACK_ABSOLUTE;
-                if square > reach * reach {
-                    continue;
-                }
-                m[n] = offset;
-                c[n] = c_disc;
-                n += 1;
+        let (xs, ys) = (&self.xs[..out.len()], &self.ys[..out.len()]);
+        for disc in obstacles {
+            let offset = position - disc.center;
+            let square = offset.length_squared();
+            let c = square - disc.radius * disc.radius;
+            if c <= 0.0 {
+                // Every ray starts inside an obstacle: all read 0.
+                return true;
             }
-            for (direction, best) in directions.iter().zip(out.iter_mut()) {
-                for k in 0..n {
-                    let b = m[k].dot(*direction);
-                    let discriminant = b * b - c[k];
-                    if b < 0.0 && discriminant >= 0.0 {
-                        // c / (-b + sqrt) is -b - sqrt without the cancellation when c << b^2.
-                        *best = best.min(c[k] / (discriminant.sqrt() - b));
-                    }
-                }
+            // Out of range, as for the walls.
+            let reach = (range + disc.radius) * SLACK + SLACK_ABSOLUTE;
+            if square > reach * reach {
+                continue;
+            }
+            for ((&x, &y), best) in xs.iter().zip(ys).zip(out.iter_mut()) {
+                let b = offset.x * x + offset.y * y;
+                let discriminant = b * b - c;
+                // c / (-b + sqrt) is -b - sqrt without the cancellation when c << b^2; a miss
+                // computes a NaN or a value it does not keep.
+                let t = c / (discriminant.sqrt() - b);
+                let hit = b < 0.0 && discriminant >= 0.0;
+                *best = if hit { best.min(t) } else { *best };
             }
         }
         false
@@ -339,6 +320,80 @@ mod tests {
         assert!(
             inside > 0 && near > inside,
             "{inside} inside, {near} seeing a disc"
+        );
+    }
+
+    /// The scan ray by ray over every wall and disc, with no range cut: the reference for the
+    /// bits of the loops over the rays.
+    fn scan_ray_by_ray(sensor: &RangeSensor, position: Vec2, obstacles: &[Disc]) -> Vec<f32> {
+        let rays = sensor.directions.len();
+        if obstacles
+            .iter()
+            .any(|o| (position - o.center).length_squared() - o.radius * o.radius <= 0.0)
+        {
+            return vec![0.0; rays];
+        }
+        let inverse = 1.0 / sensor.max_range;
+        sensor
+            .directions
+            .iter()
+            .map(|&direction| {
+                let mut best = sensor.max_range;
+                for (&start, &along) in sensor.wall_starts.iter().zip(&sensor.wall_edges) {
+                    let to_start = start - position;
+                    let denominator = direction.perp_dot(along);
+                    let t = to_start.perp_dot(along) / denominator;
+                    let u = to_start.perp_dot(direction) / denominator;
+                    if t >= 0.0 && (0.0..=1.0).contains(&u) {
+                        best = best.min(t);
+                    }
+                }
+                for o in obstacles {
+                    let m = position - o.center;
+                    let c = m.length_squared() - o.radius * o.radius;
+                    let b = m.dot(direction);
+                    let discriminant = b * b - c;
+                    if b < 0.0 && discriminant >= 0.0 {
+                        best = best.min(c / (discriminant.sqrt() - b));
+                    }
+                }
+                (best * inverse).clamp(0.0, 1.0)
+            })
+            .collect()
+    }
+
+    /// The scans are the ray-by-ray readings bit for bit: 2000 random positions in each of 10
+    /// generated worlds, walls and obstacles (many of them in range, some positions inside one).
+    #[test]
+    fn scans_are_the_ray_by_ray_readings_bit_for_bit() {
+        use rand::Rng;
+        let spec = NavSpec::default();
+        let mut rng = crate::streams::world_stream(15, crate::streams::SWEEP);
+        let (mut seen, mut inside) = (0, 0);
+        for seed in 0..10 {
+            let world = World::generate(&spec, seed).unwrap();
+            let sensor = RangeSensor::new(&world, &spec);
+            let (lo, hi) = world
+                .boundary
+                .iter()
+                .fold((Vec2::INFINITY, Vec2::NEG_INFINITY), |(lo, hi), &v| {
+                    (lo.min(v), hi.max(v))
+                });
+            for _ in 0..2000 {
+                let at = Vec2::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y));
+                let expected = scan_ray_by_ray(&sensor, at, &world.obstacles);
+                let (mut both, mut walls) = ([0.0f32; 32], [0.0f32; 32]);
+                sensor.scan_with_walls(at, &world.obstacles, &mut both, &mut walls);
+                assert_eq!(both.map_bits(), expected.map_bits(), "seed {seed} at {at}");
+                let bare = scan_ray_by_ray(&sensor, at, &[]);
+                assert_eq!(walls.map_bits(), bare.map_bits(), "seed {seed} at {at}");
+                inside += usize::from(expected.iter().all(|&r| r == 0.0));
+                seen += usize::from(expected != bare);
+            }
+        }
+        assert!(
+            inside > 20 && seen > 5000,
+            "{inside} inside, {seen} seeing a disc"
         );
     }
 
