@@ -24,7 +24,7 @@ use crate::streams;
 use crate::world::{Disc, World};
 
 /// The obstacles of one world, moving.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct ObstacleSim {
     // Shared: an [`ObstacleWalk`] keeps a state per step.
     boundary: Arc<[Vec2]>,
@@ -37,6 +37,20 @@ pub struct ObstacleSim {
     speed: f32,
     turn: Option<Normal<f32>>,
     rng: ChaCha8Rng,
+    /// The recorded walk this state lies on and its time there: a step within the recording
+    /// copies the next recorded state instead of computing it (the same state, bit for bit).
+    replay: Option<(Arc<[ObstacleSim]>, usize)>,
+}
+
+impl std::fmt::Debug for ObstacleSim {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ObstacleSim")
+            .field("discs", &self.discs)
+            .field("headings", &self.headings)
+            .field("velocities", &self.velocities)
+            .field("replay", &self.replay.as_ref().map(|(_, t)| t))
+            .finish_non_exhaustive()
+    }
 }
 
 impl ObstacleSim {
@@ -72,11 +86,23 @@ impl ObstacleSim {
             speed,
             turn,
             rng,
+            replay: None,
         }
     }
 
     /// Advances every obstacle by one step.
     pub fn step(&mut self) {
+        if let Some((states, t)) = self.replay.take()
+            && let Some(next) = states.get(t + 1)
+        {
+            self.discs.clone_from(&next.discs);
+            self.clearances.clone_from(&next.clearances);
+            self.headings.clone_from(&next.headings);
+            self.velocities.clone_from(&next.velocities);
+            self.rng.clone_from(&next.rng);
+            self.replay = Some((states, t + 1));
+            return;
+        }
         for i in 0..self.discs.len() {
             if let Some(turn) = &self.turn {
                 self.headings[i] += turn.sample(&mut self.rng);
@@ -158,12 +184,13 @@ impl ObstacleSim {
 }
 
 /// The walk of one world's obstacles recorded step by step: the state after `t` steps is a
-/// clone instead of `t` steps from t = 0 (training rollouts start at random obstacle times,
-/// ~50 steps on average, and run at most a few dozen). The walk depends on the world alone, so
-/// a clone is the same state, bit for bit.
+/// clone instead of `t` steps from t = 0, and its steps within the recording are copies of the
+/// next states (training rollouts start at random obstacle times, ~50 steps on average, and
+/// run at most a few dozen). The walk depends on the world alone, so a copy is the same state,
+/// bit for bit.
 #[derive(Debug, Clone)]
 pub struct ObstacleWalk {
-    states: Vec<ObstacleSim>,
+    states: Arc<[ObstacleSim]>,
 }
 
 impl ObstacleWalk {
@@ -176,13 +203,18 @@ impl ObstacleWalk {
             sim.step();
             states.push(sim.clone());
         }
-        Self { states }
+        Self {
+            states: states.into(),
+        }
     }
 
     /// The obstacles after `t` steps (walked on from the last recorded state beyond it).
     pub fn at(&self, t: usize) -> ObstacleSim {
         let last = self.states.len() - 1;
         let mut sim = self.states[t.min(last)].clone();
+        if t < last {
+            sim.replay = Some((Arc::clone(&self.states), t));
+        }
         for _ in last..t {
             sim.step();
         }
@@ -287,13 +319,16 @@ mod tests {
         // 30.. walks on beyond the recording.
         for t in 0..45 {
             let mut at = walk.at(t);
-            assert_eq!(at.discs(), sim.discs(), "t = {t}");
-            assert_eq!(at.velocities(), sim.velocities(), "t = {t}");
-            // The random stream is where the walk left it too.
+            // Stepped on, within the recording (copies) and beyond it: the random stream is
+            // where the walk left it too.
             let mut next = sim.clone();
-            next.step();
-            at.step();
-            assert_eq!(at.discs(), next.discs(), "t = {t} + 1");
+            for k in 0..40 {
+                assert_eq!(at.discs(), next.discs(), "t = {t} + {k}");
+                assert_eq!(at.velocities(), next.velocities(), "t = {t} + {k}");
+                assert_eq!(at.headings, next.headings, "t = {t} + {k}");
+                next.step();
+                at.step();
+            }
             sim.step();
         }
         assert_ne!(sim.discs(), world.obstacles.as_slice());
