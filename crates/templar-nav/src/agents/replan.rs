@@ -144,9 +144,10 @@ impl Replan {
             return Some(kept);
         }
         let free = walls.free.without(&shapes);
-        // Start and goal in different parts of the free space (an obstacle closing a passage):
-        // the mesh would find no path (as for `L*`), so it is not built.
-        if free.separates(position, goal) {
+        // Start and goal in different parts of the free space (an obstacle closing a passage),
+        // or one of them off it (in the slack of shapes that overlap): the mesh would find no
+        // path, so it is not built.
+        if free.surely_no_path(position, goal) {
             return None;
         }
         let mut mesh = free.mesh().ok()??;
@@ -440,47 +441,60 @@ mod tests {
     }
 
     #[test]
-    fn separated_positions_are_the_ones_the_mesh_finds_no_path_between() {
-        // Seeded worlds, the obstacles grown until they close passages, positions along the
-        // straight line from start to goal: wherever the free space separates a position from
-        // the goal, the mesh (as `plan_from` would query it) has no path.
+    fn positions_without_a_path_are_the_ones_the_mesh_finds_no_path_from() {
+        // Seeded worlds, the obstacles grown until they close passages and overlap, positions
+        // along the straight line from start to goal and around each obstacle's shape (inside
+        // it, in its slack, just outside): wherever the free space says there is surely no
+        // path, the mesh, queried as `plan_from` queries it, finds none.
         let spec = crate::spec::NavSpec::default();
-        let (mut separated, mut checked) = (0, 0);
+        let (mut decided, mut off, mut checked) = (0, 0, 0);
         for seed in 0..30 {
             let world = World::generate(&spec, seed).unwrap();
             let mut replan = Replan::new(&spec.agent);
             replan.reset(&world, 0);
             let walls = replan.walls.as_ref().unwrap();
             for grown in [0.3, 0.8, 1.3] {
-                let shapes = obstacle_shapes_with(
-                    &world.obstacles,
-                    spec.agent.radius + CLEARANCE + grown,
-                    REPLAN_SIDES,
-                )
-                .unwrap();
+                let reach = spec.agent.radius + CLEARANCE + grown;
+                let shapes = obstacle_shapes_with(&world.obstacles, reach, REPLAN_SIDES).unwrap();
                 let free = walls.free.without(&shapes);
                 let Some(mesh) = free.mesh().unwrap() else {
                     continue;
                 };
-                for k in 0..16 {
-                    let position = world.start.lerp(world.goal, k as f32 / 16.0);
+                let along = (0..16).map(|k| world.start.lerp(world.goal, k as f32 / 16.0));
+                let around = world.obstacles.iter().flat_map(|disc| {
+                    (0..8).flat_map(move |k| {
+                        let angle = k as f32 * std::f32::consts::TAU / 8.0 + 0.3;
+                        let direction = Vec2::new(angle.cos(), angle.sin());
+                        [-0.15, -0.08, -0.03, 0.01, 0.05]
+                            .map(|depth| disc.center + direction * (disc.radius + reach + depth))
+                    })
+                });
+                for position in along.chain(around) {
                     checked += 1;
-                    if free.separates(position, world.goal) {
-                        separated += 1;
-                        let mut mesh = mesh.clone();
-                        assert!(mesh.point_in_mesh(position), "world {seed}, k {k}");
-                        assert!(
-                            mesh_path(&mut mesh, position, world.goal).is_none(),
-                            "world {seed}, grown {grown}, k {k}"
-                        );
+                    if !free.surely_no_path(position, world.goal) {
+                        continue;
                     }
+                    decided += 1;
+                    let mut mesh = mesh.clone();
+                    off += usize::from(!mesh.point_in_mesh(position));
+                    let from = if mesh.point_in_mesh(position) {
+                        Some(position)
+                    } else {
+                        mesh.closest_point(position)
+                    };
+                    let path = from.and_then(|from| mesh_path(&mut mesh, from, world.goal));
+                    assert!(path.is_none(), "world {seed}, grown {grown}, {position}");
+                    // Polyanya itself, with its tree, agrees.
+                    let baked = mesh.into_mesh();
+                    assert!(
+                        baked.path(position, world.goal).is_none(),
+                        "world {seed}, grown {grown}, {position}"
+                    );
                 }
             }
         }
-        assert!(
-            separated > 20 && separated < checked,
-            "{separated} of {checked}"
-        );
+        assert!(decided > 200 && decided < checked, "{decided} of {checked}");
+        assert!(off > 20, "{off} off the mesh");
     }
 
     #[test]

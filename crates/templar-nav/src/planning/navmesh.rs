@@ -44,6 +44,22 @@ const GRID_BITS: i32 = 21;
 /// products puts a point within about a centimetre of an edge on it).
 const SURELY_INSIDE: f32 = 0.02;
 
+/// Polyanya's defaults for placing a point on the mesh (`Mesh::search_delta`, `search_steps`):
+/// [`FreeSpace::surely_no_path`] reads the ends as the search will.
+const SEARCH_DELTA: f32 = 0.1;
+const SEARCH_STEPS: u32 = 2;
+
+/// Where a point is in the free space, told only beyond [`SURELY_INSIDE`] from every ring.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Place {
+    /// Inside this shape (by index).
+    In(usize),
+    /// Outside every shape.
+    Out,
+    /// Too close to a ring to say.
+    Unsure,
+}
+
 /// Contours smaller than this many square grid steps are slivers and dropped.
 const SLIVER_AREA: u64 = 64;
 
@@ -158,18 +174,50 @@ impl FreeSpace {
     /// joins them. A draw whose start and goal are separated thus has no path, and it is known
     /// before the triangulation (rejected draws are about a fifth of `World::generate`'s plans).
     pub(crate) fn separates(&self, a: Vec2, b: Vec2) -> bool {
-        match (self.part_of(a), self.part_of(b)) {
-            (Some(i), Some(j)) => i != j,
+        matches!((self.place(a), self.place(b)), (Place::In(i), Place::In(j)) if i != j)
+    }
+
+    /// Whether polyanya surely finds no path on this free space's mesh from `a` to `b` as it
+    /// reads them (`Mesh::path`: each end is placed in the polygons at the first of its samples
+    /// that is in any, the point itself, then a half circle at the search distance): an end
+    /// whose every sample is surely outside the free space, or ends placed in different parts.
+    ///
+    /// A sample at least [`SURELY_INSIDE`] from every ring is surely in a polygon of the part
+    /// it is in (or in none, outside every part), as for [`FreeSpace::separates`], which this
+    /// extends to ends off the free space (`replan`'s agent in the slack of a circumscribed
+    /// shape). A sample nearer a ring leaves the question open.
+    pub(crate) fn surely_no_path(&self, a: Vec2, b: Vec2) -> bool {
+        match (self.reading(a), self.reading(b)) {
+            (Place::Out, _) | (_, Place::Out) => true,
+            (Place::In(i), Place::In(j)) => i != j,
             _ => false,
         }
     }
 
-    /// The shape `point` is inside, `None` if it is in none or too close to a ring to say.
-    fn part_of(&self, point: Vec2) -> Option<usize> {
+    /// Where polyanya's search places `point`: the place of its first sample that is not
+    /// surely outside, [`Place::Out`] if none is in the free space.
+    fn reading(&self, point: Vec2) -> Place {
+        for step in 0..SEARCH_STEPS {
+            let sample = 10;
+            for i in 0..=(sample * step) {
+                let angle = i as f32 * std::f32::consts::TAU / (sample * (step + 1)) as f32;
+                let (x, y) = angle.sin_cos();
+                match self.place(point + Vec2::new(x, y) * SEARCH_DELTA * step as f32) {
+                    Place::Out => continue,
+                    place => return place,
+                }
+            }
+        }
+        Place::Out
+    }
+
+    /// The shape `point` is inside, or outside every shape, by at least [`SURELY_INSIDE`] from
+    /// every ring.
+    fn place(&self, point: Vec2) -> Place {
         // In grid units, where the ring vertices are integers.
         let p = point.as_dvec2() / f64::from(self.grid.step);
         let margin = f64::from(SURELY_INSIDE / self.grid.step);
-        let mut part = None;
+        let mut place = Place::Out;
         for (index, shape) in self.shapes.iter().enumerate() {
             // Crossing parity over the outer ring and the holes.
             let mut inside = false;
@@ -181,7 +229,7 @@ impl FreeSpace {
                         DVec2::new(f64::from(q1.x), f64::from(q1.y)),
                     );
                     if segment_distance(p, a, b) < margin {
-                        return None;
+                        return Place::Unsure;
                     }
                     if (a.y > p.y) != (b.y > p.y)
                         && p.x < a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y)
@@ -191,10 +239,10 @@ impl FreeSpace {
                 }
             }
             if inside {
-                part = Some(index);
+                place = Place::In(index);
             }
         }
-        part
+        place
     }
 
     /// The navmesh of the free space; `Ok(None)` if the free space is empty.
@@ -773,6 +821,13 @@ mod tests {
             Vec2::new(size, size),
             Vec2::new(0.0, size),
         ]
+    }
+
+    #[test]
+    fn the_reading_of_path_ends_uses_polyanyas_defaults() {
+        let mesh = Mesh::default();
+        assert_eq!(mesh.search_delta(), SEARCH_DELTA);
+        assert_eq!(mesh.search_steps(), SEARCH_STEPS);
     }
 
     #[test]
