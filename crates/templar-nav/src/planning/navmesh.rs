@@ -703,9 +703,11 @@ impl Navmesh {
     /// The point `point` (in no polygon) as polyanya's search starts from it in `polygon`.
     ///
     /// Polyanya makes such a point only in its own point location. Its `get_point_layer` keeps
-    /// the point it is given and names the first polygon (in index order, unbaked) containing
-    /// it; so for that one call `polygon` is made a triangle around the point (no polygon
-    /// before it contains the point), then restored.
+    /// the point it is given and names the first polygon (in index order, unbaked) that its
+    /// containment test accepts; that test also accepts points outside a polygon's bounding
+    /// box (near a sharp corner, where it skips the edges it finds the point on), so for that
+    /// one call the polygons are stand-ins that accept nothing, `polygon`'s a triangle around
+    /// the point, and the layer's own are put back after it.
     fn at_in(&mut self, point: Vec2, polygon: u32) -> Coords {
         let layer = &mut self.mesh.layers[0];
         let first = layer.vertices.len() as u32;
@@ -717,13 +719,13 @@ impl Navmesh {
             ]
             .map(|corner| Vertex::new(point + corner, Vec::new())),
         );
-        let own = std::mem::replace(
-            &mut layer.polygons[polygon as usize].vertices,
-            vec![first, first + 1, first + 2],
-        );
+        // A corner beyond the vertices: polyanya's test rejects the polygon at once.
+        let mut stand_ins = vec![Polygon::new(vec![u32::MAX], false); polygon as usize];
+        stand_ins.push(Polygon::new(vec![first, first + 1, first + 2], false));
+        let own = std::mem::replace(&mut layer.polygons, stand_ins);
         let found = self.mesh.get_point_layer(point);
         let layer = &mut self.mesh.layers[0];
-        layer.polygons[polygon as usize].vertices = own;
+        layer.polygons = own;
         layer.vertices.truncate(first as usize);
         debug_assert_eq!(found.len(), 1);
         debug_assert_eq!(found[0].polygon(), polygon);
