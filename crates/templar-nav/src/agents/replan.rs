@@ -21,7 +21,9 @@
 
 use crate::episode::{Action, Controller, Percept, Privileged};
 use crate::planning::shapes::{ConvexShape, polygon_contains, wall_shapes_with};
-use crate::planning::{FreeSpace, Path, checked_boundary, mesh_path, obstacle_shapes_with};
+use crate::planning::{
+    FreeSpace, Path, SpareLists, checked_boundary, mesh_path, obstacle_shapes_with,
+};
 use crate::spec::AgentSpec;
 use crate::world::{Disc, World};
 use glam::Vec2;
@@ -40,6 +42,8 @@ pub struct Replan {
     last_path: Option<Path>,
     /// Reused buffer of the obstacles grown by their reach.
     grown: Vec<Disc>,
+    /// The last mesh's lists, for the next one.
+    spare: SpareLists,
 }
 
 /// The walls' part of the plan, the same every step of a world.
@@ -90,6 +94,7 @@ impl Replan {
             walls: None,
             last_path: None,
             grown: Vec::new(),
+            spare: SpareLists::default(),
         }
     }
 
@@ -101,7 +106,7 @@ impl Replan {
     /// The shortest path from `position` to `goal` with `obstacles` frozen where they are, on
     /// the walls triangulation prepared by `reset`; `None` before `reset` or if disconnected.
     pub fn plan(&self, position: Vec2, goal: Vec2, obstacles: &[Disc]) -> Option<Path> {
-        self.plan_from(position, goal, obstacles, None)
+        self.plan_from(position, goal, obstacles, None, &mut SpareLists::default())
     }
 
     /// [`Replan::plan`], keeping `previous` (the last step's path) while it is still valid: its
@@ -114,6 +119,7 @@ impl Replan {
         goal: Vec2,
         obstacles: &[Disc],
         previous: Option<&Path>,
+        spare: &mut SpareLists,
     ) -> Option<Path> {
         let walls = self.walls.as_ref()?;
         let shapes =
@@ -150,7 +156,7 @@ impl Replan {
         if free.surely_no_path(position, goal) {
             return None;
         }
-        let mut mesh = free.mesh().ok()??;
+        let mut mesh = free.mesh_with(spare).ok()??;
         // The circumscribed shapes are slightly larger than the true forbidden region and the
         // dynamics are noisy, so the agent may stand just outside the mesh: plan from the
         // closest mesh point then (the first leg still starts at `position`).
@@ -159,7 +165,9 @@ impl Replan {
         } else {
             mesh.closest_point(position)?
         };
-        let mut path = mesh_path(&mut mesh, from, goal)?;
+        let path = mesh_path(&mut mesh, from, goal);
+        mesh.recycle(spare);
+        let mut path = path?;
         if from != position {
             path.length += from.distance(position);
             path.points.insert(0, position);
@@ -250,10 +258,18 @@ impl Controller for Replan {
             }));
         let grown = std::mem::take(&mut self.grown);
         let previous = self.last_path.take();
+        let mut spare = std::mem::take(&mut self.spare);
         self.last_path = self
-            .plan_from(position, percept.goal, &grown, previous.as_ref())
-            .or_else(|| self.plan(position, percept.goal, obstacles));
+            .plan_from(
+                position,
+                percept.goal,
+                &grown,
+                previous.as_ref(),
+                &mut spare,
+            )
+            .or_else(|| self.plan_from(position, percept.goal, obstacles, None, &mut spare));
         self.grown = grown;
+        self.spare = spare;
         if let Some(path) = &self.last_path {
             // The first corner that is not where the agent already stands.
             if let Some(target) = path.points.iter().find(|p| p.distance(position) > 1e-6) {

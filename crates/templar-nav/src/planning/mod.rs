@@ -61,7 +61,7 @@ use polyanya::Mesh;
 use thiserror::Error;
 
 use crate::scene::{Disc, World};
-pub(crate) use navmesh::{FreeSpace, Navmesh};
+pub(crate) use navmesh::{FreeSpace, Navmesh, SpareLists};
 use shapes::{
     Circumscriber, ConvexShape, counter_clockwise, polygon_contains, wall_shapes,
     wall_shapes_cutting,

@@ -256,10 +256,16 @@ impl FreeSpace {
     /// [`SURELY_INSIDE`] of a ring) are too few to pay for the flood over every mesh. The
     /// search finds no path between islands either way.
     pub(crate) fn mesh(&self) -> Result<Option<Navmesh>, PlanError> {
-        let Some(mut layer) = self.triangles()? else {
+        self.mesh_with(&mut SpareLists::default())
+    }
+
+    /// [`FreeSpace::mesh`], its polygons' and vertices' lists taken from `spare` while it has
+    /// any (see [`Navmesh::recycle`]).
+    pub(crate) fn mesh_with(&self, spare: &mut SpareLists) -> Result<Option<Navmesh>, PlanError> {
+        let Some(mut layer) = self.triangles(spare)? else {
             return Ok(None);
         };
-        merge_polygons(&mut layer);
+        merge_polygons(&mut layer, spare);
         Ok(Some(Navmesh::new(Mesh {
             layers: vec![layer],
             ..Mesh::default()
@@ -268,7 +274,7 @@ impl FreeSpace {
 
     /// The constrained Delaunay triangulation of the free space, its free triangles as
     /// polyanya's layer; `Ok(None)` if the free space is empty.
-    fn triangles(&self) -> Result<Option<Layer>, PlanError> {
+    fn triangles(&self, spare: &mut SpareLists) -> Result<Option<Layer>, PlanError> {
         // Room for everything up front (Euler: about 3 edges and 2 faces per vertex): growing
         // the arrays was a tenth of the triangulation. Capacity changes no handle.
         let vertices = self.shapes.iter().flatten().map(Vec::len).sum::<usize>();
@@ -309,7 +315,7 @@ impl FreeSpace {
             }
         }
         let free = classify(&cdt, &free_left)?;
-        Ok(triangle_layer(&cdt, &free))
+        Ok(triangle_layer(&cdt, &free, spare))
     }
 }
 
@@ -375,19 +381,16 @@ fn classify(
 fn triangle_layer(
     cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>,
     free: &[bool],
+    spare: &mut SpareLists,
 ) -> Option<Layer> {
     let mut face_to_polygon = vec![u32::MAX; cdt.num_all_faces()];
     let mut polygons = Vec::new();
     for face in cdt.inner_faces() {
         if free[face.fix().index()] {
             face_to_polygon[face.fix().index()] = polygons.len() as u32;
-            polygons.push(Polygon::new(
-                face.vertices()
-                    .iter()
-                    .map(|v| v.fix().index() as u32)
-                    .collect(),
-                false,
-            ));
+            let mut corners = spare.take(3);
+            corners.extend(face.vertices().iter().map(|v| v.fix().index() as u32));
+            polygons.push(Polygon::new(corners, false));
         }
     }
     if polygons.is_empty() {
@@ -398,14 +401,17 @@ fn triangle_layer(
         .map(|vertex| {
             // Room for the usual degree up front (a Delaunay vertex has six neighbours on
             // average): collecting the unsized circulator grew most of these lists twice.
-            let mut around: Vec<u32> = Vec::with_capacity(8);
+            let mut around = spare.take(8);
             around.extend(
                 vertex
                     .out_edges()
                     .map(|edge| face_to_polygon[edge.face().fix().index()]),
             );
             match around.iter().position(|&p| p != u32::MAX) {
-                None => around = vec![u32::MAX],
+                None => {
+                    around.clear();
+                    around.push(u32::MAX);
+                }
                 Some(first) => {
                     around.rotate_left(first);
                     around.dedup();
@@ -432,7 +438,7 @@ fn triangle_layer(
 /// geo's `is_ccw_convex`): every other corner is a corner of one of the two. So only those two
 /// are tested, exactly ([`orientation`]). The test
 /// `merging_equals_polyanyas_merge_on_generated_worlds` compares the two on generated worlds.
-fn merge_polygons(layer: &mut Layer) {
+fn merge_polygons(layer: &mut Layer, spare: &mut SpareLists) {
     let Layer {
         vertices, polygons, ..
     } = layer;
@@ -493,17 +499,19 @@ fn merge_polygons(layer: &mut Layer) {
                 continue;
             }
             // Polyanya's order: from e1 around this polygon to e0, then around the other to e1.
-            let joined: Vec<u32> = (0..corners)
-                .map(|i| own[(k + 1 + i) % corners])
-                .take_while(|&v| v != e0)
-                .chain(
-                    (0..theirs.len())
-                        .map(|i| theirs[(at0 + i) % theirs.len()])
-                        .take_while(|&v| v != e1),
-                )
-                .collect();
+            let mut joined = spare.take(corners + theirs.len() - 2);
+            joined.extend(
+                (0..corners)
+                    .map(|i| own[(k + 1 + i) % corners])
+                    .take_while(|&v| v != e0)
+                    .chain(
+                        (0..theirs.len())
+                            .map(|i| theirs[(at0 + i) % theirs.len()])
+                            .take_while(|&v| v != e1),
+                    ),
+            );
             sets.union(index, other);
-            polygons[index].vertices = joined;
+            spare.keep(std::mem::replace(&mut polygons[index].vertices, joined));
             polygons[index].is_one_way = false;
             break;
         }
@@ -526,7 +534,9 @@ fn merge_polygons(layer: &mut Layer) {
             new_indexes[i] = new_indexes[root];
         }
     }
-    polygons.truncate(kept as usize);
+    for merged in polygons.drain(kept as usize..) {
+        spare.keep(merged.vertices);
+    }
     for vertex in vertices.iter_mut() {
         for p in vertex.polygons.iter_mut() {
             if *p != u32::MAX {
@@ -584,6 +594,23 @@ impl UnionFind {
     fn union(&mut self, x: usize, y: usize) {
         let (x, y) = (self.find(x), self.find(y));
         self.parent[y] = x;
+    }
+}
+
+/// Index lists of dropped meshes, for the next ones: a mesh's polygons and vertices are a
+/// few hundred small lists, and `replan` builds a mesh at about every other step.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct SpareLists(Vec<Vec<u32>>);
+
+impl SpareLists {
+    /// An empty list, with room for `capacity` if none is spare.
+    fn take(&mut self, capacity: usize) -> Vec<u32> {
+        self.0.pop().unwrap_or_else(|| Vec::with_capacity(capacity))
+    }
+
+    fn keep(&mut self, mut list: Vec<u32>) {
+        list.clear();
+        self.0.push(list);
     }
 }
 
@@ -792,6 +819,18 @@ impl Navmesh {
             .find(|&q| self.holds(q))
     }
 
+    /// Hands the mesh's polygon and vertex lists to `spare` for the next mesh.
+    pub(crate) fn recycle(self, spare: &mut SpareLists) {
+        for layer in self.mesh.layers {
+            for vertex in layer.vertices {
+                spare.keep(vertex.polygons);
+            }
+            for polygon in layer.polygons {
+                spare.keep(polygon.vertices);
+            }
+        }
+    }
+
     /// The baked polyanya mesh.
     pub(crate) fn into_mesh(mut self) -> Mesh {
         self.bake();
@@ -941,11 +980,14 @@ mod tests {
                     crate::planning::obstacle_shapes_with(&world.obstacles, radius + grown, sides)
                         .unwrap(),
                 );
-                let Some(layer) = FreeSpace::new(&boundary, &shapes).triangles().unwrap() else {
+                let Some(layer) = FreeSpace::new(&boundary, &shapes)
+                    .triangles(&mut SpareLists::default())
+                    .unwrap()
+                else {
                     continue;
                 };
                 let mut ours = layer.clone();
-                merge_polygons(&mut ours);
+                merge_polygons(&mut ours, &mut SpareLists::default());
                 let mut theirs = layer.clone();
                 theirs.merge_polygons();
                 let case = format!("world {seed}, {sides} sides, grown {grown}");
