@@ -31,4 +31,5 @@ pub mod spec;
 pub mod streams;
 pub mod trace;
 pub mod training;
+pub mod wall_risk;
 pub mod world;

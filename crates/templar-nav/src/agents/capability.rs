@@ -60,7 +60,11 @@
 //! The guidance plans on the static map, so the agent knows its walls: with `wall_reach` (1.5
 //! steps by default) the executed capability's actions whose swept disc would reach a wall are
 //! masked like stuck ones (unless every action would be). The fine states blur a wall between
-//! rays; obstacles are left to the policies.
+//! rays; obstacles are left to the policies. A move the sweep passes may still graze a wall
+//! once the heading noise acts: with `wall_risk` ([`crate::wall_risk`], on in
+//! [`CapabilityParams::with_contact`]) the mask passes only moves whose probability of a wall
+//! this step is at most it (the least risky ones where none is), and the fallback and the final
+//! approach heed it too.
 //!
 //! # The learned contact predicate
 //!
@@ -110,6 +114,7 @@ use crate::motion::{self, MotionTracker};
 use crate::ring::{ACTIONS, HEADINGS, PREDICATES, WAIT, heading_vector, predicate_vector};
 use crate::sensors::RangeSensor;
 use crate::trace::{Decision, DecisionMemo};
+use crate::wall_risk::WallRisk;
 use crate::world::World;
 
 /// The agent's name in result files.
@@ -165,6 +170,22 @@ pub struct CapabilityParams {
     /// path error %): `None` 58.1, 33.3 / 52.3, 44.4; 1.0 61.6, 33.3 / 57.2, 44.6; 1.5 62.0,
     /// 33.4 / 57.9, 44.9; 2.0 61.5, 33.7 / 57.8, 45.6 (BENCHMARKS.md, "The agents at a danger").
     pub wall_reach: Option<f32>,
+    /// With [`CapabilityParams::wall_reach`], the largest probability that a move meets a wall
+    /// this step under the agent's heading and step noise ([`crate::wall_risk`]) for the wall
+    /// mask to pass it; where no move passes, the least risky ones do, not every move. `None`:
+    /// the nominal sweep alone.
+    pub wall_risk: Option<f32>,
+    /// With [`CapabilityParams::wall_risk`], the final approach and the fallback along the
+    /// guidance heed it too: the final capability yields to the capabilities, the fallback
+    /// takes the heading nearest the guidance among those the mask passes.
+    pub wall_risk_everywhere: bool,
+    /// With [`CapabilityParams::wall_risk`], the steps without a new least static-map distance
+    /// to the goal after which the mask passes moves of risk up to
+    /// [`CapabilityParams::wall_risk_relaxed`] until the next one: where the shortest path
+    /// grazes a wall's corner, the pass the noise makes risky is still taken.
+    pub wall_risk_patience: usize,
+    /// See [`CapabilityParams::wall_risk_patience`].
+    pub wall_risk_relaxed: f32,
     /// With a contact predictor ([`CapabilityAgent::with_contact_model`]), the executed
     /// capability takes only actions whose learned contact probability is at most this, unless
     /// no move is left (waiting is rated by the waiting table, or kept without one); `None`:
@@ -207,6 +228,10 @@ impl Default for CapabilityParams {
             learned_in_danger: true,
             learned_fallback_in_danger: None,
             wall_reach: Some(1.5),
+            wall_risk: None,
+            wall_risk_everywhere: false,
+            wall_risk_patience: 10,
+            wall_risk_relaxed: 1.0,
             contact_threshold: None,
             contact_fallback_threshold: None,
             contact_final_threshold: None,
@@ -223,7 +248,9 @@ impl CapabilityParams {
     /// worlds: the executed capability takes only actions rated at most 0.1 (its backward ones
     /// where no forward one is left), its values lose 0.7 times each action's contact
     /// probability and gain 0.4 times its cosine with the guidance; the fallback along the
-    /// guidance takes the heading nearest it rated at most 0.1. The agent needs both tables
+    /// guidance takes the heading nearest it rated at most 0.1; the wall mask, the fallback
+    /// and the final approach heed the probability of a wall under the noise
+    /// ([`CapabilityParams::wall_risk`], [`crate::agents::complex::WALL_RISK`]). The agent needs both tables
     /// ([`CapabilityAgent::with_contact_model`], [`CapabilityAgent::with_wait_contact_model`]):
     /// without the waiting table waiting is not penalised, and it is taken where an obstacle
     /// approaches.
@@ -234,6 +261,8 @@ impl CapabilityParams {
             contact_fallback_threshold: Some(0.1),
             contact_weight: 0.7,
             progress_weight: 0.4,
+            wall_risk: Some(crate::agents::complex::WALL_RISK),
+            wall_risk_everywhere: true,
             ..Self::default()
         }
     }
@@ -438,6 +467,12 @@ pub struct CapabilityAgent {
     contact: Option<Arc<ContactModel>>,
     wait_contact: Option<Arc<ContactModel>>,
     contact_tracker: ContactTracker,
+    wall_model: WallRisk,
+    /// The headings the wall mask passes at this step's position (with `wall_risk`).
+    wall_filter: Option<(Vec2, [bool; HEADINGS])>,
+    /// The least static-map distance to the goal so far, and the steps since it was reached
+    /// (for [`CapabilityParams::wall_risk_patience`]).
+    wall_best: (f32, usize),
     memo: DecisionMemo,
 }
 
@@ -472,6 +507,9 @@ impl CapabilityAgent {
             contact: None,
             wait_contact: None,
             contact_tracker: ContactTracker::default(),
+            wall_model: WallRisk::new(&spec.agent),
+            wall_filter: None,
+            wall_best: (f32::INFINITY, 0),
             memo: DecisionMemo::default(),
         })
     }
@@ -504,6 +542,64 @@ impl CapabilityAgent {
         Some(model.probability(&f))
     }
 
+    /// Whether world action `world` from `position` passes the wall mask: its disc swept over
+    /// [`CapabilityParams::wall_reach`] clears the walls, or, with
+    /// [`CapabilityParams::wall_risk`], the noise-aware filter passes it (always for waiting,
+    /// with no reach set, or before `reset`).
+    fn walls_open(&self, position: Vec2, world: usize) -> bool {
+        if let Some((at, open)) = self.wall_filter.as_ref()
+            && *at == position
+            && world < HEADINGS
+        {
+            return open[world];
+        }
+        self.params.wall_reach.is_none_or(|r| {
+            self.boundary.is_empty()
+                || clear_of_walls(
+                    position,
+                    world,
+                    r * self.step_length,
+                    self.radius,
+                    &self.boundary,
+                )
+        })
+    }
+
+    /// With [`CapabilityParams::wall_risk`], the world headings the noise-aware wall mask
+    /// passes at `position` ([`WallRisk::open_headings`]).
+    /// `in_force` false: the relaxed threshold ([`CapabilityParams::wall_risk_patience`]).
+    fn open_headings(&self, position: Vec2, in_force: bool) -> Option<(Vec2, [bool; HEADINGS])> {
+        let (threshold, reach) = (self.params.wall_risk?, self.params.wall_reach?);
+        let threshold = if in_force {
+            threshold
+        } else {
+            threshold.max(self.params.wall_risk_relaxed)
+        };
+        if self.boundary.is_empty() {
+            return None;
+        }
+        let reach = reach * self.step_length;
+        let open = (self.wall_model).open_headings(position, reach, threshold, &self.boundary);
+        Some((position, open))
+    }
+
+    /// Whether `action` from `position` keeps to [`CapabilityParams::wall_risk`] where
+    /// [`CapabilityParams::wall_risk_everywhere`] asks it to (always otherwise).
+    fn wall_risk_heeded(&self, position: Vec2, action: Action) -> bool {
+        match self.params.wall_risk {
+            Some(t) if self.params.wall_risk_everywhere && self.wall_filter.is_some() => {
+                let p = (self.wall_model).probability_along(
+                    position,
+                    action.heading,
+                    action.speed,
+                    &self.boundary,
+                );
+                p <= t
+            }
+            _ => true,
+        }
+    }
+
     /// `action` (along `direction`) if its heading's learned contact probability is at most
     /// `threshold`; else the heading that best keeps to `direction` among those that are
     /// (unmasked, clear of the walls), or waiting if it is; else `action`. Every candidate loses
@@ -527,14 +623,7 @@ impl CapabilityAgent {
         if self.params.contact_wait_first && risk(index) > t && self.may_wait(t) {
             return action_command(WAIT);
         }
-        let reach = self.params.wall_reach.map(|r| r * self.step_length);
-        let open = |h: usize| {
-            !self.stuck.masked[h]
-                && reach.is_none_or(|r| {
-                    self.boundary.is_empty()
-                        || clear_of_walls(position, h, r, self.radius, &self.boundary)
-                })
-        };
+        let open = |h: usize| !self.stuck.masked[h] && self.walls_open(position, h);
         let score = |h: usize| heading_vector(h).dot(direction) - w * risk(h);
         // The action itself, at its own heading's score, unless it is rated too risky.
         let own = (risk(index) <= t).then(|| (None, score(index)));
@@ -681,7 +770,17 @@ impl CapabilityAgent {
     /// Full speed along `direction`, or along the unmasked world heading nearest it; with a
     /// contact predictor, see [`CapabilityParams::contact_fallback_threshold`].
     fn guided(&self, direction: Vec2, position: Vec2) -> Action {
-        let action = self.unmasked_heading(direction);
+        let mut action = self.unmasked_heading(direction);
+        if !self.wall_risk_heeded(position, action) {
+            action = (0..HEADINGS)
+                .filter(|&h| !self.stuck.masked[h] && self.walls_open(position, h))
+                .max_by(|&a, &b| {
+                    heading_vector(a)
+                        .dot(direction)
+                        .total_cmp(&heading_vector(b).dot(direction))
+                })
+                .map_or(action, action_command);
+        }
         self.contact_safe(
             action,
             direction,
@@ -709,9 +808,19 @@ impl CapabilityAgent {
 
     fn decide(&mut self, percept: &Percept<'_>) -> Action {
         let in_danger = self.params.learned_in_danger && self.motion.near_danger();
+        let (best, since) = &mut self.wall_best;
+        if percept.static_distance < *best - 1e-3 {
+            *best = percept.static_distance;
+            *since = 0;
+        } else {
+            *since += 1;
+        }
+        let in_force = *since < self.params.wall_risk_patience;
+        self.wall_filter = self.open_headings(percept.position, in_force);
         if let Some(action) = final_capability(percept, self.max_range, self.step_length)
             && !self.stuck.masked[world_index(&action)]
             && !in_danger
+            && self.wall_risk_heeded(percept.position, action)
         {
             self.counters.final_steps += 1;
             self.commitment = None;
@@ -856,16 +965,22 @@ impl CapabilityAgent {
                 && heading_vector(world).dot(forward) < -1e-3;
             *slot = !self.stuck.masked[world] && !backwards;
         }
-        if let Some(reach) = self.params.wall_reach
-            && !self.boundary.is_empty()
-        {
-            let reach = reach * self.step_length;
+        if self.params.wall_reach.is_some() && !self.boundary.is_empty() {
             let open: [bool; ACTIONS] = std::array::from_fn(|a| {
                 let world = world_action(group, id.element, a).unwrap_or(WAIT);
-                allowed[a] && clear_of_walls(position, world, reach, self.radius, &self.boundary)
+                allowed[a] && self.walls_open(position, world)
             });
             if open.iter().any(|&ok| ok) {
                 allowed = open;
+            } else if self.wall_filter.is_some() {
+                // None passes the noise-aware filter: the moves it passes (the least risky
+                // ones, if it must), against the predicate too, not a move into the wall.
+                allowed = std::array::from_fn(|a| {
+                    let world = world_action(group, id.element, a).unwrap_or(WAIT);
+                    world < HEADINGS
+                        && !self.stuck.masked[world]
+                        && self.walls_open(position, world)
+                });
             }
         }
         let world = |a: usize| world_action(group, id.element, a).unwrap_or(WAIT);
@@ -888,15 +1003,9 @@ impl CapabilityAgent {
             if any_rated(&safe) {
                 allowed = safe;
             } else if self.params.contact_backward {
-                let reach = self.params.wall_reach.map(|r| r * self.step_length);
                 let wider: [bool; ACTIONS] = std::array::from_fn(|a| {
                     let world = world(a);
-                    !self.stuck.masked[world]
-                        && rated(a)
-                        && reach.is_none_or(|r| {
-                            self.boundary.is_empty()
-                                || clear_of_walls(position, world, r, self.radius, &self.boundary)
-                        })
+                    !self.stuck.masked[world] && rated(a) && self.walls_open(position, world)
                 });
                 if any_rated(&wider) {
                     allowed = wider;
@@ -966,6 +1075,8 @@ impl Controller for CapabilityAgent {
         ));
         self.motion.reset();
         self.contact_tracker.reset();
+        self.wall_filter = None;
+        self.wall_best = (f32::INFINITY, 0);
         self.commitment = None;
         self.stuck = StuckMemory::default();
         self.best_distance = f32::INFINITY;

@@ -56,7 +56,10 @@
 //!    the desired direction, and, from the rays, nothing within `clearance` ahead nor within the
 //!    radius beside the move (dropping the cone first, then the clearance, if nothing is left).
 //!    Both the blend and the learned move below take only moves whose disc, swept over
-//!    `wall_reach` of a step, clears the static map's walls (unless none does).
+//!    `wall_reach` of a step, clears the static map's walls (unless none does); with
+//!    `wall_risk` (`complex+contact`) also only moves whose probability of a wall this step,
+//!    under the heading and step noise, is at most it ([`crate::wall_risk`]; the least risky
+//!    ones where none is), and the final capability and the fallback heed it too.
 //!    At a near danger (the fine state is a danger state of [`crate::motion`]) the learned
 //!    values decide instead (`danger_progress_weight`, `danger.rs`): the move maximising the
 //!    applicable capabilities' weighted action values plus a weight times its progress along
@@ -105,6 +108,7 @@ use crate::motion::{self, MotionTracker};
 use crate::ring::{PREDICATES, predicate_vector};
 use crate::sensors::RangeSensor;
 use crate::trace::{Decision, DecisionMemo};
+use crate::wall_risk::WallRisk;
 use crate::world::World;
 use templar::capability::world_action;
 
@@ -125,6 +129,13 @@ pub const CORNERED_PROGRESS_WEIGHT: f32 = 0.3;
 /// that just clears them into them (tuned on validation worlds: BENCHMARKS.md, "complex+contact
 /// with room from the walls").
 pub const DANGER_WALL_MARGIN: f32 = 0.02;
+
+/// The largest probability of a wall contact this step, under the heading and step noise, the
+/// wall filter of [`ComplexParams::contact`] and
+/// [`crate::agents::capability::CapabilityParams::with_contact`] passes
+/// ([`crate::wall_risk`]; tuned on validation worlds: BENCHMARKS.md, "The walls the noise
+/// reaches").
+pub const WALL_RISK: f32 = 0.05;
 
 /// Options of the complex agent.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -177,6 +188,22 @@ pub struct ComplexParams {
     /// 4.3, 0.25 / 42.1, 4.0, 1.04; 1.5 44.6, 4.2, 0.29 / 42.7, 4.0, 0.79 (BENCHMARKS.md, "The
     /// agents at a danger").
     pub wall_reach: Option<f32>,
+    /// With [`Self::wall_reach`], the largest probability that a move meets a wall this step
+    /// under the agent's heading and step noise ([`crate::wall_risk`]) for the wall filter to
+    /// pass it; where no move passes, the least risky ones do, not every move. `None`: the
+    /// nominal sweep alone.
+    pub wall_risk: Option<f32>,
+    /// With [`Self::wall_risk`], the final approach and the fallback along the desired
+    /// direction heed it too: the final capability yields to the capabilities, the fallback
+    /// takes the heading nearest its direction among those the filter passes.
+    pub wall_risk_everywhere: bool,
+    /// With [`Self::wall_risk`], the steps without a new least static-map distance to the goal
+    /// after which the filter passes moves of risk up to [`Self::wall_risk_relaxed`] until the
+    /// next one: where the shortest path grazes a wall's corner, the pass the noise makes risky
+    /// is still taken.
+    pub wall_risk_patience: usize,
+    /// See [`Self::wall_risk_patience`].
+    pub wall_risk_relaxed: f32,
     /// With a contact predictor ([`ComplexAgent::with_contact_model`]), the learned move at a
     /// danger takes only moves whose learned contact probability is at most this (unless none
     /// is left); `None`: no such filter.
@@ -234,11 +261,14 @@ impl ComplexParams {
     /// waiting included), the one nearest the desired direction, waiting preferred to a
     /// move of cosine below 0.7, those with room from the walls ([`DANGER_WALL_MARGIN`])
     /// first; the learned values (weight 1 on the probability, 0.3 on the progress,
-    /// [`CORNERED_PROGRESS_WEIGHT`]) only where none is rated safe. Tuned on validation
-    /// worlds (BENCHMARKS.md, "The contact predicate's detours", "complex+contact cornered"
-    /// and "complex+contact with room from the walls").
+    /// [`CORNERED_PROGRESS_WEIGHT`]) only where none is rated safe. The wall filter heeds the
+    /// noise too ([`Self::wall_risk`] [`WALL_RISK`], everywhere). Tuned on validation worlds
+    /// (BENCHMARKS.md, "The contact predicate's detours", "complex+contact cornered",
+    /// "complex+contact with room from the walls" and "The walls the noise reaches").
     pub fn contact(spec: &ExperimentSpec) -> Self {
         Self {
+            wall_risk: Some(WALL_RISK),
+            wall_risk_everywhere: true,
             contact_threshold: Some(crate::training::CONTACT_THRESHOLD),
             contact_weight: 1.0,
             contact_nearest: true,
@@ -284,6 +314,10 @@ impl Default for ComplexParams {
             learned_in_danger: true,
             danger_progress_weight: Some(0.85),
             wall_reach: Some(1.5),
+            wall_risk: None,
+            wall_risk_everywhere: false,
+            wall_risk_patience: 10,
+            wall_risk_relaxed: 1.0,
             contact_threshold: None,
             contact_weight: 0.0,
             contact_blend_threshold: None,
@@ -340,6 +374,11 @@ pub struct ComplexAgent {
     contact: Option<Arc<ContactModel>>,
     wait_contact: Option<Arc<ContactModel>>,
     contact_tracker: ContactTracker,
+    wall_model: WallRisk,
+    /// The headings the wall filter passes at this step's position (with `wall_risk`).
+    wall_filter: Option<(Vec2, [bool; HEADINGS])>,
+    /// The least static-map distance to the goal so far, and the steps since it was reached.
+    best_distance: (f32, usize),
     still: usize,
     detour: usize,
     execution: Execution,
@@ -370,6 +409,9 @@ impl ComplexAgent {
             contact: None,
             wait_contact: None,
             contact_tracker: ContactTracker::default(),
+            wall_model: WallRisk::new(&spec.agent),
+            wall_filter: None,
+            best_distance: (f32::INFINITY, 0),
             still: 0,
             detour: 0,
             execution: Execution::default(),
@@ -612,6 +654,8 @@ impl Controller for ComplexAgent {
         self.map_ranges.clear();
         self.motion.reset();
         self.contact_tracker.reset();
+        self.wall_filter = None;
+        self.best_distance = (f32::INFINITY, 0);
         self.still = 0;
         self.detour = 0;
         self.stats = ControllerStats::default();
@@ -642,11 +686,14 @@ impl Controller for ComplexAgent {
                 );
             }
         }
+        let in_force = self.wall_risk_in_force(percept.static_distance);
+        self.wall_filter = self.open_headings(percept.position, in_force);
         let spec = &self.spec;
         let near_danger = self.motion.near_danger();
         if !(self.params.learned_in_danger && near_danger)
             && let Some(action) =
                 final_capability(percept, spec.sensors.max_range, spec.agent.step_length)
+            && self.wall_risk_heeded(percept.position, action)
         {
             self.counters.final_steps += 1;
             return action;
@@ -700,7 +747,7 @@ impl Controller for ComplexAgent {
         let chosen = choose_simplex(&library.complex, &candidates);
         if chosen.is_empty() {
             self.counters.fallback_steps += 1;
-            return heading_action(desired);
+            return self.walled_heading(percept.position, desired);
         }
         self.memo.chosen.extend(chosen.iter().map(|&(c, _)| c));
         if chosen.len() >= 2 {
@@ -731,6 +778,13 @@ impl Controller for ComplexAgent {
         });
         if open.iter().any(|&ok| ok) {
             allowed = open;
+        } else if self.wall_filter.is_some() {
+            // None admissible passes the noise-aware filter: the moves it passes (the least
+            // risky ones, if it must), not an admissible move into the wall.
+            allowed = std::array::from_fn(|a| {
+                let world = world_action(group, id.element, a);
+                world.is_some_and(|h| h < HEADINGS) && self.clear_of_walls(percept.position, world)
+            });
         }
         // Moves the contact predictor rates likely to meet an obstacle, unless none is left.
         if let Some(t) = self.params.contact_blend_threshold {

@@ -12,8 +12,8 @@ use templar::capability::world_action;
 
 use super::ComplexAgent;
 use crate::actions::{ACTIONS, HEADINGS, WAIT, heading_vector};
-use crate::agents::capability::clear_of_walls;
-use crate::episode::Percept;
+use crate::agents::capability::{clear_of_walls, heading_action};
+use crate::episode::{Action, Percept};
 use crate::geometry;
 
 /// Clearance kept beside a move from the points the rays see (metres beyond the radius).
@@ -93,6 +93,12 @@ impl ComplexAgent {
     /// `wall_reach` of a step clear of the static map's walls (map knowledge, as the
     /// plan's edges); always with no reach set, for waiting, or before `reset`.
     pub(super) fn clear_of_walls(&self, position: Vec2, world: Option<usize>) -> bool {
+        if let (Some((at, open)), Some(h)) = (self.wall_filter.as_ref(), world)
+            && *at == position
+            && h < HEADINGS
+        {
+            return open[h];
+        }
         match (self.params.wall_reach, self.model.as_ref()) {
             (Some(reach), Some(model)) => clear_of_walls(
                 position,
@@ -103,6 +109,80 @@ impl ComplexAgent {
             ),
             _ => true,
         }
+    }
+
+    /// With [`ComplexParams::wall_risk`](super::ComplexParams::wall_risk), the world headings
+    /// the noise-aware wall filter passes at `position` ([`crate::wall_risk::WallRisk::open_headings`]).
+    /// `in_force` false: the relaxed threshold ([`ComplexParams::wall_risk_patience`]).
+    pub(super) fn open_headings(
+        &self,
+        position: Vec2,
+        in_force: bool,
+    ) -> Option<(Vec2, [bool; HEADINGS])> {
+        let (threshold, reach, model) = (
+            self.params.wall_risk?,
+            self.params.wall_reach?,
+            self.model.as_ref()?,
+        );
+        let threshold = if in_force {
+            threshold
+        } else {
+            threshold.max(self.params.wall_risk_relaxed)
+        };
+        let reach = reach * self.spec.agent.step_length;
+        let open = (self.wall_model).open_headings(position, reach, threshold, &model.boundary);
+        Some((position, open))
+    }
+
+    /// Whether the noise-aware filter acts this step, the static-map distance to the goal
+    /// being `distance`: not after [`ComplexParams::wall_risk_patience`] steps without a new
+    /// least distance, until the next one.
+    pub(super) fn wall_risk_in_force(&mut self, distance: f32) -> bool {
+        let (best, since) = &mut self.best_distance;
+        if distance < *best - 1e-3 {
+            *best = distance;
+            *since = 0;
+        } else {
+            *since += 1;
+        }
+        *since < self.params.wall_risk_patience
+    }
+
+    /// Whether `action` from `position` keeps to [`ComplexParams::wall_risk`] where
+    /// [`ComplexParams::wall_risk_everywhere`] asks it to (always otherwise, and while the
+    /// filter gives way).
+    pub(super) fn wall_risk_heeded(&self, position: Vec2, action: Action) -> bool {
+        match (self.params.wall_risk, self.model.as_ref()) {
+            (Some(t), Some(model))
+                if self.params.wall_risk_everywhere && self.wall_filter.is_some() =>
+            {
+                let p = (self.wall_model).probability_along(
+                    position,
+                    action.heading,
+                    action.speed,
+                    &model.boundary,
+                );
+                p <= t
+            }
+            _ => true,
+        }
+    }
+
+    /// Full speed along `direction`, or, where that breaks [`Self::wall_risk_heeded`], along
+    /// the heading nearest it that the wall filter passes.
+    pub(super) fn walled_heading(&self, position: Vec2, direction: Vec2) -> Action {
+        let action = heading_action(direction);
+        if self.wall_risk_heeded(position, action) {
+            return action;
+        }
+        (0..HEADINGS)
+            .filter(|&h| self.clear_of_walls(position, Some(h)))
+            .max_by(|&a, &b| {
+                heading_vector(a)
+                    .dot(direction)
+                    .total_cmp(&heading_vector(b).dot(direction))
+            })
+            .map_or(action, crate::actions::command)
     }
 
     /// The world headings safe at safety `level` (0: the clearance ahead and the margins
