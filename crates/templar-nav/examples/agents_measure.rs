@@ -215,6 +215,33 @@ fn main() {
     {
         capability_params.wall_reach = (r > 0.0).then_some(r);
     }
+    // CAP_WALL_RISK=p: the wall mask passes only moves whose probability of a wall this step,
+    // under the heading and step noise, is at most p (wall_risk); CAP_WALL_RISK_ALL=1: the
+    // final approach and the fallback heed it too.
+    if let Some(p) = std::env::var("CAP_WALL_RISK")
+        .ok()
+        .and_then(|v| v.parse::<f32>().ok())
+    {
+        capability_params.wall_risk = (p >= 0.0).then_some(p);
+    }
+    if let Ok(v) = std::env::var("CAP_WALL_RISK_ALL") {
+        capability_params.wall_risk_everywhere = v == "1";
+    }
+    // CAP_WALL_RISK_PATIENCE=steps: without a new least distance to the goal for that long,
+    // the nominal sweep alone masks until the next one.
+    if let Some(n) = std::env::var("CAP_WALL_RISK_PATIENCE")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        capability_params.wall_risk_patience = n;
+    }
+    // CAP_WALL_RISK_RELAXED=p: the threshold after CAP_WALL_RISK_PATIENCE.
+    if let Some(p) = std::env::var("CAP_WALL_RISK_RELAXED")
+        .ok()
+        .and_then(|v| v.parse::<f32>().ok())
+    {
+        capability_params.wall_risk_relaxed = p;
+    }
     if let Some(w) = std::env::var("CAP_WATCHDOG")
         .ok()
         .and_then(|v| v.parse::<usize>().ok())
@@ -236,6 +263,8 @@ fn main() {
         capability_params.contact_backward = tuned.contact_backward;
         capability_params.contact_wait_first = tuned.contact_wait_first;
         capability_params.progress_weight = tuned.progress_weight;
+        capability_params.wall_risk = tuned.wall_risk;
+        capability_params.wall_risk_everywhere = tuned.wall_risk_everywhere;
     }
     if let Ok(v) = std::env::var("CAP_CONTACT_BACKWARD") {
         capability_params.contact_backward = v == "1";
@@ -374,6 +403,17 @@ fn main() {
             }
         };
         tail(&agent, &spec, &nav, (kind, offset), worlds, n);
+        return;
+    }
+    // WALL_DIAG=1: the wall contacts of the capability agent (AGENTS=capability) or the
+    // complex agent (see `wall_diagnose`).
+    if std::env::var("WALL_DIAG").is_ok() {
+        let k = if std::env::var("AGENTS").is_ok_and(|a| a == "capability") {
+            0
+        } else {
+            2
+        };
+        wall_diagnose(&|| make(k), &nav, (spec.seed, kind, offset), worlds);
         return;
     }
     // CAP_EXCESS=1: where the capability agent's extra length goes (see `capability_excess`).
@@ -730,6 +770,33 @@ fn complex_params(mut params: ComplexParams) -> ComplexParams {
     if let Some(r) = std::env::var("WALLS").ok().and_then(|v| v.parse().ok()) {
         params.wall_reach = (r > 0.0).then_some(r);
     }
+    // WALL_RISK=p: the wall filter passes only moves whose probability of a wall this step,
+    // under the heading and step noise, is at most p (wall_risk); WALL_RISK_ALL=1: the final
+    // approach and the fallback heed it too.
+    if let Some(p) = std::env::var("WALL_RISK")
+        .ok()
+        .and_then(|v| v.parse::<f32>().ok())
+    {
+        params.wall_risk = (p >= 0.0).then_some(p);
+    }
+    if let Ok(v) = std::env::var("WALL_RISK_ALL") {
+        params.wall_risk_everywhere = v == "1";
+    }
+    // WALL_RISK_PATIENCE=steps: without a new least distance to the goal for that long, the
+    // nominal sweep alone filters until the next one.
+    if let Some(n) = std::env::var("WALL_RISK_PATIENCE")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        params.wall_risk_patience = n;
+    }
+    // WALL_RISK_RELAXED=p: the threshold after WALL_RISK_PATIENCE.
+    if let Some(p) = std::env::var("WALL_RISK_RELAXED")
+        .ok()
+        .and_then(|v| v.parse::<f32>().ok())
+    {
+        params.wall_risk_relaxed = p;
+    }
     if let Some(b) = std::env::var("BLOCKED").ok().and_then(|v| v.parse().ok()) {
         params.blocked_steps = b;
     }
@@ -956,6 +1023,135 @@ fn diagnose(
     }
     for (k, v) in total {
         println!("{k:40} {v:8} {:.3}/ep", v as f64 / worlds as f64);
+    }
+}
+
+/// The wall contacts of `make`'s agent over `worlds` episodes: the episodes by the causes of
+/// their contacts; each new wall contact (not continuing one) by the decision's mode, the gap
+/// to the wall when it decided, and the probability of a wall the executed command had under
+/// the noise ([`WallRisk`]), with whether its disc swept over 1.5 steps noise-free cleared the
+/// walls; and the wall steps that continue a contact.
+fn wall_diagnose(
+    make: &(dyn Fn() -> Box<dyn Controller + Send> + Sync),
+    nav: &templar_nav::spec::NavSpec,
+    (seed, kind, offset): (u64, WorldKind, u64),
+    worlds: usize,
+) {
+    use std::collections::{BTreeMap, BTreeSet};
+    use templar_nav::trace::Collision;
+    use templar_nav::wall_risk::WallRisk;
+
+    let risk = WallRisk::new(&nav.agent);
+    let radius = nav.agent.radius;
+    let bin = |p: f32, edges: &[f32]| -> String {
+        let k = edges.iter().take_while(|&&e| p >= e).count();
+        match k {
+            0 => format!("<{}", edges[0]),
+            k => format!(">={}", edges[k - 1]),
+        }
+    };
+    let tallies: Vec<BTreeMap<String, u64>> = (0..worlds)
+        .into_par_iter()
+        .map(|i| {
+            let mut tally = BTreeMap::new();
+            let mut add = |key: String| *tally.entry(key).or_insert(0u64) += 1;
+            let world_seed = streams::world_seed(seed, kind, offset + i as u64);
+            let world = World::generate(nav, world_seed).expect("world");
+            let plan = WorldPlan::new(nav, &world).expect("plan");
+            let mut agent = make();
+            let options = EpisodeOptions {
+                record_trace: true,
+                ..EpisodeOptions::default()
+            };
+            let record = run_episode_with(&plan, nav, &world, agent.as_mut(), &options);
+            let trace = record.trace.expect("trace");
+            let mut causes = BTreeSet::new();
+            let mut previous_wall = false;
+            for step in &trace.steps {
+                let wall = step.collision == Some(Collision::Wall);
+                if let Some(c) = step.collision {
+                    causes.insert(match c {
+                        Collision::Wall => "wall",
+                        Collision::OwnMove => "own",
+                        Collision::Struck => "struck",
+                    });
+                }
+                let mode = step
+                    .decision
+                    .as_ref()
+                    .map_or("none".to_string(), |d| format!("{:?}", d.mode));
+                let a = step.action;
+                let p = risk.probability_along(step.position, a.heading, a.speed, &world.boundary);
+                if wall && previous_wall {
+                    add("wall continued".into());
+                    add(format!(
+                        "wall continued {mode} risk {}",
+                        bin(p, &[0.01, 0.05, 0.2, 0.5])
+                    ));
+                    if std::env::var("WALL_PRINT").is_ok() {
+                        let gap = templar_nav::geometry::distance_to_boundary(
+                            step.position,
+                            &world.boundary,
+                        ) - radius;
+                        let risks: Vec<String> = (0..16)
+                            .map(|h| format!("{:.2}", risk.probability(step.position, h, &world.boundary)))
+                            .collect();
+                        println!(
+                            "continued world {i} at {:?} gap {gap:.4} {mode} heading {:.3} risk {p:.2} headings {}",
+                            step.position,
+                            a.heading,
+                            risks.join(" ")
+                        );
+                    }
+                } else if wall {
+                    let gap =
+                        templar_nav::geometry::distance_to_boundary(step.position, &world.boundary)
+                            - radius;
+                    let heading = glam::Vec2::from_angle(a.heading);
+                    let clear = templar_nav::geometry::swept_disc_clear_of_walls(
+                        step.position,
+                        step.position + heading * 1.5 * nav.agent.step_length,
+                        radius,
+                        &world.boundary,
+                    );
+                    add("wall new".into());
+                    add(format!("wall new {mode}"));
+                    add(format!(
+                        "wall new {mode} risk {}",
+                        bin(p, &[0.01, 0.05, 0.2, 0.5])
+                    ));
+                    add(format!(
+                        "wall new gap {}",
+                        bin(gap, &[0.02, 0.05, 0.1, 0.2])
+                    ));
+                    add(format!("wall new clear over 1.5 {clear}"));
+                    if causes.len() == 1 {
+                        add(format!("wall new before other contacts {mode}"));
+                    }
+                }
+                previous_wall = wall;
+            }
+            if !causes.is_empty() {
+                let causes: Vec<&str> = causes.into_iter().collect();
+                add(format!("episodes with contacts by {}", causes.join("+")));
+            }
+            if record.collision_free {
+                add("episodes collision-free".into());
+            }
+            if record.success {
+                add("episodes successful".into());
+            }
+            tally
+        })
+        .collect();
+    let mut total: BTreeMap<String, u64> = BTreeMap::new();
+    for tally in tallies {
+        for (k, v) in tally {
+            *total.entry(k).or_insert(0) += v;
+        }
+    }
+    for (k, v) in total {
+        println!("{k:48} {v:8} {:.3}/ep", v as f64 / worlds as f64);
     }
 }
 
