@@ -31,7 +31,14 @@ pub struct WallRisk {
     step_noise: f32,
     /// Heading offsets (radians), one per node, equally weighted.
     offsets: Vec<f32>,
+    /// The least ratio of free distance to step length at which [`WallRisk::beyond`] is
+    /// exactly 0: a wall farther than that from the disc adds nothing to the risk.
+    negligible: f32,
 }
+
+/// Metres a wall's distance must exceed the negligible reach by before its casts are skipped:
+/// far above the rounding of a cast (the cast's travel is at least that distance less the radius).
+const CULL_SLACK: f32 = 1e-3;
 
 impl WallRisk {
     /// The risk of the moves of `agent` under its heading and step noise.
@@ -46,12 +53,39 @@ impl WallRisk {
         } else {
             vec![0.0]
         };
-        Self {
+        let mut risk = Self {
             radius: agent.radius,
             step_length: agent.step_length,
             step_noise: agent.step_noise.max(0.0),
             offsets,
+            negligible: f32::INFINITY,
+        };
+        risk.negligible = risk.negligible_ratio();
+        risk
+    }
+
+    /// The least `ratio` with `beyond(ratio) == 0` exactly (`beyond` falls with the ratio, and
+    /// once the normal tail rounds away it stays 0), by bisection on the floats; infinite if
+    /// no ratio below 1e6 reaches it.
+    fn negligible_ratio(&self) -> f32 {
+        let mut hi = 2.0_f32;
+        while self.beyond(hi) != 0.0 {
+            hi *= 2.0;
+            if hi > 1e6 {
+                return f32::INFINITY;
+            }
         }
+        let mut lo = 0.0_f32;
+        // Positive floats order as their bits, so bisecting the bits finds the exact boundary.
+        while hi.to_bits() - lo.to_bits() > 1 {
+            let mid = f32::from_bits(lo.to_bits() + (hi.to_bits() - lo.to_bits()) / 2);
+            if self.beyond(mid) == 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        hi
     }
 
     /// The probability that a full-speed move along world heading `heading` from `position`
@@ -81,16 +115,22 @@ impl WallRisk {
         if geometry::distance_to_boundary(position, boundary) - self.radius > longest {
             return 0.0;
         }
+        // Walls the disc cannot reach within the negligible ratio cast nothing that counts: the
+        // cast's travel is at least their distance less the radius, and if only such walls are
+        // left the free distance is beyond the ratio either way, so `beyond` is 0 both ways.
+        let cull = self.negligible * length + self.radius + CULL_SLACK;
+        let near: Vec<(Vec2, Vec2)> = geometry::edges(boundary)
+            .filter(|&(a, b)| geometry::distance_to_segment(position, a, b) <= cull)
+            .collect();
         let total: f64 = self
             .offsets
             .iter()
             .map(|&e| {
-                let free = cast_disc(
-                    position,
-                    Vec2::from_angle(heading + e),
-                    self.radius,
-                    boundary,
-                );
+                let direction = Vec2::from_angle(heading + e);
+                let free = near
+                    .iter()
+                    .map(|&(a, b)| cast_capsule(position, direction, a, b, self.radius))
+                    .fold(f32::INFINITY, f32::min);
                 self.beyond(free / length)
             })
             .sum();
@@ -248,6 +288,81 @@ mod tests {
             assert!(clear(t * 0.999), "heading {k}");
             assert!(!clear(t + 1e-3), "heading {k}");
         }
+    }
+
+    /// The risk with every wall cast, as before the cull.
+    fn probability_all_walls(
+        risk: &WallRisk,
+        position: Vec2,
+        heading: f32,
+        boundary: &[Vec2],
+    ) -> f32 {
+        let length = risk.step_length;
+        let longest = length * (1.0 + 6.0 * risk.step_noise);
+        if geometry::distance_to_boundary(position, boundary) - risk.radius > longest {
+            return 0.0;
+        }
+        let total: f64 = risk
+            .offsets
+            .iter()
+            .map(|&e| {
+                let free = cast_disc(
+                    position,
+                    Vec2::from_angle(heading + e),
+                    risk.radius,
+                    boundary,
+                );
+                risk.beyond(free / length)
+            })
+            .sum();
+        (total / risk.offsets.len() as f64) as f32
+    }
+
+    #[test]
+    fn the_walls_out_of_reach_are_skipped_without_changing_a_bit() {
+        use rand::{Rng, SeedableRng};
+        use rand_chacha::ChaCha8Rng;
+
+        let spec = NavSpec::default();
+        let risk = WallRisk::new(&spec.agent);
+        // The negligible ratio is where the tail first rounds to 0, and it stays 0 beyond.
+        let r = risk.negligible;
+        assert!(r.is_finite() && r > 1.0, "ratio {r}");
+        assert!(risk.beyond(f32::from_bits(r.to_bits() - 1)) > 0.0);
+        for k in 0..1000 {
+            assert_eq!(risk.beyond(r + k as f32 * 0.01), 0.0);
+        }
+        // Positions near and far from the walls of generated worlds, every heading.
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (mut risky, mut checked) = (0, 0);
+        for seed in 0..20 {
+            let world = World::generate(&spec, seed).unwrap();
+            let b = &world.boundary;
+            let (lo, hi) = b
+                .iter()
+                .fold((b[0], b[0]), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+            for _ in 0..200 {
+                let at = Vec2::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y));
+                if !geometry::point_in_polygon(at, b) {
+                    continue;
+                }
+                for h in 0..HEADINGS {
+                    let u = heading_vector(h);
+                    let heading = u.y.atan2(u.x);
+                    let culled = risk.probability_along(at, heading, 1.0, b);
+                    let all = probability_all_walls(&risk, at, heading, b);
+                    assert_eq!(
+                        culled.to_bits(),
+                        all.to_bits(),
+                        "world {seed} at {at} heading {h}"
+                    );
+                    risky += usize::from(all > 0.0);
+                    checked += 1;
+                }
+            }
+        }
+        // The comparison covered moves with a risk, not only the open space.
+        assert!(risky > 500 && checked > 20_000, "{risky} of {checked}");
     }
 
     #[test]
