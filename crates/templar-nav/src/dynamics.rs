@@ -177,12 +177,7 @@ mod tests {
     use super::*;
 
     fn square() -> Vec<Vec2> {
-        vec![
-            Vec2::new(0.0, 0.0),
-            Vec2::new(4.0, 0.0),
-            Vec2::new(4.0, 4.0),
-            Vec2::new(0.0, 4.0),
-        ]
+        geometry::square_room(4.0)
     }
 
     fn noiseless() -> (NavSpec, World) {

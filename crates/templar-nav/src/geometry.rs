@@ -389,6 +389,18 @@ fn rounding_slack(magnitude: Vec2) -> f32 {
     1e-4 * (1.0 + magnitude.max_element())
 }
 
+/// A square room of `side` metres with a corner at the origin, counter-clockwise: the tests'
+/// boundary.
+#[cfg(test)]
+pub(crate) fn square_room(side: f32) -> Vec<Vec2> {
+    vec![
+        Vec2::ZERO,
+        Vec2::new(side, 0.0),
+        Vec2::new(side, side),
+        Vec2::new(0.0, side),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -398,7 +410,7 @@ mod tests {
     }
 
     fn square() -> Vec<Vec2> {
-        vec![v(0.0, 0.0), v(2.0, 0.0), v(2.0, 2.0), v(0.0, 2.0)]
+        square_room(2.0)
     }
 
     #[test]

@@ -1200,15 +1200,7 @@ mod tests {
         model
     }
 
-    /// A square room of `side` metres with a corner at the origin.
-    fn room(side: f32) -> Vec<Vec2> {
-        vec![
-            Vec2::ZERO,
-            Vec2::new(side, 0.0),
-            Vec2::new(side, side),
-            Vec2::new(0.0, side),
-        ]
-    }
+    use crate::geometry::square_room as room;
 
     /// The open-space library with one capability (context 0, predicate 0, robustness 95 of
     /// 100) whose action values are `q`.

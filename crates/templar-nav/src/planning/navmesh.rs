@@ -855,14 +855,7 @@ const AROUND: [(f32, f32); 9] = [
 mod tests {
     use super::*;
 
-    fn square(size: f32) -> Vec<Vec2> {
-        vec![
-            Vec2::ZERO,
-            Vec2::new(size, 0.0),
-            Vec2::new(size, size),
-            Vec2::new(0.0, size),
-        ]
-    }
+    use crate::geometry::square_room as square;
 
     #[test]
     fn the_reading_of_path_ends_uses_polyanyas_defaults() {
