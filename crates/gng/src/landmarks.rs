@@ -85,6 +85,14 @@ pub enum LandmarkError {
         /// Model units.
         model: usize,
     },
+    /// The win counts given are not one per unit of the model.
+    #[error("{wins} win counts given for a model of {model} units")]
+    WinsMismatch {
+        /// Win counts given.
+        wins: usize,
+        /// Model units.
+        model: usize,
+    },
 }
 
 /// One mode of the density with its prominence.
@@ -146,7 +154,23 @@ impl Landmarks {
             return Err(LandmarkError::PersistenceFraction);
         }
         check_inputs(model, skeleton, data)?;
-        let win_counts = &win_counts(model, data);
+        Self::find_with_wins(model, skeleton, data, &win_counts(model, data), params)
+    }
+
+    /// [`Landmarks::find`] with the model's [`win_counts`] on `data` already counted (a search
+    /// of every sample, which the caller may have done for the metrics).
+    pub fn find_with_wins(
+        model: &GngModel,
+        skeleton: &Skeleton,
+        data: &Samples,
+        win_counts: &[usize],
+        params: &LandmarkParams,
+    ) -> Result<Self, LandmarkError> {
+        if !(0.0..=1.0).contains(&params.persistence_fraction) {
+            return Err(LandmarkError::PersistenceFraction);
+        }
+        check_inputs(model, skeleton, data)?;
+        check_wins(model, win_counts)?;
         let density = densities(model, skeleton, data, win_counts, params);
         let max = density.iter().copied().fold(0.0f32, f32::max);
         let tau = params.persistence_fraction * max;
@@ -214,8 +238,20 @@ pub fn persistence_diagram(
     params: &LandmarkParams,
 ) -> Result<Vec<PersistencePair>, LandmarkError> {
     check_inputs(model, skeleton, data)?;
-    let win_counts = win_counts(model, data);
-    let density = densities(model, skeleton, data, &win_counts, params);
+    persistence_diagram_with_wins(model, skeleton, data, &win_counts(model, data), params)
+}
+
+/// [`persistence_diagram`] with the model's [`win_counts`] on `data` already counted.
+pub fn persistence_diagram_with_wins(
+    model: &GngModel,
+    skeleton: &Skeleton,
+    data: &Samples,
+    win_counts: &[usize],
+    params: &LandmarkParams,
+) -> Result<Vec<PersistencePair>, LandmarkError> {
+    check_inputs(model, skeleton, data)?;
+    check_wins(model, win_counts)?;
+    let density = densities(model, skeleton, data, win_counts, params);
     let mut diagram = tomato(skeleton, &density, f32::INFINITY).diagram;
     diagram.sort_by(|a, b| {
         b.prominence()
@@ -241,6 +277,16 @@ fn check_inputs(
         return Err(LandmarkError::DimensionMismatch {
             model: model.dim(),
             data: data.dim(),
+        });
+    }
+    Ok(())
+}
+
+fn check_wins(model: &GngModel, win_counts: &[usize]) -> Result<(), LandmarkError> {
+    if win_counts.len() != model.len() {
+        return Err(LandmarkError::WinsMismatch {
+            wins: win_counts.len(),
+            model: model.len(),
         });
     }
     Ok(())
@@ -414,6 +460,17 @@ mod tests {
         assert_eq!(diagram.len(), 2);
         assert_eq!((diagram[0].mode, diagram[0].saddle), (1, None));
         assert_eq!((diagram[1].mode, diagram[1].saddle), (5, Some(2.0)));
+
+        // Win counts counted once by the caller give the same answers.
+        let wins = win_counts(&m, &data);
+        assert_eq!(
+            Landmarks::find_with_wins(&m, &s, &data, &wins, &raw(0.3)).unwrap(),
+            split
+        );
+        assert_eq!(
+            persistence_diagram_with_wins(&m, &s, &data, &wins, &raw(0.0)).unwrap(),
+            diagram
+        );
     }
 
     #[test]
@@ -432,6 +489,15 @@ mod tests {
         assert_eq!(
             Landmarks::find(&m, &s, &wide, &LandmarkParams::default()),
             Err(LandmarkError::DimensionMismatch { model: 1, data: 2 })
+        );
+        let params = LandmarkParams::default();
+        assert_eq!(
+            Landmarks::find_with_wins(&m, &s, &data, &[1, 1], &params),
+            Err(LandmarkError::WinsMismatch { wins: 2, model: 3 })
+        );
+        assert_eq!(
+            persistence_diagram_with_wins(&m, &s, &data, &[0; 4], &params),
+            Err(LandmarkError::WinsMismatch { wins: 4, model: 3 })
         );
     }
 }

@@ -60,6 +60,47 @@ pub fn win_counts(model: &GngModel, data: &Samples) -> Vec<usize> {
     counts
 }
 
+/// [`quantisation_error`], [`mean_squared_error`], [`topographic_error`] and [`win_counts`] of
+/// one network on one data set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quality {
+    /// Mean Euclidean distance to the nearest unit.
+    pub quantisation_error: f32,
+    /// Mean squared distance to the nearest unit.
+    pub mean_squared_error: f32,
+    /// Fraction of samples whose two nearest units share no edge.
+    pub topographic_error: f32,
+    /// Samples won per unit.
+    pub wins: Vec<usize>,
+}
+
+/// Every metric of [`Quality`] from one search per sample (each metric alone searches the
+/// data again), the same bits as the metrics one by one.
+/// Panics when the data and model dimensions differ.
+pub fn quality(model: &GngModel, data: &Samples) -> Quality {
+    let nearest: Vec<(usize, f32, bool)> = par_rows(data)
+        .map(|x| {
+            let (s1, d1, s2, _) = model.two_nearest(x);
+            (s1, d1, model.has_edge(s1, s2))
+        })
+        .collect();
+    let (mut distance, mut squared, mut bad) = (0.0f64, 0.0f64, 0usize);
+    let mut wins = vec![0; model.len()];
+    for &(s1, d1, linked) in &nearest {
+        distance += f64::from(d1.sqrt());
+        squared += f64::from(d1);
+        bad += usize::from(!linked);
+        wins[s1] += 1;
+    }
+    let n = data.len() as f64;
+    Quality {
+        quantisation_error: (distance / n) as f32,
+        mean_squared_error: (squared / n) as f32,
+        topographic_error: bad as f32 / data.len() as f32,
+        wins,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -107,6 +148,20 @@ mod tests {
             }
             assert_eq!(win_counts(&model, &s), wins);
             assert_eq!(topographic_error(&model, &s), bad as f32 / s.len() as f32);
+            let all = quality(&model, &s);
+            assert_eq!(
+                all.quantisation_error.to_bits(),
+                quantisation_error(&model, &s).to_bits()
+            );
+            assert_eq!(
+                all.mean_squared_error.to_bits(),
+                mean_squared_error(&model, &s).to_bits()
+            );
+            assert_eq!(
+                all.topographic_error.to_bits(),
+                topographic_error(&model, &s).to_bits()
+            );
+            assert_eq!(all.wins, wins);
         });
     }
 
@@ -121,5 +176,10 @@ mod tests {
         // two nearest: (0,1) edge; (2,1) no; (2,1) no; (0,1) edge
         assert_eq!(topographic_error(&m, &s), 0.5);
         assert_eq!(win_counts(&m, &s), vec![2, 0, 2]);
+        let all = quality(&m, &s);
+        assert_eq!(
+            (all.quantisation_error, all.topographic_error, all.wins),
+            (0.5, 0.5, vec![2, 0, 2])
+        );
     }
 }

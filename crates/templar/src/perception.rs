@@ -20,7 +20,7 @@
 use std::time::Instant;
 
 use gng::landmarks::{
-    LandmarkError, LandmarkParams, Landmarks, PersistencePair, persistence_diagram,
+    LandmarkError, LandmarkParams, Landmarks, PersistencePair, persistence_diagram_with_wins,
 };
 use gng::skeleton::Skeleton;
 use gng::{GngError, GngModel, GngValidParams, Samples, SamplesError, metrics};
@@ -185,8 +185,9 @@ pub fn contexts_from_model(
 
     progress.stage(Stage::Metrics, 0);
     let clock = Instant::now();
-    let quantisation_error = metrics::quantisation_error(&model, &samples);
-    let topographic_error = metrics::topographic_error(&model, &samples);
+    let quality = metrics::quality(&model, &samples);
+    let (quantisation_error, topographic_error) =
+        (quality.quantisation_error, quality.topographic_error);
     times.metrics = clock.elapsed().as_secs_f64();
 
     progress.stage(Stage::Skeleton, 0);
@@ -197,8 +198,10 @@ pub fn contexts_from_model(
     progress.stage(Stage::Landmarks, 0);
     let clock = Instant::now();
     let landmark_params = &params.landmarks;
-    let found = Landmarks::find(&model, &skeleton, &samples, landmark_params)?;
-    let diagram = persistence_diagram(&model, &skeleton, &samples, landmark_params)?;
+    let wins = &quality.wins;
+    let found = Landmarks::find_with_wins(&model, &skeleton, &samples, wins, landmark_params)?;
+    let diagram =
+        persistence_diagram_with_wins(&model, &skeleton, &samples, wins, landmark_params)?;
     let max_peak = diagram.iter().map(|p| p.peak).fold(0.0f32, f32::max);
     times.landmarks = clock.elapsed().as_secs_f64();
 
@@ -209,9 +212,8 @@ pub fn contexts_from_model(
         let units: Vec<Vec<f32>> = (0..model.len())
             .map(|u| model.weights(u).to_vec())
             .collect();
-        let wins = metrics::win_counts(&model, &samples);
         let spacing = nearest_spacing(&units);
-        let set = ContextSet::raw_units(&units, &wins, group, merge_distance)?;
+        let set = ContextSet::raw_units(&units, &quality.wins, group, merge_distance)?;
         (set, units.len(), spacing)
     } else {
         let raw = raw_landmarks(&model, &found);
