@@ -22,7 +22,7 @@
 use crate::episode::{Action, Controller, Percept, Privileged};
 use crate::planning::shapes::{ConvexShape, polygon_contains, wall_shapes_with};
 use crate::planning::{
-    FreeSpace, Path, SpareLists, checked_boundary, mesh_path, obstacle_shapes_with,
+    FreeSpace, MeshBuffers, Path, checked_boundary, mesh_path, obstacle_shapes_with,
 };
 use crate::spec::AgentSpec;
 use crate::world::{Disc, World};
@@ -42,8 +42,8 @@ pub struct Replan {
     last_path: Option<Path>,
     /// Reused buffer of the obstacles grown by their reach.
     grown: Vec<Disc>,
-    /// The last mesh's lists, for the next one.
-    spare: SpareLists,
+    /// The last mesh's lists and buffers, for the next one.
+    spare: MeshBuffers,
 }
 
 /// The walls' part of the plan, the same every step of a world.
@@ -94,7 +94,7 @@ impl Replan {
             walls: None,
             last_path: None,
             grown: Vec::new(),
-            spare: SpareLists::default(),
+            spare: MeshBuffers::default(),
         }
     }
 
@@ -106,7 +106,7 @@ impl Replan {
     /// The shortest path from `position` to `goal` with `obstacles` frozen where they are, on
     /// the walls triangulation prepared by `reset`; `None` before `reset` or if disconnected.
     pub fn plan(&self, position: Vec2, goal: Vec2, obstacles: &[Disc]) -> Option<Path> {
-        self.plan_from(position, goal, obstacles, None, &mut SpareLists::default())
+        self.plan_from(position, goal, obstacles, None, &mut MeshBuffers::default())
     }
 
     /// [`Replan::plan`], keeping `previous` (the last step's path) while it is still valid: its
@@ -119,7 +119,7 @@ impl Replan {
         goal: Vec2,
         obstacles: &[Disc],
         previous: Option<&Path>,
-        spare: &mut SpareLists,
+        spare: &mut MeshBuffers,
     ) -> Option<Path> {
         let walls = self.walls.as_ref()?;
         let shapes =
@@ -149,7 +149,7 @@ impl Replan {
         {
             return Some(kept);
         }
-        let free = walls.free.without(&shapes);
+        let free = walls.free.without_in(&shapes, spare);
         // Start and goal in different parts of the free space (an obstacle closing a passage),
         // or one of them off it (in the slack of shapes that overlap): the mesh would find no
         // path, so it is not built.

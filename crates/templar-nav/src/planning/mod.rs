@@ -61,7 +61,7 @@ use polyanya::Mesh;
 use thiserror::Error;
 
 use crate::scene::{Disc, World};
-pub(crate) use navmesh::{FreeSpace, Navmesh, SpareLists};
+pub(crate) use navmesh::{FreeSpace, MeshBuffers, Navmesh};
 use shapes::{
     Circumscriber, ConvexShape, counter_clockwise, polygon_contains, wall_shapes,
     wall_shapes_cutting,

@@ -27,7 +27,7 @@ use i_overlay::core::solver::Solver;
 use i_overlay::i_float::int::point::IntPoint;
 use i_overlay::i_shape::int::shape::{IntShape, IntShapes};
 use polyanya::{Coords, Layer, Mesh, Polygon, Vertex};
-use spade::handles::{FixedFaceHandle, FixedVertexHandle, InnerTag};
+use spade::handles::{FixedDirectedEdgeHandle, FixedFaceHandle, FixedVertexHandle, InnerTag};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
 use super::PlanError;
@@ -140,10 +140,19 @@ impl FreeSpace {
     }
 
     /// This free space minus more shapes (on the same grid).
+    #[cfg(test)]
     pub(crate) fn without(&self, forbidden: &[ConvexShape]) -> Self {
+        self.without_in(forbidden, &mut MeshBuffers::default())
+    }
+
+    /// [`FreeSpace::without`], with the subtraction's buffers taken from `buffers`.
+    pub(crate) fn without_in(&self, forbidden: &[ConvexShape], buffers: &mut MeshBuffers) -> Self {
+        let overlay = buffers
+            .overlay
+            .get_or_insert_with(|| Overlay::new_custom(0, overlay_options(), Solver::default()));
         Self {
             grid: self.grid,
-            shapes: Self::subtract(self.grid, &self.shapes, forbidden.iter()),
+            shapes: Self::subtract_in(overlay, self.grid, &self.shapes, forbidden.iter()),
         }
     }
 
@@ -155,6 +164,18 @@ impl FreeSpace {
         let edges = subject.iter().flatten().map(Vec::len).sum::<usize>()
             + forbidden.clone().map(|s| s.vertices.len()).sum::<usize>();
         let mut overlay = Overlay::new_custom(edges, overlay_options(), Solver::default());
+        Self::subtract_in(&mut overlay, grid, subject, forbidden)
+    }
+
+    /// `subject` minus `forbidden` on `overlay` (emptied first: i_overlay keeps only its
+    /// working buffers from one overlay to the next, so the result is that of a fresh one).
+    fn subtract_in<'a>(
+        overlay: &mut Overlay,
+        grid: Grid,
+        subject: &[IntShape],
+        forbidden: impl Iterator<Item = &'a ConvexShape>,
+    ) -> IntShapes {
+        overlay.clear();
         overlay.add_shapes(subject, ShapeType::Subject);
         for shape in forbidden {
             overlay.add_path_iter(
@@ -256,12 +277,12 @@ impl FreeSpace {
     /// [`SURELY_INSIDE`] of a ring) are too few to pay for the flood over every mesh. The
     /// search finds no path between islands either way.
     pub(crate) fn mesh(&self) -> Result<Option<Navmesh>, PlanError> {
-        self.mesh_with(&mut SpareLists::default())
+        self.mesh_with(&mut MeshBuffers::default())
     }
 
-    /// [`FreeSpace::mesh`], its polygons' and vertices' lists taken from `spare` while it has
-    /// any (see [`Navmesh::recycle`]).
-    pub(crate) fn mesh_with(&self, spare: &mut SpareLists) -> Result<Option<Navmesh>, PlanError> {
+    /// [`FreeSpace::mesh`], its working arrays and its polygons' and vertices' lists taken
+    /// from `spare` while it has any (see [`Navmesh::recycle`]).
+    pub(crate) fn mesh_with(&self, spare: &mut MeshBuffers) -> Result<Option<Navmesh>, PlanError> {
         let Some(mut layer) = self.triangles(spare)? else {
             return Ok(None);
         };
@@ -274,7 +295,7 @@ impl FreeSpace {
 
     /// The constrained Delaunay triangulation of the free space, its free triangles as
     /// polyanya's layer; `Ok(None)` if the free space is empty.
-    fn triangles(&self, spare: &mut SpareLists) -> Result<Option<Layer>, PlanError> {
+    fn triangles(&self, spare: &mut MeshBuffers) -> Result<Option<Layer>, PlanError> {
         // Room for everything up front (Euler: about 3 edges and 2 faces per vertex): growing
         // the arrays was a tenth of the triangulation. Capacity changes no handle.
         let vertices = self.shapes.iter().flatten().map(Vec::len).sum::<usize>();
@@ -284,23 +305,25 @@ impl FreeSpace {
             2 * vertices,
         );
         // All vertices first: a later insertion could split an existing constraint edge.
-        let mut rings: Vec<Vec<FixedVertexHandle>> = Vec::new();
-        for ring in self.shapes.iter().flatten() {
-            let mut handles = Vec::with_capacity(ring.len());
-            for &q in ring {
-                let p = self.grid.point(q);
-                let handle = cdt
-                    .insert(Point2::new(f64::from(p.x), f64::from(p.y)))
-                    .map_err(|_| PlanError::Triangulation)?;
-                handles.push(handle);
-            }
-            rings.push(handles);
+        let handles = &mut spare.handles;
+        handles.clear();
+        for &q in self.shapes.iter().flatten().flatten() {
+            let p = self.grid.point(q);
+            let handle = cdt
+                .insert(Point2::new(f64::from(p.x), f64::from(p.y)))
+                .map_err(|_| PlanError::Triangulation)?;
+            handles.push(handle);
         }
-        // Every directed constraint edge, free space on its left.
-        let mut free_left = Vec::new();
-        for ring in &rings {
-            for (i, &from) in ring.iter().enumerate() {
-                let to = ring[(i + 1) % ring.len()];
+        // Every directed constraint edge, free space on its left. Constraint edges are never
+        // flipped and no vertex is added, so their handles hold to the end.
+        let free_left = &mut spare.free_left;
+        free_left.clear();
+        let mut rest = &handles[..];
+        for ring in self.shapes.iter().flatten() {
+            let (ring_handles, after) = rest.split_at(ring.len());
+            rest = after;
+            let next = ring_handles.iter().skip(1).chain(ring_handles.first());
+            for (&from, &to) in ring_handles.iter().zip(next) {
                 if from == to {
                     continue;
                 }
@@ -308,14 +331,11 @@ impl FreeSpace {
                 if added.is_empty() {
                     return Err(PlanError::Triangulation);
                 }
-                free_left.extend(added.into_iter().map(|e| {
-                    let edge = cdt.directed_edge(e);
-                    (edge.from().fix(), edge.to().fix())
-                }));
+                free_left.extend(added);
             }
         }
-        let free = classify(&cdt, &free_left)?;
-        Ok(triangle_layer(&cdt, &free, spare))
+        classify(&cdt, free_left, &mut spare.labels, &mut spare.stack)?;
+        Ok(triangle_layer(&cdt, spare))
     }
 }
 
@@ -330,14 +350,18 @@ fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
     p.distance(a + t * ab)
 }
 
-/// Whether each face (by index) is free: seeded from the constraint edges, flooded across
-/// unconstrained edges. A face labelled both ways means the rings were not clean.
+/// Whether each face (by index) is free (`Some(true)` in `label`): seeded from the constraint
+/// edges, flooded across unconstrained edges. A face labelled both ways means the rings were
+/// not clean.
 fn classify(
     cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>,
-    free_left: &[(FixedVertexHandle, FixedVertexHandle)],
-) -> Result<Vec<bool>, PlanError> {
-    let mut label: Vec<Option<bool>> = vec![None; cdt.num_all_faces()];
-    let mut stack = Vec::new();
+    free_left: &[FixedDirectedEdgeHandle],
+    label: &mut Vec<Option<bool>>,
+    stack: &mut Vec<(FixedFaceHandle<InnerTag>, bool)>,
+) -> Result<(), PlanError> {
+    label.clear();
+    label.resize(cdt.num_all_faces(), None);
+    stack.clear();
     let mut set = |face: FixedFaceHandle<InnerTag>, free: bool, stack: &mut Vec<_>| match label
         [face.index()]
     {
@@ -349,13 +373,11 @@ fn classify(
             Ok(())
         }
     };
-    for &(from, to) in free_left {
-        let edge = cdt
-            .get_edge_from_neighbors(from, to)
-            .ok_or(PlanError::Triangulation)?;
+    for &edge in free_left {
+        let edge = cdt.directed_edge(edge);
         for (face, free) in [(edge.face(), true), (edge.rev().face(), false)] {
             if let Some(inner) = face.as_inner() {
-                set(inner.fix(), free, &mut stack)?;
+                set(inner.fix(), free, stack)?;
             } else if free {
                 // The free side of a ring is never outside the convex hull.
                 return Err(PlanError::Triangulation);
@@ -368,59 +390,62 @@ fn classify(
                 continue;
             }
             if let Some(neighbour) = edge.rev().face().as_inner() {
-                set(neighbour.fix(), free, &mut stack)?;
+                set(neighbour.fix(), free, stack)?;
             }
         }
     }
-    Ok(label.into_iter().map(|l| l == Some(true)).collect())
+    Ok(())
 }
 
 /// The free faces as polyanya's layer (the layout of polyanya's own
 /// `Triangulation::as_layer`: triangles counter-clockwise, each vertex listing its polygons
 /// around it, `u32::MAX` for the outside); `None` if no face is free.
+/// The faces' labels are `spare.labels` ([`classify`]).
 fn triangle_layer(
     cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>,
-    free: &[bool],
-    spare: &mut SpareLists,
+    spare: &mut MeshBuffers,
 ) -> Option<Layer> {
-    let mut face_to_polygon = vec![u32::MAX; cdt.num_all_faces()];
-    let mut polygons = Vec::new();
+    let face_to_polygon = &mut spare.face_to_polygon;
+    face_to_polygon.clear();
+    face_to_polygon.resize(cdt.num_all_faces(), u32::MAX);
+    let mut polygons = std::mem::take(&mut spare.polygons);
+    polygons.clear();
     for face in cdt.inner_faces() {
-        if free[face.fix().index()] {
+        if spare.labels[face.fix().index()] == Some(true) {
             face_to_polygon[face.fix().index()] = polygons.len() as u32;
-            let mut corners = spare.take(3);
+            let mut corners = spare.lists.take(3);
             corners.extend(face.vertices().iter().map(|v| v.fix().index() as u32));
             polygons.push(Polygon::new(corners, false));
         }
     }
     if polygons.is_empty() {
+        spare.polygons = polygons;
         return None;
     }
-    let vertices = cdt
-        .vertices()
-        .map(|vertex| {
-            // Room for the usual degree up front (a Delaunay vertex has six neighbours on
-            // average): collecting the unsized circulator grew most of these lists twice.
-            let mut around = spare.take(8);
-            around.extend(
-                vertex
-                    .out_edges()
-                    .map(|edge| face_to_polygon[edge.face().fix().index()]),
-            );
-            match around.iter().position(|&p| p != u32::MAX) {
-                None => {
-                    around.clear();
-                    around.push(u32::MAX);
-                }
-                Some(first) => {
-                    around.rotate_left(first);
-                    around.dedup();
-                }
+    let mut vertices = std::mem::take(&mut spare.vertices);
+    vertices.clear();
+    vertices.extend(cdt.vertices().map(|vertex| {
+        // Room for the usual degree up front (a Delaunay vertex has six neighbours on
+        // average): collecting the unsized circulator grew most of these lists twice.
+        let mut around = spare.lists.take(8);
+        around.extend(
+            vertex
+                .out_edges()
+                .map(|edge| face_to_polygon[edge.face().fix().index()]),
+        );
+        match around.iter().position(|&p| p != u32::MAX) {
+            None => {
+                around.clear();
+                around.push(u32::MAX);
             }
-            let p = vertex.position();
-            Vertex::new(Vec2::new(p.x as f32, p.y as f32), around)
-        })
-        .collect();
+            Some(first) => {
+                around.rotate_left(first);
+                around.dedup();
+            }
+        }
+        let p = vertex.position();
+        Vertex::new(Vec2::new(p.x as f32, p.y as f32), around)
+    }));
     let mut layer = Layer::default();
     layer.vertices = vertices;
     layer.polygons = polygons;
@@ -438,23 +463,32 @@ fn triangle_layer(
 /// geo's `is_ccw_convex`): every other corner is a corner of one of the two. So only those two
 /// are tested, exactly ([`orientation`]). The test
 /// `merging_equals_polyanyas_merge_on_generated_worlds` compares the two on generated worlds.
-fn merge_polygons(layer: &mut Layer, spare: &mut SpareLists) {
+fn merge_polygons(layer: &mut Layer, spare: &mut MeshBuffers) {
     let Layer {
         vertices, polygons, ..
     } = layer;
-    let mut order: Vec<(usize, f32)> = polygons
-        .iter()
-        .enumerate()
-        .map(|(i, polygon)| (i, area(polygon, vertices)))
-        .collect();
+    let MeshBuffers {
+        lists: spare,
+        order,
+        parent,
+        new_indexes,
+        ..
+    } = spare;
+    order.clear();
+    order.extend(
+        polygons
+            .iter()
+            .enumerate()
+            .map(|(i, polygon)| (i, area(polygon, vertices))),
+    );
     // Polyanya's very sort (deterministic for the same input), so ties keep its order.
     order.sort_unstable_by(|(_, a), (_, b)| {
         a.partial_cmp(b)
             .unwrap_or(std::cmp::Ordering::Equal)
             .reverse()
     });
-    let mut sets = UnionFind::new(polygons.len());
-    for &(index, _) in &order {
+    let mut sets = UnionFind::new(parent, polygons.len());
+    for &(index, _) in order.iter() {
         if sets.find(index) != index {
             continue;
         }
@@ -517,7 +551,8 @@ fn merge_polygons(layer: &mut Layer, spare: &mut SpareLists) {
         }
     }
     // Polyanya's renumbering, swaps included.
-    let mut new_indexes = vec![u32::MAX; polygons.len()];
+    new_indexes.clear();
+    new_indexes.resize(polygons.len(), u32::MAX);
     let mut kept = 0;
     for i in 0..polygons.len() {
         let root = sets.find(i);
@@ -572,15 +607,16 @@ fn orientation(a: Vec2, b: Vec2, c: Vec2) -> f64 {
 
 /// Disjoint sets of polygons; a union hangs the second set's root under the first's, as
 /// polyanya's, so the roots are polyanya's.
-struct UnionFind {
-    parent: Vec<usize>,
+struct UnionFind<'a> {
+    parent: &'a mut Vec<usize>,
 }
 
-impl UnionFind {
-    fn new(length: usize) -> Self {
-        Self {
-            parent: (0..length).collect(),
-        }
+impl<'a> UnionFind<'a> {
+    /// `length` singletons, in `parent`'s memory.
+    fn new(parent: &'a mut Vec<usize>, length: usize) -> Self {
+        parent.clear();
+        parent.extend(0..length);
+        Self { parent }
     }
 
     fn find(&mut self, mut x: usize) -> usize {
@@ -597,10 +633,44 @@ impl UnionFind {
     }
 }
 
-/// Index lists of dropped meshes, for the next ones: a mesh's polygons and vertices are a
-/// few hundred small lists, and `replan` builds a mesh at about every other step.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct SpareLists(Vec<Vec<u32>>);
+/// What dropped meshes leave for the next ones (`replan` builds a mesh at about every other
+/// step): the index lists of their polygons and vertices (a few hundred small lists a mesh),
+/// the outer lists of their layer, the subtraction's `Overlay` and the triangulation's working
+/// arrays. Every buffer is emptied before it is used again, so no result depends on them.
+#[derive(Default)]
+pub(crate) struct MeshBuffers {
+    lists: SpareLists,
+    vertices: Vec<Vertex>,
+    polygons: Vec<Polygon>,
+    overlay: Option<Overlay>,
+    handles: Vec<FixedVertexHandle>,
+    free_left: Vec<FixedDirectedEdgeHandle>,
+    labels: Vec<Option<bool>>,
+    stack: Vec<(FixedFaceHandle<InnerTag>, bool)>,
+    face_to_polygon: Vec<u32>,
+    order: Vec<(usize, f32)>,
+    parent: Vec<usize>,
+    new_indexes: Vec<u32>,
+}
+
+/// Buffers hold no state: a copy starts empty.
+impl Clone for MeshBuffers {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl std::fmt::Debug for MeshBuffers {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MeshBuffers")
+            .field("spare_lists", &self.lists.0.len())
+            .finish_non_exhaustive()
+    }
+}
+
+/// Index lists of dropped meshes, for the next ones.
+#[derive(Debug, Default)]
+struct SpareLists(Vec<Vec<u32>>);
 
 impl SpareLists {
     /// An empty list, with room for `capacity` if none is spare.
@@ -819,15 +889,17 @@ impl Navmesh {
             .find(|&q| self.holds(q))
     }
 
-    /// Hands the mesh's polygon and vertex lists to `spare` for the next mesh.
-    pub(crate) fn recycle(self, spare: &mut SpareLists) {
-        for layer in self.mesh.layers {
-            for vertex in layer.vertices {
-                spare.keep(vertex.polygons);
+    /// Hands the mesh's lists to `spare` for the next mesh.
+    pub(crate) fn recycle(self, spare: &mut MeshBuffers) {
+        for mut layer in self.mesh.layers {
+            for vertex in layer.vertices.drain(..) {
+                spare.lists.keep(vertex.polygons);
             }
-            for polygon in layer.polygons {
-                spare.keep(polygon.vertices);
+            for polygon in layer.polygons.drain(..) {
+                spare.lists.keep(polygon.vertices);
             }
+            spare.vertices = layer.vertices;
+            spare.polygons = layer.polygons;
         }
     }
 
@@ -974,13 +1046,13 @@ mod tests {
                         .unwrap(),
                 );
                 let Some(layer) = FreeSpace::new(&boundary, &shapes)
-                    .triangles(&mut SpareLists::default())
+                    .triangles(&mut MeshBuffers::default())
                     .unwrap()
                 else {
                     continue;
                 };
                 let mut ours = layer.clone();
-                merge_polygons(&mut ours, &mut SpareLists::default());
+                merge_polygons(&mut ours, &mut MeshBuffers::default());
                 let mut theirs = layer.clone();
                 theirs.merge_polygons();
                 let case = format!("world {seed}, {sides} sides, grown {grown}");
