@@ -28,3 +28,19 @@ pub use joint::{JointEvidence, JointRule};
 pub use options::{OptionModel, TRANSITION_LAPLACE, TransitionWeighting, choose_simplex};
 pub use simplicial::{ComplexError, MAX_SIMPLEX_VERTICES, SimplicialComplex};
 pub use transitions::TransitionModel;
+
+use std::borrow::Cow;
+
+/// `simplex` as the sorted, duplicate-free vertex list the complex's maps are keyed by. Borrowed
+/// when it already is one (every lookup of the complex agent's planner), so a lookup allocates
+/// nothing.
+fn sorted_key(simplex: &[usize]) -> Cow<'_, [usize]> {
+    if simplex.windows(2).all(|w| w[0] < w[1]) {
+        Cow::Borrowed(simplex)
+    } else {
+        let mut v = simplex.to_vec();
+        v.sort_unstable();
+        v.dedup();
+        Cow::Owned(v)
+    }
+}

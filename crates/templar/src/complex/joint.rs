@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::simplicial::{ComplexError, SimplicialComplex};
+use super::sorted_key;
 use crate::robustness::{Robustness, Z_95};
 
 /// When a candidate simplex enters the complex: the Wilson lower bound (at `z`) of the success
@@ -78,34 +79,33 @@ impl From<JointEvidence> for RawJoint {
     }
 }
 
-fn normalise(simplex: &[usize]) -> Vec<usize> {
-    let mut v = simplex.to_vec();
-    v.sort_unstable();
-    v.dedup();
-    v
-}
-
 impl JointEvidence {
     /// Records one joint execution of the capabilities in `simplex` (any order). Single
     /// capabilities carry no joint evidence (their robustness is theirs): ignored.
     pub fn record(&mut self, simplex: &[usize], success: bool) {
-        let key = normalise(simplex);
+        let key = sorted_key(simplex);
         if key.len() >= 2 {
-            self.evidence.entry(key).or_default().record(success);
+            self.evidence
+                .entry(key.into_owned())
+                .or_default()
+                .record(success);
         }
     }
 
     /// Adds counts for `simplex`.
     pub fn merge(&mut self, simplex: &[usize], counts: &Robustness) {
-        let key = normalise(simplex);
+        let key = sorted_key(simplex);
         if key.len() >= 2 {
-            self.evidence.entry(key).or_default().merge(counts);
+            self.evidence
+                .entry(key.into_owned())
+                .or_default()
+                .merge(counts);
         }
     }
 
     /// The counts for `simplex`, if any.
     pub fn get(&self, simplex: &[usize]) -> Option<&Robustness> {
-        self.evidence.get(&normalise(simplex))
+        self.evidence.get(&*sorted_key(simplex))
     }
 
     /// Every candidate with its counts, in lexicographic order.

@@ -66,22 +66,31 @@ impl OptionModel<'_> {
     /// weighting off.
     pub fn transition_factor(&self, from: usize, option: &[usize], to: usize) -> f64 {
         let model = self.transitions;
-        let total = model.total(from, option) as f64;
+        let next = model.next(from, option);
+        let total = next.map_or(0, |next| next.values().sum::<u64>()) as f64;
         if self.weighting == TransitionWeighting::Off || total <= 0.0 {
             return 1.0;
         }
+        let count = |l: usize| next.and_then(|next| next.get(&l)).copied().unwrap_or(0);
         let outcomes = model.outcomes.max(self.contexts + 1) as f64;
         let smoothed =
             |n: u64| (n as f64 + TRANSITION_LAPLACE) / (total + TRANSITION_LAPLACE * outcomes);
         match self.weighting {
             TransitionWeighting::Off => 1.0,
-            TransitionWeighting::Predicted => smoothed(model.count(from, option, to)),
+            TransitionWeighting::Predicted => smoothed(count(to)),
             TransitionWeighting::Available => (0..self.contexts)
                 .filter(|&l| !self.capabilities.applicable(l).is_empty())
-                .map(|l| smoothed(model.count(from, option, l)))
+                .map(|l| smoothed(count(l)))
                 .sum::<f64>()
                 .min(1.0),
         }
+    }
+
+    /// Whether an option's success depends on the landmark it leads to (only under
+    /// [`TransitionWeighting::Predicted`]); otherwise it is a function of the option and the
+    /// landmark it is taken from alone.
+    pub fn depends_on_destination(&self) -> bool {
+        self.weighting == TransitionWeighting::Predicted
     }
 
     /// `1 - delta` of capability `c` (0 for an unknown capability).

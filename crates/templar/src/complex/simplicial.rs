@@ -13,6 +13,8 @@ use std::collections::BTreeSet;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use super::sorted_key;
+
 /// The largest simplex [`SimplicialComplex::insert`] accepts: closing under faces inserts
 /// `2^k - 1` simplices, so a bound keeps a bad input from exhausting memory.
 pub const MAX_SIMPLEX_VERTICES: usize = 16;
@@ -65,25 +67,18 @@ impl From<SimplicialComplex> for RawComplex {
     }
 }
 
-fn normalise(simplex: &[usize]) -> Vec<usize> {
-    let mut v = simplex.to_vec();
-    v.sort_unstable();
-    v.dedup();
-    v
-}
-
 impl SimplicialComplex {
     /// Inserts `simplex` (any order, duplicates ignored) and all its faces. Returns whether
     /// the simplex itself was new.
     pub fn insert(&mut self, simplex: &[usize]) -> Result<bool, ComplexError> {
-        let simplex = normalise(simplex);
+        let simplex = sorted_key(simplex);
         if simplex.is_empty() {
             return Err(ComplexError::EmptySimplex);
         }
         if simplex.len() > MAX_SIMPLEX_VERTICES {
             return Err(ComplexError::TooLarge(simplex.len()));
         }
-        if self.simplices.contains(&simplex) {
+        if self.simplices.contains(&*simplex) {
             return Ok(false);
         }
         let k = simplex.len();
@@ -108,7 +103,7 @@ impl SimplicialComplex {
     /// Removes `simplex` and all its cofaces, keeping its proper faces (the lifelong update when
     /// evidence no longer supports a conjunction). Returns how many simplices were removed.
     pub fn remove_simplex(&mut self, simplex: &[usize]) -> usize {
-        let simplex = normalise(simplex);
+        let simplex = sorted_key(simplex);
         if simplex.is_empty() {
             return 0;
         }
@@ -119,7 +114,7 @@ impl SimplicialComplex {
 
     /// Whether `simplex` (any order) is in the complex.
     pub fn contains(&self, simplex: &[usize]) -> bool {
-        self.simplices.contains(&normalise(simplex))
+        self.simplices.contains(&*sorted_key(simplex))
     }
 
     /// Every simplex, in lexicographic order of sorted vertex lists.
@@ -181,7 +176,7 @@ impl SimplicialComplex {
     /// applicable). Ties go to the lexicographically smallest simplex. `None` if no vertex of
     /// `vertices` is in the complex.
     pub fn highest_in(&self, vertices: &[usize]) -> Option<&[usize]> {
-        let allowed = normalise(vertices);
+        let allowed = sorted_key(vertices);
         let mut best: Option<&Vec<usize>> = None;
         for s in &self.simplices {
             if best.is_some_and(|b| b.len() >= s.len()) {

@@ -5,6 +5,8 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use super::sorted_key;
+
 /// Counts of `(context, option) -> next context`, where an option is a capability or a simplex
 /// of capabilities executed jointly (sorted capability ids; a single capability is `[id]`).
 ///
@@ -18,7 +20,9 @@ pub struct TransitionModel {
     pub outcomes: usize,
     /// Laplace pseudo-count per outcome (0 = none).
     pub laplace: f64,
-    counts: BTreeMap<(usize, Vec<usize>), BTreeMap<usize, u64>>,
+    /// `from -> option -> to -> count`, nested rather than keyed by `(from, option)` so that a
+    /// lookup borrows the option instead of allocating a key.
+    counts: BTreeMap<usize, BTreeMap<Vec<usize>, BTreeMap<usize, u64>>>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -49,14 +53,16 @@ impl From<RawTransitions> for TransitionModel {
 impl From<TransitionModel> for RawTransitions {
     fn from(model: TransitionModel) -> Self {
         let mut entries = Vec::new();
-        for ((from, option), next) in model.counts {
-            for (to, count) in next {
-                entries.push(TransitionEntry {
-                    from,
-                    option: option.clone(),
-                    to,
-                    count,
-                });
+        for (from, options) in model.counts {
+            for (option, next) in options {
+                for (to, count) in next {
+                    entries.push(TransitionEntry {
+                        from,
+                        option: option.clone(),
+                        to,
+                        count,
+                    });
+                }
             }
         }
         RawTransitions {
@@ -65,13 +71,6 @@ impl From<TransitionModel> for RawTransitions {
             entries,
         }
     }
-}
-
-fn normalise(option: &[usize]) -> Vec<usize> {
-    let mut v = option.to_vec();
-    v.sort_unstable();
-    v.dedup();
-    v
 }
 
 impl TransitionModel {
@@ -101,16 +100,22 @@ impl TransitionModel {
         }
         *self
             .counts
-            .entry((from, normalise(option)))
+            .entry(from)
+            .or_default()
+            .entry(sorted_key(option).into_owned())
             .or_default()
             .entry(to)
             .or_default() += count;
     }
 
+    /// The observed next contexts from `from` under `option` with their counts, if any.
+    pub(super) fn next(&self, from: usize, option: &[usize]) -> Option<&BTreeMap<usize, u64>> {
+        self.counts.get(&from)?.get(&*sorted_key(option))
+    }
+
     /// Observed transitions `from -> to` under `option`.
     pub fn count(&self, from: usize, option: &[usize], to: usize) -> u64 {
-        self.counts
-            .get(&(from, normalise(option)))
+        self.next(from, option)
             .and_then(|next| next.get(&to))
             .copied()
             .unwrap_or(0)
@@ -118,8 +123,7 @@ impl TransitionModel {
 
     /// All observed transitions from `from` under `option`.
     pub fn total(&self, from: usize, option: &[usize]) -> u64 {
-        self.counts
-            .get(&(from, normalise(option)))
+        self.next(from, option)
             .map_or(0, |next| next.values().sum())
     }
 
@@ -137,17 +141,16 @@ impl TransitionModel {
 
     /// The observed next contexts from `from` under `option`, with counts, ascending.
     pub fn successors(&self, from: usize, option: &[usize]) -> Vec<(usize, u64)> {
-        self.counts
-            .get(&(from, normalise(option)))
+        self.next(from, option)
             .map(|next| next.iter().map(|(&to, &c)| (to, c)).collect())
             .unwrap_or_default()
     }
 
     /// Every `(from, option)` with observations, in order.
     pub fn keys(&self) -> impl Iterator<Item = (usize, &[usize])> {
-        self.counts
-            .keys()
-            .map(|(from, option)| (*from, option.as_slice()))
+        self.counts.iter().flat_map(|(&from, options)| {
+            options.keys().map(move |option| (from, option.as_slice()))
+        })
     }
 
     /// The largest context id mentioned (as source or target) and the largest capability id
@@ -155,10 +158,12 @@ impl TransitionModel {
     pub fn max_ids(&self) -> (Option<usize>, Option<usize>) {
         let mut context = None;
         let mut capability = None;
-        for ((from, option), next) in &self.counts {
-            let to = next.keys().next_back().copied();
-            context = context.max(Some(*from)).max(to);
-            capability = capability.max(option.last().copied());
+        for (from, options) in &self.counts {
+            for (option, next) in options {
+                let to = next.keys().next_back().copied();
+                context = context.max(Some(*from)).max(to);
+                capability = capability.max(option.last().copied());
+            }
         }
         (context, capability)
     }
