@@ -6,6 +6,7 @@ use templar::complex::OptionModel;
 use templar::complex::planner::{AbstractGraph, Edge, Planner};
 use templar::context::Identification;
 use templar::library::CapabilityLibrary;
+use templar::symmetry::SymmetryGroup;
 
 use super::ComplexParams;
 use crate::experiment::ExperimentSpec;
@@ -38,6 +39,77 @@ pub fn direction_predicates(d: usize) -> ([usize; 2], usize) {
         ([d / 2, d / 2], 1)
     } else {
         ([d / 2, (d / 2 + 1) % PREDICATES], 2)
+    }
+}
+
+/// The success of the move in each planned direction out of a place, memoised for one world:
+/// it depends only on the place's identification `(L, g)` (which capabilities serve the
+/// direction) and, where [`OptionModel::depends_on_destination`], on the landmark entered, and a
+/// world's hundreds of places share a few identifications.
+struct DirectionSuccesses<'a> {
+    options: OptionModel<'a>,
+    group: &'a SymmetryGroup,
+    unserved_success: f64,
+    /// `[(L * |G| + g) * 8 + d]`: the success, `None` for no edge; empty where the destination
+    /// matters.
+    memo: Vec<Option<Option<f64>>>,
+}
+
+impl<'a> DirectionSuccesses<'a> {
+    fn new(library: &'a CapabilityLibrary, params: &ComplexParams) -> Self {
+        let options = OptionModel {
+            capabilities: &library.capabilities,
+            complex: &library.complex,
+            joint: &library.joint,
+            transitions: &library.transitions,
+            contexts: library.contexts.len(),
+            weighting: params.transitions,
+        };
+        let group = library.contexts.group();
+        let slots = if options.depends_on_destination() {
+            0
+        } else {
+            library.contexts.len() * group.len() * 8
+        };
+        Self {
+            options,
+            group,
+            unserved_success: f64::from(params.unserved_success),
+            memo: vec![None; slots],
+        }
+    }
+
+    /// The success of direction `d` from a place identified as `id` into one of landmark `to`;
+    /// `None` where the direction has no edge (a diagonal not served by a simplex).
+    fn get(&mut self, id: &Identification, d: usize, to: usize) -> Option<f64> {
+        let slot = (id.element < self.group.len())
+            .then(|| (id.landmark * self.group.len() + id.element) * 8 + d)
+            .filter(|&slot| slot < self.memo.len());
+        if let Some(slot) = slot
+            && let Some(success) = self.memo[slot]
+        {
+            return success;
+        }
+        let success = self.compute(id, d, to);
+        if let Some(slot) = slot {
+            self.memo[slot] = Some(success);
+        }
+        success
+    }
+
+    fn compute(&self, id: &Identification, d: usize, to: usize) -> Option<f64> {
+        let serving = |p| self.options.capabilities.serving(id, p, self.group);
+        let ([p, q], members) = direction_predicates(d);
+        if members == 1 {
+            Some(serving(p).map_or(self.unserved_success, |c| {
+                self.options.capability_success(c, id.landmark, to)
+            }))
+        } else {
+            let (Some(a), Some(b)) = (serving(p), serving(q)) else {
+                return None;
+            };
+            self.options.simplex_success(a, b, id.landmark, to)
+        }
     }
 }
 
@@ -133,15 +205,11 @@ impl PlaceModel {
         radius: f32,
         params: &ComplexParams,
     ) -> Vec<Edge> {
-        let group = library.contexts.group();
-        let options = OptionModel {
-            capabilities: &library.capabilities,
-            complex: &library.complex,
-            joint: &library.joint,
-            transitions: &library.transitions,
-            contexts: library.contexts.len(),
-            weighting: params.transitions,
-        };
+        let mut successes = DirectionSuccesses::new(library, params);
+        let steps: [(isize, isize); 8] = std::array::from_fn(|d| {
+            let v = direction_vector(d);
+            (v.x.round() as isize, v.y.round() as isize)
+        });
         let mut edges = Vec::new();
         for r in 0..self.rows {
             for c in 0..self.columns {
@@ -149,16 +217,7 @@ impl PlaceModel {
                     continue;
                 };
                 let place = &self.places[from];
-                let served: Vec<Option<usize>> = (0..PREDICATES)
-                    .map(|p| {
-                        library
-                            .capabilities
-                            .serving(&place.identification, p, group)
-                    })
-                    .collect();
-                for d in 0..8 {
-                    let v = direction_vector(d);
-                    let (dc, dr) = (v.x.round() as isize, v.y.round() as isize);
+                for (d, &(dc, dr)) in steps.iter().enumerate() {
                     let (nc, nr) = (c as isize + dc, r as isize + dr);
                     if nc < 0 || nr < 0 || nc as usize >= self.columns || nr as usize >= self.rows {
                         continue;
@@ -167,25 +226,9 @@ impl PlaceModel {
                     else {
                         continue;
                     };
-                    let ([p, q], members) = direction_predicates(d);
-                    let (from_landmark, to_landmark) = (
-                        place.identification.landmark,
-                        self.places[to].identification.landmark,
-                    );
-                    let success = if members == 1 {
-                        served[p].map_or(f64::from(params.unserved_success), |c| {
-                            options.capability_success(c, from_landmark, to_landmark)
-                        })
-                    } else {
-                        let (Some(a), Some(b)) = (served[p], served[q]) else {
-                            continue;
-                        };
-                        let Some(success) =
-                            options.simplex_success(a, b, from_landmark, to_landmark)
-                        else {
-                            continue;
-                        };
-                        success
+                    let to_landmark = self.places[to].identification.landmark;
+                    let Some(success) = successes.get(&place.identification, d, to_landmark) else {
+                        continue;
                     };
                     if success <= 0.0 {
                         continue;
@@ -199,6 +242,7 @@ impl PlaceModel {
                     ) {
                         continue;
                     }
+                    let members = direction_predicates(d).1;
                     let bonus = 1.0 - params.simplex_bonus * (members - 1) as f32;
                     edges.push(Edge {
                         from,
@@ -300,5 +344,128 @@ impl PlaceModel {
         };
         let success = planner.graph().edges()[edge].success * f64::from(factor.clamp(0.0, 1.0));
         planner.set_success(edge, success).is_ok()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use templar::capability::Capability;
+    use templar::complex::TransitionWeighting;
+    use templar::context::{ContextSet, Landmark, Member};
+    use templar::policy::TabularPolicy;
+    use templar::robustness::Robustness;
+
+    use super::*;
+    use crate::ring::{ACTIONS, PREDICATE_NAMES, square_ring};
+
+    /// Two landmarks under the square's group: landmark 0 affords every predicate, landmark 1
+    /// East and North; 1-simplices {0, 1} (with joint evidence), {1, 2} and {4, 5}; transitions
+    /// that differ by destination.
+    fn library() -> CapabilityLibrary {
+        let rays = 8;
+        let landmark = |level: f32| Landmark {
+            prototype: vec![level; rays],
+            fine: vec![vec![level; rays]],
+            members: vec![Member {
+                units: vec![0],
+                operator: 0,
+                samples: 10,
+            }],
+            stabiliser: vec![0],
+            samples: 10,
+        };
+        let group = square_ring(rays).unwrap();
+        let contexts =
+            ContextSet::from_parts(group, vec![landmark(1.0), landmark(0.3)], 0.6, None, None)
+                .unwrap();
+        let names = PREDICATE_NAMES.iter().map(|s| s.to_string()).collect();
+        let mut library = CapabilityLibrary::new(serde_json::Value::Null, contexts, names);
+        let policy = TabularPolicy::new(1, ACTIONS, 0.0).unwrap();
+        for (context, predicate, successes) in [
+            (0, 0, 9),
+            (0, 1, 8),
+            (0, 2, 7),
+            (0, 3, 6),
+            (1, 0, 5),
+            (1, 1, 4),
+        ] {
+            let robustness = Robustness::new(successes, 10);
+            let capability = Capability::new(context, predicate, policy.clone(), robustness);
+            library.capabilities.insert(capability).unwrap();
+        }
+        for simplex in [[0, 1], [1, 2], [4, 5]] {
+            library.complex.insert(&simplex).unwrap();
+        }
+        library.joint.merge(&[0, 1], &Robustness::new(7, 10));
+        library.transitions = templar::complex::TransitionModel::new(3, 0.0);
+        for (from, option, to, count) in [
+            (0, &[0][..], 0, 3),
+            (0, &[0], 1, 1),
+            (0, &[0, 1], 1, 2),
+            (1, &[4], 0, 1),
+            (1, &[4], 2, 1),
+        ] {
+            library.transitions.add(from, option, to, count);
+        }
+        library
+    }
+
+    #[test]
+    fn the_memoised_direction_successes_are_the_option_models() {
+        let library = library();
+        let elements = library.contexts.group().len();
+        for weighting in [
+            TransitionWeighting::Off,
+            TransitionWeighting::Available,
+            TransitionWeighting::Predicted,
+        ] {
+            let params = ComplexParams {
+                transitions: weighting,
+                ..ComplexParams::default()
+            };
+            let mut memo = DirectionSuccesses::new(&library, &params);
+            let mut seen = Vec::new();
+            // Twice, so that the second round reads what the first stored.
+            for _ in 0..2 {
+                for landmark in 0..2 {
+                    for element in 0..elements {
+                        let id = Identification {
+                            landmark,
+                            element,
+                            distance: 0.0,
+                            familiar: true,
+                        };
+                        for d in 0..8 {
+                            for to in 0..2 {
+                                let fresh =
+                                    DirectionSuccesses::new(&library, &params).compute(&id, d, to);
+                                let memoised = memo.get(&id, d, to);
+                                assert_eq!(
+                                    memoised.map(f64::to_bits),
+                                    fresh.map(f64::to_bits),
+                                    "{weighting:?}, {id:?}, direction {d}, into {to}"
+                                );
+                                seen.push(((landmark, element, d, to), fresh));
+                            }
+                        }
+                    }
+                }
+            }
+            // The cases the memo must tell apart occur: a success that depends on the element
+            // (which capability serves a direction) and, under `Predicted`, on the destination.
+            type Key = (usize, usize, usize, usize);
+            let differs = |same: &dyn Fn(&Key, &Key) -> bool| {
+                seen.iter()
+                    .any(|(k, s)| seen.iter().any(|(j, t)| same(k, j) && s != t))
+            };
+            let by_element = differs(&|k, j| (k.0, k.2, k.3) == (j.0, j.2, j.3));
+            assert!(by_element, "{weighting:?}: element");
+            let by_destination = differs(&|k, j| (k.0, k.1, k.2) == (j.0, j.1, j.2));
+            assert_eq!(
+                by_destination,
+                weighting == TransitionWeighting::Predicted,
+                "{weighting:?}: destination"
+            );
+        }
     }
 }
