@@ -27,6 +27,9 @@ use thiserror::Error;
 
 use crate::symmetry::{SymmetryError, SymmetryGroup};
 
+mod nearest;
+use nearest::Rows;
+
 /// Contexts learned for another domain: their group acts on other counts of actions or
 /// predicates, or on observations of another dimension, than the domain has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
@@ -227,8 +230,11 @@ pub struct ContextSet {
     merge_distance: f32,
     tau: Option<f32>,
     percentile: Option<f32>,
-    /// `g^-1.prototype` for every (landmark, element), contiguous: `d(P, g.o) = d(g^-1.P, o)`.
-    transformed: Vec<f32>,
+    /// `g^-1.prototype` for every (landmark, element), landmark-major: `d(P, g.o) =
+    /// d(g^-1.P, o)`.
+    transformed: Rows,
+    /// Every landmark's fine units, for [`ContextSet::fine_state`].
+    fine: Vec<Rows>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -249,7 +255,8 @@ impl TryFrom<ContextSetRepr> for ContextSet {
             merge_distance: r.merge_distance,
             tau: r.tau,
             percentile: r.percentile,
-            transformed: Vec::new(),
+            transformed: Rows::default(),
+            fine: Vec::new(),
         };
         set.validate()?;
         set.precompute();
@@ -267,32 +274,6 @@ impl From<ContextSet> for ContextSetRepr {
             percentile: s.percentile,
         }
     }
-}
-
-/// Lanes of independent partial sums: a sequential f32 sum cannot be reordered by the
-/// compiler, so without them the hot loop of [`ContextSet::identify`] does not vectorise.
-const LANES: usize = 8;
-
-fn squared_distance(a: &[f32], b: &[f32]) -> f32 {
-    let mut lanes = [0.0f32; LANES];
-    let (a_chunks, b_chunks) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
-    let tail: f32 = a_chunks
-        .remainder()
-        .iter()
-        .zip(b_chunks.remainder())
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum();
-    for (x, y) in a_chunks.zip(b_chunks) {
-        let (x, y): (&[f32; LANES], &[f32; LANES]) = match (x.try_into(), y.try_into()) {
-            (Ok(x), Ok(y)) => (x, y),
-            _ => continue,
-        };
-        for k in 0..LANES {
-            let d = x[k] - y[k];
-            lanes[k] += d * d;
-        }
-    }
-    lanes.iter().sum::<f32>() + tail
 }
 
 /// Observations up to this length are brought into the canonical frame on the stack.
@@ -448,7 +429,8 @@ impl ContextSet {
             merge_distance,
             tau: None,
             percentile: None,
-            transformed: Vec::new(),
+            transformed: Rows::default(),
+            fine: Vec::new(),
         };
         set.precompute();
         Ok(set)
@@ -495,18 +477,25 @@ impl ContextSet {
 
     fn precompute(&mut self) {
         let dim = self.group.observation_dim();
-        let n = self.group.len();
-        self.transformed = vec![0.0; self.landmarks.len() * n * dim];
-        for (l, landmark) in self.landmarks.iter().enumerate() {
-            for (g, element) in self.group.elements().iter().enumerate() {
-                let start = (l * n + g) * dim;
-                let out = &mut self.transformed[start..start + dim];
-                // (g^-1.P)[i] = P[g(i)].
-                for (slot, &j) in out.iter_mut().zip(element.observation.images()) {
-                    *slot = landmark.prototype[j];
-                }
+        let elements = self.group.elements();
+        let mut transformed = vec![0.0; self.landmarks.len() * elements.len() * dim];
+        let rows = transformed.chunks_exact_mut(dim.max(1));
+        let pairs = self
+            .landmarks
+            .iter()
+            .flat_map(|l| elements.iter().map(move |e| (l, e)));
+        for (out, (landmark, element)) in rows.zip(pairs) {
+            // (g^-1.P)[i] = P[g(i)].
+            for (slot, &j) in out.iter_mut().zip(element.observation.images()) {
+                *slot = landmark.prototype[j];
             }
         }
+        self.transformed = Rows::new(dim, transformed.chunks_exact(dim.max(1)));
+        self.fine = self
+            .landmarks
+            .iter()
+            .map(|l| Rows::new(dim, l.fine.iter().map(Vec::as_slice)))
+            .collect();
     }
 
     /// Checks every index and dimension, as needed after loading from disk.
@@ -566,17 +555,11 @@ impl ContextSet {
             });
         }
         let n = self.group.len();
-        let mut best = (0usize, f32::INFINITY);
-        if dim == 0 {
-            best.1 = 0.0;
+        let best = if dim == 0 {
+            (0, 0.0)
         } else {
-            for (k, row) in self.transformed.chunks_exact(dim).enumerate() {
-                let d = squared_distance(row, o);
-                if d < best.1 {
-                    best = (k, d);
-                }
-            }
-        }
+            self.transformed.nearest(o)
+        };
         let distance = best.1.sqrt();
         Ok(Identification {
             landmark: best.0 / n,
@@ -627,25 +610,19 @@ impl ContextSet {
                 elements: self.group.len(),
             })?;
         let images = element.observation.images();
-        let mut best = (0, f32::INFINITY);
         if dim <= STACK_DIM {
             let mut buffer = [0.0f32; STACK_DIM];
             let canonical = &mut buffer[..dim];
             for (&x, &j) in o.iter().zip(images) {
                 canonical[j] = x;
             }
-            for (u, f) in landmark.fine.iter().enumerate() {
-                let d = squared_distance(f, canonical);
-                if d < best.1 {
-                    best = (u, d);
-                }
-            }
-        } else {
-            for (u, f) in landmark.fine.iter().enumerate() {
-                let d = squared_distance_acted(f, images, o);
-                if d < best.1 {
-                    best = (u, d);
-                }
+            return Ok(self.fine[id.landmark].nearest(canonical).0);
+        }
+        let mut best = (0, f32::INFINITY);
+        for (u, f) in landmark.fine.iter().enumerate() {
+            let d = squared_distance_acted(f, images, o);
+            if d < best.1 {
+                best = (u, d);
             }
         }
         Ok(best.0)
