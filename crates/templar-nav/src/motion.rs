@@ -41,6 +41,8 @@
 //! context: the per-unit alternative (`class * units + unit`) split the same experience over
 //! hundreds of units and did not learn to dodge within the budget (issue 11 note).
 
+use std::cell::RefCell;
+
 use glam::Vec2;
 use templar::context::{ContextError, ContextSet, Identification};
 use templar::symmetry::SymmetryGroup;
@@ -213,48 +215,100 @@ pub fn estimate(
     max_range: f32,
     params: &MotionParams,
 ) -> MotionEstimate {
-    let n = current.len();
-    let nearest = nearest_obstacle(current, walls_only, max_range, params);
-    let mut raw = vec![None; n];
-    for i in 0..n {
-        let (Some(&before), Some(&wall)) = (previous.get(i), walls_only.get(i)) else {
-            continue;
-        };
-        let now = current[i] * max_range;
-        let sees_obstacle = (wall - current[i]) * max_range >= params.obstacle_gap;
-        // A ray at its maximum range one step ago saw nothing that can be tracked.
-        if !sees_obstacle || before >= 1.0 {
-            continue;
-        }
-        let direction = Vec2::from_angle(std::f32::consts::TAU * i as f32 / n as f32);
-        let expected = before * max_range - displacement.dot(direction);
-        raw[i] = Some(expected - now);
-    }
-    // A ray grazing a disc's edge hits a different point of it after a move, which reads as a
-    // fast approach; the least closing speed among a ray and its neighbours on the same
-    // obstacle is the central ray's, the one the static-point model holds for.
-    let mut closing = vec![0.0; n];
-    let mut best: Option<(usize, f32)> = None;
-    for i in 0..n {
-        let Some(own) = raw[i] else {
-            continue;
-        };
-        let speed = [raw[(i + n - 1) % n], raw[(i + 1) % n]]
-            .into_iter()
-            .flatten()
-            .fold(own, f32::min);
-        closing[i] = speed;
-        let now = current[i] * max_range;
-        // The nearest approaching obstacle is the most imminent one; on a disc the oblique rays
-        // close faster than the central one (the chord shortens), so speed would pick an edge.
-        if speed >= params.approach_speed && best.is_none_or(|(_, r)| now < r) {
-            best = Some((i, now));
-        }
-    }
+    let mut scratch = Scratch::default();
+    let approaching = scratch.approaching(
+        previous,
+        current,
+        walls_only,
+        displacement,
+        max_range,
+        params,
+    );
     MotionEstimate {
-        closing,
-        approaching: best.map(|(i, _)| i),
-        nearest,
+        closing: scratch.closing,
+        approaching,
+        nearest: nearest_obstacle(current, walls_only, max_range, params),
+    }
+}
+
+thread_local! {
+    /// The ray directions of the ring last estimated on this thread: ray `i` of `n` at angle
+    /// `2 pi i / n`, each computed once by the same `from_angle` call (the same bits) rather
+    /// than on every scan.
+    static RING: RefCell<Vec<Vec2>> = const { RefCell::new(Vec::new()) };
+}
+
+/// The buffers of [`estimate`], kept by a [`MotionTracker`] so that its scans allocate nothing.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    /// Per ray: its closing speed before the neighbours' minimum, if it tracks an obstacle.
+    raw: Vec<Option<f32>>,
+    /// [`MotionEstimate::closing`].
+    closing: Vec<f32>,
+}
+
+impl Scratch {
+    /// [`estimate`]'s closing speeds (into `self.closing`) and its approaching ray.
+    fn approaching(
+        &mut self,
+        previous: &[f32],
+        current: &[f32],
+        walls_only: &[f32],
+        displacement: Vec2,
+        max_range: f32,
+        params: &MotionParams,
+    ) -> Option<usize> {
+        let n = current.len();
+        let raw = &mut self.raw;
+        raw.clear();
+        raw.resize(n, None);
+        RING.with_borrow_mut(|ring| {
+            if ring.len() != n {
+                *ring = (0..n)
+                    .map(|i| Vec2::from_angle(std::f32::consts::TAU * i as f32 / n as f32))
+                    .collect();
+            }
+            let rays = previous
+                .iter()
+                .zip(current)
+                .zip(walls_only)
+                .zip(ring.iter());
+            for (i, (((&before, &reading), &wall), &direction)) in rays.enumerate() {
+                let now = reading * max_range;
+                let sees_obstacle = (wall - reading) * max_range >= params.obstacle_gap;
+                // A ray at its maximum range one step ago saw nothing that can be tracked.
+                if !sees_obstacle || before >= 1.0 {
+                    continue;
+                }
+                let expected = before * max_range - displacement.dot(direction);
+                raw[i] = Some(expected - now);
+            }
+        });
+        // A ray grazing a disc's edge hits a different point of it after a move, which reads as
+        // a fast approach; the least closing speed among a ray and its neighbours on the same
+        // obstacle is the central ray's, the one the static-point model holds for.
+        let closing = &mut self.closing;
+        closing.clear();
+        closing.resize(n, 0.0);
+        let mut best: Option<(usize, f32)> = None;
+        for i in 0..n {
+            let Some(own) = raw[i] else {
+                continue;
+            };
+            let speed = [raw[(i + n - 1) % n], raw[(i + 1) % n]]
+                .into_iter()
+                .flatten()
+                .fold(own, f32::min);
+            closing[i] = speed;
+            let now = current[i] * max_range;
+            // The nearest approaching obstacle is the most imminent one; on a disc the oblique
+            // rays close faster than the central one (the chord shortens), so speed would pick
+            // an edge.
+            if speed >= params.approach_speed && best.is_none_or(|(_, r)| now < r) {
+                best = Some((i, now));
+            }
+        }
+        best.map(|(i, _)| i)
     }
 }
 
@@ -423,6 +477,7 @@ pub struct MotionTracker {
     danger: Option<usize>,
     danger_range: f32,
     drift: Drift,
+    scratch: Scratch,
 }
 
 impl MotionTracker {
@@ -458,16 +513,16 @@ impl MotionTracker {
     ) -> Option<usize> {
         let reading = |ray: usize| ranges[ray] * max_range;
         let approaching = self.previous_position.and_then(|before| {
-            estimate(
-                &self.previous,
-                ranges,
-                walls_only,
-                position - before,
-                max_range,
-                &self.params,
-            )
-            .approaching
-            .filter(|&ray| reading(ray) <= DANGER_RANGE)
+            self.scratch
+                .approaching(
+                    &self.previous,
+                    ranges,
+                    walls_only,
+                    position - before,
+                    max_range,
+                    &self.params,
+                )
+                .filter(|&ray| reading(ray) <= DANGER_RANGE)
         });
         let near = nearest_obstacle(ranges, walls_only, max_range, &self.params)
             .filter(|&ray| reading(ray) <= NEAR_RANGE);
@@ -576,6 +631,110 @@ mod tests {
             &params,
         );
         assert_eq!(driving.approaching, None, "{:?}", driving.closing[0]);
+    }
+
+    /// [`estimate`] as it was before the scratch buffers and the cached ring: a direction
+    /// computed per ray, per scan.
+    fn plain_estimate(
+        previous: &[f32],
+        current: &[f32],
+        walls_only: &[f32],
+        displacement: Vec2,
+        max_range: f32,
+        params: &MotionParams,
+    ) -> (Vec<f32>, Option<usize>) {
+        let n = current.len();
+        let mut raw = vec![None; n];
+        for i in 0..n {
+            let (Some(&before), Some(&wall)) = (previous.get(i), walls_only.get(i)) else {
+                continue;
+            };
+            let now = current[i] * max_range;
+            if (wall - current[i]) * max_range < params.obstacle_gap || before >= 1.0 {
+                continue;
+            }
+            let direction = Vec2::from_angle(std::f32::consts::TAU * i as f32 / n as f32);
+            raw[i] = Some(before * max_range - displacement.dot(direction) - now);
+        }
+        let mut closing = vec![0.0; n];
+        let mut best: Option<(usize, f32)> = None;
+        for i in 0..n {
+            let Some(own) = raw[i] else {
+                continue;
+            };
+            let speed = [raw[(i + n - 1) % n], raw[(i + 1) % n]]
+                .into_iter()
+                .flatten()
+                .fold(own, f32::min);
+            closing[i] = speed;
+            let now = current[i] * max_range;
+            if speed >= params.approach_speed && best.is_none_or(|(_, r)| now < r) {
+                best = Some((i, now));
+            }
+        }
+        (closing, best.map(|(i, _)| i))
+    }
+
+    #[test]
+    fn the_estimate_and_the_tracker_match_the_plain_estimate_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let params = MotionParams::default();
+        let max_range = 5.0;
+        let mut tracker = MotionTracker::default();
+        for case in 0..2000 {
+            // Ring sizes change between cases (the cached ring is rebuilt), and some slices
+            // are shorter than the current scan.
+            let n = [32, 32, 16, 7, 32, 3][case % 6];
+            let scan = |rng: &mut rand_chacha::ChaCha8Rng, len: usize| -> Vec<f32> {
+                (0..len)
+                    .map(|_| {
+                        if rng.random_bool(0.2) {
+                            1.0
+                        } else {
+                            rng.random::<f32>()
+                        }
+                    })
+                    .collect()
+            };
+            let previous = scan(&mut rng, if case % 7 == 0 { n - 1 } else { n });
+            let current = scan(&mut rng, n);
+            let walls = scan(&mut rng, if case % 11 == 0 { n - 2 } else { n });
+            let displacement = Vec2::new(rng.random_range(-0.2..0.2), rng.random_range(-0.2..0.2));
+            let seen = estimate(
+                &previous,
+                &current,
+                &walls,
+                displacement,
+                max_range,
+                &params,
+            );
+            let (closing, approaching) = plain_estimate(
+                &previous,
+                &current,
+                &walls,
+                displacement,
+                max_range,
+                &params,
+            );
+            assert_eq!(seen.approaching, approaching, "case {case}");
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&seen.closing), bits(&closing), "case {case}");
+            let tracked = tracker.scratch.approaching(
+                &previous,
+                &current,
+                &walls,
+                displacement,
+                max_range,
+                &params,
+            );
+            assert_eq!(tracked, approaching, "case {case}");
+            assert_eq!(
+                bits(&tracker.scratch.closing),
+                bits(&closing),
+                "case {case}"
+            );
+        }
     }
 
     #[test]
