@@ -318,13 +318,14 @@ impl Lanes {
                 best[k] = if d < best[k] { d } else { best[k] };
             }
         }
-        best.iter()
-            .fold(f32::INFINITY, |a, &b| if b < a { b } else { a })
+        // Halved pairwise: the lanes hold no NaN, so the minimum is the same in any order.
+        let min = |a: f32, b: f32| if b < a { b } else { a };
+        let quarter: [f32; 4] = std::array::from_fn(|k| min(best[k], best[k + 4]));
+        min(min(quarter[0], quarter[2]), min(quarter[1], quarter[3]))
     }
 }
 
-/// A sample `(v, omega)` of the window, with the part of its cost known before the clearance
-/// scan: the heading error and the speed deficit.
+/// A sample `(v, omega)` of the window, with what its cost needs before the clearance scan.
 #[derive(Debug, Clone, Copy)]
 struct Candidate {
     /// Position in PythonRobotics' sample order (speeds outer, yaw rates inner): the first
@@ -332,9 +333,44 @@ struct Candidate {
     index: usize,
     speed: f32,
     omega: f32,
-    /// `to_goal_cost_gain * heading error + speed_cost_gain * speed deficit`: the cost without
-    /// its clearance term, hence a lower bound of it.
-    base: f32,
+    /// The internal heading at the rollout's end.
+    yaw: f32,
+    /// The rollout's end point.
+    end: Vec2,
+    /// `speed_cost_gain * speed deficit`.
+    speed_cost: f32,
+    /// A lower bound of the cost without its clearance term, without trigonometry.
+    bound: f32,
+}
+
+/// More than the rounding of the heading error (`atan2`, the difference, `wrap_angle`: a few
+/// ulps of angles below 4 pi) and of [`angle_floor`]'s own arithmetic, by orders of magnitude.
+const ANGLE_SLACK: f32 = 1e-3;
+
+/// A lower bound of the angle between the nonzero `u` and the unit vector `h` without
+/// trigonometry, below `wrap_angle(atan2(u) - yaw).abs()` for `h` = `yaw`'s direction: for an
+/// angle `phi` in [0, pi/2] with `t = tan phi`, `t / (1 + t) <= phi` (equal at 0, and the
+/// derivative of the difference is `1 - 1 / (cos + sin)^2 >= 0`); beyond pi/2 the same of
+/// the excess. [`ANGLE_SLACK`] covers the rounding of both sides.
+fn angle_floor(u: Vec2, h: Vec2) -> f32 {
+    let c = u.dot(h);
+    let s = u.perp_dot(h).abs();
+    let phi = if c >= 0.0 {
+        s / (s + c)
+    } else {
+        std::f32::consts::FRAC_PI_2 + -c / (s - c)
+    };
+    if phi - ANGLE_SLACK > 0.0 {
+        phi - ANGLE_SLACK
+    } else {
+        0.0
+    }
+}
+
+/// The monotone map of `f32::total_cmp`'s order onto `u32`'s.
+fn ordered_bits(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b >> 31 == 1 { !b } else { b | 0x8000_0000 }
 }
 
 fn wrap_angle(a: f32) -> f32 {
@@ -361,6 +397,10 @@ pub struct Dwa {
     rollouts: Vec<Vec2>,
     /// The samples of the last decision (the buffers are kept for their allocations).
     candidates: Vec<Candidate>,
+    /// The samples' scan order: their bounds' bits (ordered as the floats), then the index.
+    order: Vec<u64>,
+    /// Per yaw-rate sample, the internal heading at the rollouts' end and its direction.
+    end_yaws: Vec<(f32, Vec2)>,
     yaw: f32,
     speed: f32,
     yaw_rate: f32,
@@ -381,6 +421,8 @@ impl Dwa {
             headings: Vec::new(),
             rollouts: Vec::new(),
             candidates: Vec::new(),
+            order: Vec::new(),
+            end_yaws: Vec::new(),
             yaw: 0.0,
             speed: 0.0,
             yaw_rate: 0.0,
@@ -416,19 +458,21 @@ impl Dwa {
         base + p.obstacle_cost_gain * clearance
     }
 
-    /// The cost of `candidate`'s rollout `path`, or `None` if it collides or cannot beat
-    /// `best` (cost, index). The sub-steps are scanned from the last: the minimum and the
-    /// collision do not depend on the order, and the end of a rollout is where it usually
-    /// meets what lies ahead.
+    /// The smallest squared distance of the rollout `path` of sample `index` from a point
+    /// (`f32::INFINITY` without one), or `None` if it collides or cannot beat `best` (cost,
+    /// index) with a cost of at least `bound` before its clearance term. The sub-steps are
+    /// scanned from the last: the minimum and the collision do not depend on the order, and
+    /// the end of a rollout is where it usually meets what lies ahead.
     fn scan(
         &self,
-        candidate: &Candidate,
+        bound: f32,
+        index: usize,
         path: &[Vec2],
         collision_sq: f32,
         best: Option<(f32, usize)>,
     ) -> Option<f32> {
         if self.lanes.is_empty() {
-            return Some(self.cost(candidate.base, f32::INFINITY));
+            return Some(f32::INFINITY);
         }
         let mut min_sq = f32::INFINITY;
         for &pos in path.iter().rev() {
@@ -440,14 +484,24 @@ impl Dwa {
             }
             if d < min_sq {
                 min_sq = d;
-                if best.is_some_and(|b| {
-                    !beats((self.cost(candidate.base, min_sq), candidate.index), b)
-                }) {
+                if best.is_some_and(|b| !beats((self.cost(bound, min_sq), index), b)) {
                     return None;
                 }
             }
         }
-        Some(self.cost(candidate.base, min_sq))
+        Some(min_sq)
+    }
+
+    /// `to_goal_cost_gain * heading error + speed_cost_gain * speed deficit`: the cost of
+    /// `candidate` without its clearance term, hence a lower bound of it.
+    fn base(&self, candidate: &Candidate, target: Vec2) -> f32 {
+        let to_target = target - candidate.end;
+        let heading_error = if to_target.length_squared() > 1e-12 {
+            wrap_angle(to_target.y.atan2(to_target.x) - candidate.yaw).abs()
+        } else {
+            0.0
+        };
+        self.params.to_goal_cost_gain * heading_error + candidate.speed_cost
     }
 }
 
@@ -529,54 +583,81 @@ impl Controller for Dwa {
                 heading
             }));
         }
+        // The heading at each yaw-rate sample's end, for the bound of its heading error.
+        let mut end_yaws = std::mem::take(&mut self.end_yaws);
+        end_yaws.clear();
+        end_yaws.extend(omegas.clone().map(|omega| {
+            let yaw = self.yaw + omega * dt * n as f32;
+            (yaw, Vec2::from_angle(yaw))
+        }));
         let mut rollouts = std::mem::take(&mut self.rollouts);
         let mut candidates = std::mem::take(&mut self.candidates);
+        let mut order = std::mem::take(&mut self.order);
         rollouts.clear();
         candidates.clear();
+        order.clear();
         for i in 0..p.speed_samples {
             let v = v_min + (v_max - v_min) * i as f32 / (p.speed_samples - 1) as f32;
             let speed_deficit = (desired_speed - v).abs() / self.max_speed;
+            let speed_cost = p.speed_cost_gain * speed_deficit;
             for (j, omega) in omegas.clone().enumerate() {
                 let mut pos = start;
                 rollouts.extend(headings[j * n..(j + 1) * n].iter().map(|&heading| {
                     pos += heading * (v * dt);
                     pos
                 }));
-                let yaw = self.yaw + omega * dt * n as f32;
+                let (yaw, direction) = end_yaws[j];
                 let to_target = target - pos;
-                let heading_error = if to_target.length_squared() > 1e-12 {
-                    wrap_angle(to_target.y.atan2(to_target.x) - yaw).abs()
+                let heading_floor = if to_target.length_squared() > 1e-12 {
+                    angle_floor(to_target, direction)
                 } else {
                     0.0
                 };
+                // Below the base: the gain is >= 0 and rounding is monotone.
+                let bound = p.to_goal_cost_gain * heading_floor + speed_cost;
+                let index = candidates.len();
+                order.push((u64::from(ordered_bits(bound)) << 32) | index as u64);
                 candidates.push(Candidate {
-                    index: candidates.len(),
+                    index,
                     speed: v,
                     omega,
-                    base: p.to_goal_cost_gain * heading_error + p.speed_cost_gain * speed_deficit,
+                    yaw,
+                    end: pos,
+                    speed_cost,
+                    bound,
                 });
             }
         }
-        // Branch and bound: the cheapest bases first, and a sample whose cost bound cannot
-        // beat the best so far is dropped (its cost could only be higher, or equal and later).
-        // The choice is the full window's: the first sample of the lowest cost.
-        candidates.sort_unstable_by(|a, b| a.base.total_cmp(&b.base).then(a.index.cmp(&b.index)));
+        // Branch and bound: the cheapest bounds first, and a sample whose bound, refined by its
+        // clearance so far, cannot beat the best is dropped (its cost could only be higher, or
+        // equal and later); the heading error's trigonometry only for the samples that pass
+        // the whole scan. The choice is the full window's: the first sample of the lowest cost.
+        order.sort_unstable();
         let collision_sq = collision_distance * collision_distance;
         let mut best: Option<(f32, usize)> = None;
         let mut chosen = None;
-        for candidate in &candidates {
-            if best.is_some_and(|b| !beats((candidate.base, candidate.index), b)) {
-                if best.is_some_and(|(c, _)| candidate.base > c) {
+        for &key in &order {
+            let candidate = &candidates[key as u32 as usize];
+            if best.is_some_and(|b| !beats((candidate.bound, candidate.index), b)) {
+                if best.is_some_and(|(c, _)| candidate.bound > c) {
                     break;
                 }
                 continue;
             }
             let path = &rollouts[candidate.index * n..(candidate.index + 1) * n];
-            if let Some(cost) = self.scan(candidate, path, collision_sq, best) {
+            let Some(min_sq) =
+                self.scan(candidate.bound, candidate.index, path, collision_sq, best)
+            else {
+                continue;
+            };
+            let cost = self.cost(self.base(candidate, target), min_sq);
+            if best.is_none_or(|b| beats((cost, candidate.index), b)) {
                 best = Some((cost, candidate.index));
                 chosen = Some((cost, candidate.speed, candidate.omega));
             }
         }
+        self.order = order;
+        self.end_yaws = end_yaws;
         self.headings = headings;
         self.rollouts = rollouts;
         self.candidates = candidates;
@@ -766,6 +847,44 @@ mod tests {
         }
         // Both outcomes were exercised: a move chosen, and standing (every sample collides).
         assert!(moved > 100 && stood > 10, "moved {moved}, stood {stood}");
+    }
+
+    /// The bound is below the heading error as the window computes it, at every angle,
+    /// length and heading (also unwrapped ones, and near alignment and opposition), and
+    /// within a factor 0.6 of it.
+    #[test]
+    fn the_heading_floor_is_below_the_heading_error() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let offsets = [
+            0.0,
+            1e-7,
+            -1e-7,
+            1e-4,
+            -1e-4,
+            0.5,
+            PI / 2.0,
+            PI - 1e-6,
+            PI,
+            -PI,
+        ];
+        let mut tight = 0;
+        for case in 0..200_000 {
+            let yaw = rng.random_range(-9.0f32..9.0);
+            let angle = if case % 2 == 0 {
+                yaw + offsets[case / 2 % offsets.len()]
+            } else {
+                rng.random_range(-PI..PI)
+            };
+            let length = 10f32.powf(rng.random_range(-5.0..1.5));
+            let u = Vec2::from_angle(angle) * length;
+            let error = wrap_angle(u.y.atan2(u.x) - yaw).abs();
+            let floor = angle_floor(u, Vec2::from_angle(yaw));
+            assert!(floor <= error, "case {case}: {floor} > {error}");
+            assert!(floor >= 0.6 * error - 2.0 * ANGLE_SLACK, "case {case}");
+            tight += usize::from(error - floor < 2.0 * ANGLE_SLACK);
+        }
+        assert!(tight > 10_000, "{tight}");
     }
 
     #[test]
