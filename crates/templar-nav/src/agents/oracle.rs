@@ -204,6 +204,9 @@ struct Node {
     /// Heuristic cost to go, in lattice moves.
     h: f32,
     parent: u32,
+    /// Whether a later node reached its cell and time with fewer (collisions, cost): then it
+    /// is skipped when popped.
+    superseded: bool,
 }
 
 /// An obstacle near the expanded state, with its distance from the state (shared by every
@@ -302,6 +305,59 @@ fn open_index(key: u128) -> u32 {
     !(key as u32)
 }
 
+/// The bits of an unset [`HeuristicGrid`] value: a NaN no arithmetic produces (and a NaN
+/// heuristic reads as "no path" whether cached or not).
+const UNKNOWN: u32 = 0x7fc0_dead;
+
+/// Most cells a [`HeuristicGrid`] covers (4 MB); a larger box keeps every cell in the map.
+const GRID_CELLS: usize = 1 << 20;
+
+/// The heuristic's cache as a dense grid over the cells of the world's bounding box (one
+/// border cell around it): an index instead of a hash lookup for every successor.
+#[derive(Debug, Clone, Default)]
+struct HeuristicGrid {
+    /// The first cell's coordinates.
+    x0: i32,
+    y0: i32,
+    width: usize,
+    height: usize,
+    values: Vec<f32>,
+}
+
+impl HeuristicGrid {
+    /// Covers the cells of `boundary`'s bounding box, every value unset.
+    fn cover(&mut self, boundary: &[Vec2], cell: f32) {
+        let (lo, hi) = boundary.iter().fold(
+            (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &q| (lo.min(q), hi.max(q)),
+        );
+        let first = |v: f32| floor_to_i32(v / cell).saturating_sub(1);
+        let last = |v: f32| floor_to_i32(v / cell).saturating_add(1);
+        let span = |a: i32, b: i32| usize::try_from(i64::from(b) - i64::from(a) + 1).unwrap_or(0);
+        let (width, height) = if lo.is_finite() && hi.is_finite() {
+            (span(first(lo.x), last(hi.x)), span(first(lo.y), last(hi.y)))
+        } else {
+            (0, 0)
+        };
+        self.values.clear();
+        if width.checked_mul(height).is_none_or(|n| n > GRID_CELLS) {
+            (self.width, self.height) = (0, 0);
+            return;
+        }
+        (self.x0, self.y0, self.width, self.height) = (first(lo.x), first(lo.y), width, height);
+        self.values.resize(width * height, f32::from_bits(UNKNOWN));
+    }
+
+    /// The index of `cell`'s value, if the grid covers it.
+    #[inline(always)]
+    fn slot(&self, (x, y): (i32, i32)) -> Option<usize> {
+        // The differences modulo 2^32: a cell left of or below the grid wraps past its size.
+        let dx = x.wrapping_sub(self.x0) as u32 as usize;
+        let dy = y.wrapping_sub(self.y0) as u32 as usize;
+        (dx < self.width && dy < self.height).then(|| dy * self.width + dx)
+    }
+}
+
 /// What one search found.
 #[derive(Debug, Clone, PartialEq)]
 struct SearchResult {
@@ -339,7 +395,11 @@ pub struct Oracle {
     // Reused search buffers.
     nodes: Vec<Node>,
     open: BinaryHeap<u128>,
-    best: CellMap<(i32, i32, u32), (u32, f32)>,
+    /// Per (cell, time), the best (collisions, cost) and the node that holds it.
+    best: CellMap<(i32, i32, u32), (u32, f32, u32)>,
+    /// The heuristic per cell of the world's bounding box ([`HeuristicGrid`]); the cells
+    /// outside it in `heuristic`.
+    heuristic_grid: HeuristicGrid,
     heuristic: CellMap<(i32, i32), f32>,
     near_walls: Vec<WallFrom>,
     near_obstacles: Vec<NearObstacle>,
@@ -371,6 +431,7 @@ impl Oracle {
             nodes: Vec::new(),
             open: BinaryHeap::new(),
             best: CellMap::default(),
+            heuristic_grid: HeuristicGrid::default(),
             heuristic: CellMap::default(),
             near_walls: Vec::new(),
             near_obstacles: Vec::new(),
@@ -432,19 +493,39 @@ impl Oracle {
     }
 
     /// Cost to go from `p` (in cell `key`), in lattice moves; `None` where the static map has
-    /// no path.
+    /// no path. The first point asked about in a cell sets the cell's value for the episode.
+    #[inline(always)]
     fn heuristic_at(&mut self, p: Vec2, key: (i32, i32)) -> Option<f32> {
-        if let Some(&h) = self.heuristic.get(&key) {
-            return h.is_finite().then_some(h);
-        }
+        let h = match self.heuristic_grid.slot(key) {
+            Some(i) if self.heuristic_grid.values[i].to_bits() != UNKNOWN => {
+                self.heuristic_grid.values[i]
+            }
+            Some(i) => {
+                let h = self.static_heuristic(p);
+                self.heuristic_grid.values[i] = h;
+                h
+            }
+            None => match self.heuristic.get(&key) {
+                Some(&h) => h,
+                None => {
+                    let h = self.static_heuristic(p);
+                    self.heuristic.insert(key, h);
+                    h
+                }
+            },
+        };
+        h.is_finite().then_some(h)
+    }
+
+    /// The static walls-only distance from `p` to the goal in lattice moves (infinite where
+    /// there is no path).
+    #[inline(never)]
+    fn static_heuristic(&self, p: Vec2) -> f32 {
         let scale = (1.0 + self.params.time_cost) / self.lattice_step();
-        let h = self
-            .guidance
+        self.guidance
             .as_ref()
             .and_then(|g| g.at(p))
-            .map_or(f32::INFINITY, |(_, d)| d * scale);
-        self.heuristic.insert(key, h);
-        h.is_finite().then_some(h)
+            .map_or(f32::INFINITY, |(_, d)| d * scale)
     }
 
     /// A search from `from` at time `t0` (see the module doc).
@@ -468,9 +549,10 @@ impl Oracle {
             g: 0.0,
             h: h0,
             parent: u32::MAX,
+            superseded: false,
         });
         self.open.push(open_key(0, p.heuristic_weight * h0, 0.0, 0));
-        self.best.insert(key(from_cell, t0), (0, 0.0));
+        self.best.insert(key(from_cell, t0), (0, 0.0, 0));
         let world_magnitude = self
             .boundary
             .iter()
@@ -483,11 +565,7 @@ impl Oracle {
         while let Some(entry) = self.open.pop() {
             let entry_index = open_index(entry);
             let node = self.nodes[entry_index as usize];
-            if self
-                .best
-                .get(&key(self.cell_of(node.position), node.t))
-                .is_some_and(|&(c, g)| (c, g) < (node.collisions, node.g))
-            {
+            if node.superseded {
                 continue;
             }
             if node.collisions > 0 && goal.is_none() && !proved_colliding {
@@ -546,16 +624,17 @@ impl Oracle {
                 let moved = if action == ring::WAIT { 0.0 } else { 1.0 };
                 let graze = if grazes { p.margin_cost } else { 0.0 };
                 let g = node.g + moved + p.time_cost + graze;
+                let index = self.nodes.len() as u32;
                 match self.best.entry(key(target_cell, next)) {
-                    Entry::Occupied(e) if *e.get() <= (collisions, g) => continue,
+                    Entry::Occupied(e) if (e.get().0, e.get().1) <= (collisions, g) => continue,
                     Entry::Occupied(mut e) => {
-                        e.insert((collisions, g));
+                        let (_, _, held) = e.insert((collisions, g, index));
+                        self.nodes[held as usize].superseded = true;
                     }
                     Entry::Vacant(e) => {
-                        e.insert((collisions, g));
+                        e.insert((collisions, g, index));
                     }
                 }
-                let index = self.nodes.len() as u32;
                 self.nodes.push(Node {
                     position: target,
                     t: next,
@@ -563,6 +642,7 @@ impl Oracle {
                     g,
                     h,
                     parent: entry_index,
+                    superseded: false,
                 });
                 self.open
                     .push(open_key(collisions, g + p.heuristic_weight * h, g, index));
@@ -652,6 +732,7 @@ impl Controller for Oracle {
         self.searches = 0;
         self.expansions = 0;
         self.desynchronised = 0;
+        self.heuristic_grid.cover(&world.boundary, self.params.cell);
         self.heuristic.clear();
     }
 
@@ -895,6 +976,44 @@ mod tests {
         }
         // Blocked, colliding, grazing and clean moves all occur.
         assert!(verdicts.iter().all(|&n| n > 1000), "{verdicts:?}");
+    }
+
+    /// The grid caches as the map did: the same heuristic for every point, asked in the same
+    /// order, inside the world, on its border and outside the grid (the map's cells).
+    #[test]
+    fn the_heuristic_grid_caches_as_the_map() {
+        use rand::{Rng, SeedableRng};
+        let spec = known_spec();
+        let world = crossing_world(&spec);
+        let mut gridded = Oracle::new(&spec, OracleParams::default()).unwrap();
+        gridded.reset(&world, 0);
+        let mut mapped = gridded.clone();
+        mapped.heuristic_grid = HeuristicGrid::default();
+        assert!(gridded.heuristic_grid.width > 200 && gridded.heuristic_grid.height > 200);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        let (mut inside, mut outside, mut no_path) = (0, 0, 0);
+        for _ in 0..20_000 {
+            // Clustered, so that most cells are asked about more than once.
+            let p = Vec2::new(rng.random_range(-2.0..12.0), rng.random_range(-2.0..12.0));
+            let p = (p * 4.0).round() / 4.0 + Vec2::splat(rng.random_range(-0.03..0.03));
+            let cell = gridded.cell_of(p);
+            match gridded.heuristic_grid.slot(cell) {
+                Some(_) => inside += 1,
+                None => outside += 1,
+            }
+            let (a, b) = (gridded.heuristic_at(p, cell), mapped.heuristic_at(p, cell));
+            assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits), "{p}");
+            no_path += usize::from(a.is_none());
+        }
+        assert!(inside > 1000 && outside > 1000 && no_path > 1000);
+        // Distinct cells, distinct slots.
+        let grid = &gridded.heuristic_grid;
+        let corner = (grid.x0, grid.y0);
+        assert_eq!(grid.slot(corner), Some(0));
+        assert_eq!(grid.slot((corner.0 + 1, corner.1)), Some(1));
+        assert_eq!(grid.slot((corner.0, corner.1 + 1)), Some(grid.width));
+        assert_eq!(grid.slot((corner.0 - 1, corner.1)), None);
+        assert_eq!(grid.slot((corner.0 + grid.width as i32, corner.1)), None);
     }
 
     #[test]
