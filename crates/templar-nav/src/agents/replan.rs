@@ -20,9 +20,9 @@
 //! the static guidance if that step does not run into an obstacle, and waits otherwise.
 
 use crate::episode::{Action, Controller, Percept, Privileged};
-use crate::planning::shapes::{ConvexShape, polygon_contains, wall_shapes_with};
+use crate::planning::shapes::{Circumscriber, ConvexShape, polygon_contains, wall_shapes_with};
 use crate::planning::{
-    FreeSpace, MeshBuffers, Path, checked_boundary, mesh_path, obstacle_shapes_with,
+    FreeSpace, MeshBuffers, Path, checked_boundary, mesh_path, obstacle_shapes_into,
 };
 use crate::spec::AgentSpec;
 use crate::world::{Disc, World};
@@ -42,8 +42,17 @@ pub struct Replan {
     last_path: Option<Path>,
     /// Reused buffer of the obstacles grown by their reach.
     grown: Vec<Disc>,
-    /// The last mesh's lists and buffers, for the next one.
-    spare: MeshBuffers,
+    /// The corner directions of the [`REPLAN_SIDES`]-gons.
+    corners: Circumscriber,
+    /// What the last plan leaves for the next.
+    spare: Scratch,
+}
+
+/// A plan's buffers, for the next plan: the obstacles' shapes and the mesh's.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    shapes: Vec<ConvexShape>,
+    mesh: MeshBuffers,
 }
 
 /// The walls' part of the plan, the same every step of a world.
@@ -94,7 +103,8 @@ impl Replan {
             walls: None,
             last_path: None,
             grown: Vec::new(),
-            spare: MeshBuffers::default(),
+            corners: Circumscriber::new(REPLAN_SIDES),
+            spare: Scratch::default(),
         }
     }
 
@@ -106,7 +116,7 @@ impl Replan {
     /// The shortest path from `position` to `goal` with `obstacles` frozen where they are, on
     /// the walls triangulation prepared by `reset`; `None` before `reset` or if disconnected.
     pub fn plan(&self, position: Vec2, goal: Vec2, obstacles: &[Disc]) -> Option<Path> {
-        self.plan_from(position, goal, obstacles, None, &mut MeshBuffers::default())
+        self.plan_from(position, goal, obstacles, None, &mut Scratch::default())
     }
 
     /// [`Replan::plan`], keeping `previous` (the last step's path) while it is still valid: its
@@ -119,11 +129,21 @@ impl Replan {
         goal: Vec2,
         obstacles: &[Disc],
         previous: Option<&Path>,
-        spare: &mut MeshBuffers,
+        spare: &mut Scratch,
     ) -> Option<Path> {
         let walls = self.walls.as_ref()?;
-        let shapes =
-            obstacle_shapes_with(obstacles, self.agent_radius + CLEARANCE, REPLAN_SIDES).ok()?;
+        let Scratch {
+            shapes,
+            mesh: spare,
+        } = spare;
+        obstacle_shapes_into(
+            obstacles,
+            self.agent_radius + CLEARANCE,
+            &self.corners,
+            shapes,
+        )
+        .ok()?;
+        let shapes = &shapes[..];
         // Polyanya finds a point only within its search distance of the mesh: a start or goal
         // deeper inside an obstacle's shape has no path, so the mesh (the costly part: about
         // half of this agent's decisions plan from or to such a point, then plan again around
@@ -138,18 +158,18 @@ impl Replan {
         // The goal in sight: the shortest path is the straight leg, the one polyanya would
         // find on the mesh, so the mesh is not built. The leg must clear every shape by far
         // more than the mesh's snapping and rounding, so the mesh has it too.
-        if walls.in_sight(position, goal, &shapes) {
+        if walls.in_sight(position, goal, shapes) {
             return Some(Path {
                 points: vec![position, goal],
                 length: position.distance(goal),
             });
         }
         if let Some(kept) =
-            previous.and_then(|path| self.still_valid(walls, path, position, &shapes))
+            previous.and_then(|path| self.still_valid(walls, path, position, shapes))
         {
             return Some(kept);
         }
-        let free = walls.free.without_in(&shapes, spare);
+        let free = walls.free.without_in(shapes, spare);
         // Start and goal in different parts of the free space (an obstacle closing a passage),
         // or one of them off it (in the slack of shapes that overlap): the mesh would find no
         // path, so it is not built.
@@ -302,6 +322,7 @@ impl Controller for Replan {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planning::obstacle_shapes_with;
 
     fn world() -> World {
         World {

@@ -149,6 +149,28 @@ pub(crate) fn obstacle_shapes_with(
         .collect()
 }
 
+/// [`obstacle_shapes_with`] into `shapes` (their vertex lists reused), the corners from
+/// `polygon`: for a planner that circumscribes every obstacle at every step.
+pub(crate) fn obstacle_shapes_into(
+    obstacles: &[Disc],
+    agent_radius: f32,
+    polygon: &Circumscriber,
+    shapes: &mut Vec<ConvexShape>,
+) -> Result<(), PlanError> {
+    shapes.truncate(obstacles.len());
+    for (i, disc) in obstacles.iter().enumerate() {
+        if !(disc.center.is_finite() && disc.radius.is_finite() && disc.radius >= 0.0) {
+            return Err(PlanError::Obstacle(i));
+        }
+        let radius = disc.radius + agent_radius;
+        match shapes.get_mut(i) {
+            Some(shape) => polygon.around_into(disc.center, radius, shape),
+            None => shapes.push(polygon.around(disc.center, radius)),
+        }
+    }
+    Ok(())
+}
+
 /// Whether the agent's centre at `point` is free: inside the boundary and outside every shape.
 pub(crate) fn is_free(boundary: &[Vec2], shapes: &[ConvexShape], point: Vec2) -> bool {
     point.is_finite()
@@ -332,6 +354,32 @@ mod tests {
         assert_eq!(
             optimal_path(&world, 0.2),
             Err(PlanError::GoalBlocked(world.goal))
+        );
+    }
+
+    #[test]
+    fn shapes_into_a_reused_list_are_the_fresh_ones() {
+        let spec = crate::spec::NavSpec::default();
+        let polygon = Circumscriber::new(12);
+        let mut reused = Vec::new();
+        for seed in 0..20 {
+            let world = World::generate(&spec, seed).unwrap();
+            // Fewer obstacles every other world: the list shrinks and grows again.
+            let obstacles = &world.obstacles[..world.obstacles.len() - (seed as usize % 2) * 4];
+            obstacle_shapes_into(obstacles, 0.3, &polygon, &mut reused).unwrap();
+            assert_eq!(
+                reused,
+                obstacle_shapes_with(obstacles, 0.3, 12).unwrap(),
+                "{seed}"
+            );
+        }
+        let bad = [Disc {
+            center: Vec2::new(f32::NAN, 0.0),
+            radius: 1.0,
+        }];
+        assert_eq!(
+            obstacle_shapes_into(&bad, 0.3, &polygon, &mut reused),
+            Err(PlanError::Obstacle(0))
         );
     }
 

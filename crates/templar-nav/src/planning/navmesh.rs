@@ -60,6 +60,13 @@ enum Place {
     Unsure,
 }
 
+/// A ring's bounding box, in grid units.
+#[derive(Debug, Clone, Copy)]
+struct RingBox {
+    min: DVec2,
+    max: DVec2,
+}
+
 /// Contours smaller than this many square grid steps are slivers and dropped.
 const SLIVER_AREA: u64 = 64;
 
@@ -195,7 +202,11 @@ impl FreeSpace {
     /// joins them. A draw whose start and goal are separated thus has no path, and it is known
     /// before the triangulation (rejected draws are about a fifth of `World::generate`'s plans).
     pub(crate) fn separates(&self, a: Vec2, b: Vec2) -> bool {
-        matches!((self.place(a), self.place(b)), (Place::In(i), Place::In(j)) if i != j)
+        let boxes = self.ring_boxes();
+        matches!(
+            (self.place(a, &boxes), self.place(b, &boxes)),
+            (Place::In(i), Place::In(j)) if i != j
+        )
     }
 
     /// Whether polyanya surely finds no path on this free space's mesh from `a` to `b` as it
@@ -208,7 +219,8 @@ impl FreeSpace {
     /// extends to ends off the free space (`replan`'s agent in the slack of a circumscribed
     /// shape). A sample nearer a ring leaves the question open.
     pub(crate) fn surely_no_path(&self, a: Vec2, b: Vec2) -> bool {
-        match (self.reading(a), self.reading(b)) {
+        let boxes = self.ring_boxes();
+        match (self.reading(a, &boxes), self.reading(b, &boxes)) {
             (Place::Out, _) | (_, Place::Out) => true,
             (Place::In(i), Place::In(j)) => i != j,
             _ => false,
@@ -217,13 +229,13 @@ impl FreeSpace {
 
     /// Where polyanya's search places `point`: the place of its first sample that is not
     /// surely outside, [`Place::Out`] if none is in the free space.
-    fn reading(&self, point: Vec2) -> Place {
+    fn reading(&self, point: Vec2, boxes: &[RingBox]) -> Place {
         for step in 0..SEARCH_STEPS {
             let sample = 10;
             for i in 0..=(sample * step) {
                 let angle = i as f32 * std::f32::consts::TAU / (sample * (step + 1)) as f32;
                 let (x, y) = angle.sin_cos();
-                match self.place(point + Vec2::new(x, y) * SEARCH_DELTA * step as f32) {
+                match self.place(point + Vec2::new(x, y) * SEARCH_DELTA * step as f32, boxes) {
                     Place::Out => continue,
                     place => return place,
                 }
@@ -232,17 +244,53 @@ impl FreeSpace {
         Place::Out
     }
 
+    /// Every ring's bounding box (grid units), ring by ring.
+    fn ring_boxes(&self) -> Vec<RingBox> {
+        self.shapes
+            .iter()
+            .flatten()
+            .map(|ring| {
+                ring.iter().fold(
+                    RingBox {
+                        min: DVec2::INFINITY,
+                        max: DVec2::NEG_INFINITY,
+                    },
+                    |b, q| {
+                        let q = DVec2::new(f64::from(q.x), f64::from(q.y));
+                        RingBox {
+                            min: b.min.min(q),
+                            max: b.max.max(q),
+                        }
+                    },
+                )
+            })
+            .collect()
+    }
+
     /// The shape `point` is inside, or outside every shape, by at least [`SURELY_INSIDE`] from
-    /// every ring.
-    fn place(&self, point: Vec2) -> Place {
+    /// every ring; `boxes` are [`FreeSpace::ring_boxes`].
+    ///
+    /// A ring whose box, grown by twice the margin, does not hold the point is passed over: no
+    /// edge of it is within the margin, and it adds an even number of crossings (none for a
+    /// point above, below or right of the box; left of it, the ray toward `+x` crosses every
+    /// edge that straddles the point's height, and a closed ring has an even number of those).
+    fn place(&self, point: Vec2, boxes: &[RingBox]) -> Place {
         // In grid units, where the ring vertices are integers.
         let p = point.as_dvec2() / f64::from(self.grid.step);
         let margin = f64::from(SURELY_INSIDE / self.grid.step);
         let mut place = Place::Out;
+        let mut boxes = boxes.iter();
         for (index, shape) in self.shapes.iter().enumerate() {
             // Crossing parity over the outer ring and the holes.
             let mut inside = false;
             for ring in shape {
+                let RingBox { min, max } = boxes.next().copied().unwrap_or(RingBox {
+                    min: DVec2::NEG_INFINITY,
+                    max: DVec2::INFINITY,
+                });
+                if p.cmplt(min - 2.0 * margin).any() || p.cmpgt(max + 2.0 * margin).any() {
+                    continue;
+                }
                 for (i, &q0) in ring.iter().enumerate() {
                     let q1 = ring[(i + 1) % ring.len()];
                     let (a, b) = (
@@ -296,6 +344,16 @@ impl FreeSpace {
     /// The constrained Delaunay triangulation of the free space, its free triangles as
     /// polyanya's layer; `Ok(None)` if the free space is empty.
     fn triangles(&self, spare: &mut MeshBuffers) -> Result<Option<Layer>, PlanError> {
+        self.triangles_in(spare, true)
+    }
+
+    /// [`FreeSpace::triangles`]; `take_present` false adds every constraint through spade
+    /// (to test the shortcut below against).
+    fn triangles_in(
+        &self,
+        spare: &mut MeshBuffers,
+        take_present: bool,
+    ) -> Result<Option<Layer>, PlanError> {
         // Room for everything up front (Euler: about 3 edges and 2 faces per vertex): growing
         // the arrays was a tenth of the triangulation. Capacity changes no handle.
         let vertices = self.shapes.iter().flatten().map(Vec::len).sum::<usize>();
@@ -316,17 +374,31 @@ impl FreeSpace {
         }
         // Every directed constraint edge, free space on its left. Constraint edges are never
         // flipped and no vertex is added, so their handles hold to the end.
+        //
+        // When every ring edge is already an edge of the triangulation (most meshes), spade's
+        // `try_add_constraint` would only flag each (its line walk meets the one edge from
+        // `from` to `to`: no flip, that edge returned), and the flags serve only the flood
+        // below: so the edges are taken as they are, flagged here. Otherwise the constraints
+        // are added, in the same order as ever, from the first.
         let free_left = &mut spare.free_left;
         free_left.clear();
-        let mut rest = &handles[..];
-        for ring in self.shapes.iter().flatten() {
-            let (ring_handles, after) = rest.split_at(ring.len());
-            rest = after;
-            let next = ring_handles.iter().skip(1).chain(ring_handles.first());
-            for (&from, &to) in ring_handles.iter().zip(next) {
-                if from == to {
-                    continue;
+        let present = take_present
+            && ring_edges(&self.shapes, handles).all(|(from, to)| {
+                match cdt.get_edge_from_neighbors(from, to) {
+                    Some(edge) => {
+                        free_left.push(edge.fix());
+                        true
+                    }
+                    None => false,
                 }
+            });
+        #[cfg(test)]
+        {
+            spare.took_present = present;
+        }
+        if !present {
+            free_left.clear();
+            for (from, to) in ring_edges(&self.shapes, handles) {
                 let added = cdt.try_add_constraint(from, to);
                 if added.is_empty() {
                     return Err(PlanError::Triangulation);
@@ -334,9 +406,39 @@ impl FreeSpace {
                 free_left.extend(added);
             }
         }
-        classify(&cdt, free_left, &mut spare.labels, &mut spare.stack)?;
+        let constraint = &mut spare.constraint;
+        constraint.clear();
+        constraint.resize(cdt.num_undirected_edges(), false);
+        for edge in free_left.iter() {
+            constraint[edge.as_undirected().index()] = true;
+        }
+        classify(
+            &cdt,
+            free_left,
+            constraint,
+            &mut spare.labels,
+            &mut spare.stack,
+        )?;
         Ok(triangle_layer(&cdt, spare))
     }
+}
+
+/// The rings' edges as vertex handles, ring by ring, `handles` holding the rings' vertices in
+/// order; an edge between two points that snapped to one vertex is skipped.
+fn ring_edges<'a>(
+    shapes: &'a IntShapes,
+    handles: &'a [FixedVertexHandle],
+) -> impl Iterator<Item = (FixedVertexHandle, FixedVertexHandle)> + 'a {
+    let mut rest = handles;
+    shapes.iter().flatten().flat_map(move |ring| {
+        let (ring, after) = rest.split_at(ring.len());
+        rest = after;
+        let next = ring.iter().skip(1).chain(ring.first());
+        ring.iter()
+            .zip(next)
+            .map(|(&from, &to)| (from, to))
+            .filter(|(from, to)| from != to)
+    })
 }
 
 /// The distance from `p` to the segment `a b`.
@@ -351,11 +453,12 @@ fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
 }
 
 /// Whether each face (by index) is free (`Some(true)` in `label`): seeded from the constraint
-/// edges, flooded across unconstrained edges. A face labelled both ways means the rings were
-/// not clean.
+/// edges, flooded across the edges that are not (`constraint`, by undirected edge index). A
+/// face labelled both ways means the rings were not clean.
 fn classify(
     cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>,
     free_left: &[FixedDirectedEdgeHandle],
+    constraint: &[bool],
     label: &mut Vec<Option<bool>>,
     stack: &mut Vec<(FixedFaceHandle<InnerTag>, bool)>,
 ) -> Result<(), PlanError> {
@@ -386,7 +489,7 @@ fn classify(
     }
     while let Some((face, free)) = stack.pop() {
         for edge in cdt.face(face).adjacent_edges() {
-            if edge.is_constraint_edge() {
+            if constraint[edge.as_undirected().fix().index()] {
                 continue;
             }
             if let Some(neighbour) = edge.rev().face().as_inner() {
@@ -645,12 +748,16 @@ pub(crate) struct MeshBuffers {
     overlay: Option<Overlay>,
     handles: Vec<FixedVertexHandle>,
     free_left: Vec<FixedDirectedEdgeHandle>,
+    constraint: Vec<bool>,
     labels: Vec<Option<bool>>,
     stack: Vec<(FixedFaceHandle<InnerTag>, bool)>,
     face_to_polygon: Vec<u32>,
     order: Vec<(usize, f32)>,
     parent: Vec<usize>,
     new_indexes: Vec<u32>,
+    /// Whether the last triangulation took the ring edges as they were.
+    #[cfg(test)]
+    took_present: bool,
 }
 
 /// Buffers hold no state: a copy starts empty.
@@ -1097,6 +1204,75 @@ mod tests {
         }
         // Most corners of a random polygon are convex and not flat.
         assert!(2 * dropped > corners, "{dropped} of {corners}");
+    }
+
+    #[test]
+    fn ring_edges_taken_as_they_are_give_the_constrained_layer() {
+        // `replan`'s free spaces (12-gons grown into each other and the walls) on generated
+        // worlds, triangulated with the present ring edges flagged here, and with every ring
+        // edge added through spade.
+        let spec = crate::spec::NavSpec::default();
+        let radius = spec.agent.radius;
+        let (mut layers, mut shortcut) = (0, 0);
+        for seed in 0..40 {
+            let world = crate::world::World::generate(&spec, seed).unwrap();
+            let boundary = crate::planning::checked_boundary(&world, radius).unwrap();
+            for grown in [0.05, 0.3, 0.6] {
+                let mut shapes = super::super::shapes::wall_shapes_with(&boundary, radius, 12);
+                shapes.extend(
+                    crate::planning::obstacle_shapes_with(&world.obstacles, radius + grown, 12)
+                        .unwrap(),
+                );
+                let free = FreeSpace::new(&boundary, &shapes);
+                let mut spare = MeshBuffers::default();
+                let ours = free.triangles_in(&mut spare, true).unwrap();
+                shortcut += usize::from(spare.took_present);
+                let theirs = free.triangles_in(&mut spare, false).unwrap();
+                let case = format!("world {seed}, grown {grown}");
+                let (Some(ours), Some(theirs)) = (ours, theirs) else {
+                    panic!("{case}: no free face");
+                };
+                assert_eq!(ours.polygons, theirs.polygons, "{case}");
+                assert_eq!(ours.vertices, theirs.vertices, "{case}");
+                layers += 1;
+            }
+        }
+        assert!(shortcut > 5 && shortcut < layers, "{shortcut} of {layers}");
+    }
+
+    #[test]
+    fn rings_far_from_a_point_are_passed_over_without_changing_its_place() {
+        let spec = crate::spec::NavSpec::default();
+        let radius = spec.agent.radius;
+        let (mut placed, mut unsure) = (0, 0);
+        for seed in 0..20 {
+            let world = crate::world::World::generate(&spec, seed).unwrap();
+            let boundary = crate::planning::checked_boundary(&world, radius).unwrap();
+            let mut shapes = super::super::shapes::wall_shapes_with(&boundary, radius, 12);
+            shapes.extend(
+                crate::planning::obstacle_shapes_with(&world.obstacles, radius + 0.05, 12).unwrap(),
+            );
+            let free = FreeSpace::new(&boundary, &shapes);
+            let boxes = free.ring_boxes();
+            // Points on a lattice over the world, and around every obstacle's shape.
+            let points = (0..=60)
+                .flat_map(|i| (0..=60).map(move |j| Vec2::new(i as f32, j as f32) * 0.25))
+                .chain(shapes.iter().flat_map(|s| {
+                    s.vertices
+                        .iter()
+                        .flat_map(|&v| [v, v + Vec2::splat(0.015), v - Vec2::splat(0.03)])
+                }));
+            for p in points {
+                let place = free.place(p, &boxes);
+                assert_eq!(place, free.place(p, &[]), "world {seed}, {p}");
+                placed += usize::from(matches!(place, Place::In(_)));
+                unsure += usize::from(place == Place::Unsure);
+            }
+        }
+        assert!(
+            placed > 1000 && unsure > 100,
+            "{placed} in, {unsure} unsure"
+        );
     }
 
     #[test]

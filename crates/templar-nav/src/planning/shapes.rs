@@ -193,6 +193,19 @@ impl Circumscriber {
                 .collect(),
         )
     }
+
+    /// [`Circumscriber::around`] into `shape`, its vertex list reused.
+    pub fn around_into(&self, center: Vec2, radius: f32, shape: &mut ConvexShape) {
+        let corner = radius / self.apothem;
+        let mut vertices = std::mem::take(&mut shape.vertices);
+        vertices.clear();
+        vertices.extend(
+            self.directions
+                .iter()
+                .map(|&direction| center + corner * direction),
+        );
+        *shape = ConvexShape::from_vertices(vertices);
+    }
 }
 
 /// The boundary made counter-clockwise (the world contract says it is, but a reversed polygon
