@@ -99,8 +99,10 @@ pub enum PlannerError {
 pub struct AbstractGraph {
     nodes: usize,
     edges: Vec<Edge>,
-    /// `incoming[v]` = edges into `v`, for the backward search.
-    incoming: Vec<Vec<usize>>,
+    /// The edges into each node, ascending, for the backward search: those into `v` are
+    /// `incoming[starts[v]..starts[v + 1]]` (one list for all nodes, not one per node).
+    incoming: Vec<usize>,
+    starts: Vec<usize>,
 }
 
 fn check_edge(i: usize, e: &Edge, nodes: usize) -> Result<(), PlannerError> {
@@ -130,16 +132,31 @@ fn check_edge(i: usize, e: &Edge, nodes: usize) -> Result<(), PlannerError> {
 impl AbstractGraph {
     /// A graph of `nodes` nodes; every edge is validated.
     pub fn new(nodes: usize, edges: Vec<Edge>) -> Result<Self, PlannerError> {
-        let mut incoming = vec![Vec::new(); nodes];
+        let mut starts = vec![0; nodes + 1];
         for (i, e) in edges.iter().enumerate() {
             check_edge(i, e, nodes)?;
-            incoming[e.to].push(i);
+            starts[e.to + 1] += 1;
+        }
+        for v in 0..nodes {
+            starts[v + 1] += starts[v];
+        }
+        let mut incoming = vec![0; edges.len()];
+        let mut next = starts.clone();
+        for (i, e) in edges.iter().enumerate() {
+            incoming[next[e.to]] = i;
+            next[e.to] += 1;
         }
         Ok(Self {
             nodes,
             edges,
             incoming,
+            starts,
         })
+    }
+
+    /// The edges into `node`, ascending.
+    fn incoming(&self, node: usize) -> &[usize] {
+        &self.incoming[self.starts[node]..self.starts[node + 1]]
     }
 
     /// Number of nodes.
@@ -234,7 +251,7 @@ pub fn plan(
             continue;
         }
         settled[node] = true;
-        for &i in &graph.incoming[node] {
+        for &i in graph.incoming(node) {
             let e = &graph.edges[i];
             if settled[e.from] {
                 continue;
