@@ -10,7 +10,7 @@ use templar::symmetry::SymmetryGroup;
 
 use super::ComplexParams;
 use crate::experiment::ExperimentSpec;
-use crate::geometry;
+use crate::geometry::{self, Clearance};
 use crate::ring::PREDICATES;
 use crate::sensors::RangeSensor;
 use crate::world::World;
@@ -217,6 +217,8 @@ impl PlaceModel {
                     continue;
                 };
                 let place = &self.places[from];
+                // Computed at the first move tested: most interior moves need no wall test.
+                let mut clearance = None;
                 for (d, &(dc, dr)) in steps.iter().enumerate() {
                     let (nc, nr) = (c as isize + dc, r as isize + dr);
                     if nc < 0 || nr < 0 || nc as usize >= self.columns || nr as usize >= self.rows {
@@ -234,12 +236,16 @@ impl PlaceModel {
                         continue;
                     }
                     let target = self.places[to].centre;
-                    if !geometry::swept_disc_clear_of_walls(
-                        place.centre,
-                        target,
-                        radius,
-                        &world.boundary,
-                    ) {
+                    let clearance = clearance
+                        .get_or_insert_with(|| Clearance::new(place.centre, &world.boundary));
+                    if !clearance.certifies(place.centre, target, radius)
+                        && !geometry::swept_disc_clear_of_walls(
+                            place.centre,
+                            target,
+                            radius,
+                            &world.boundary,
+                        )
+                    {
                         continue;
                     }
                     let members = direction_predicates(d).1;
