@@ -14,7 +14,10 @@
 const LANES: usize = 8;
 
 /// Rows computed at once by [`Rows::nearest`].
-const BLOCK: usize = 8;
+const BLOCK: usize = 16;
+
+/// The lane after which a block is dropped if none of its rows can beat the best.
+const EXIT_LANE: usize = LANES / 2 - 1;
 
 /// Equal-length vectors stored for [`Rows::nearest`], block-transposed: block `b` holds rows
 /// `BLOCK b ..`, coordinate-major (`columns[b dim + i][r]` is coordinate `i` of row
@@ -82,14 +85,14 @@ impl Rows {
 /// cannot pass the strict `d < bound` that would make it the nearest. A NaN prefix compares
 /// false and keeps the block, whose NaN sum then never wins either.
 fn block_distances(columns: &[[f32; BLOCK]], o: &[f32], bound: f32) -> Option<[f32; BLOCK]> {
-    let chunks = o.len() / LANES;
+    let (chunks, tail_columns) = columns.as_chunks::<LANES>();
+    let (o_chunks, o_tail) = o.as_chunks::<LANES>();
     let mut total = [0.0f32; BLOCK];
-    if chunks > 0 {
+    if !chunks.is_empty() {
         for k in 0..LANES {
             let mut lane = [0.0f32; BLOCK];
-            for c in 0..chunks {
-                let i = c * LANES + k;
-                let (x, y) = (&columns[i], o[i]);
+            for (x, y) in chunks.iter().zip(o_chunks) {
+                let (x, y) = (&x[k], y[k]);
                 for r in 0..BLOCK {
                     let d = x[r] - y;
                     lane[r] += d * d;
@@ -98,13 +101,13 @@ fn block_distances(columns: &[[f32; BLOCK]], o: &[f32], bound: f32) -> Option<[f
             for r in 0..BLOCK {
                 total[r] += lane[r];
             }
-            if k == LANES / 2 - 1 && total.iter().fold(true, |all, &t| all & (t >= bound)) {
+            if k == EXIT_LANE && total.iter().fold(true, |all, &t| all & (t >= bound)) {
                 return None;
             }
         }
     }
     let mut tail = [0.0f32; BLOCK];
-    for (x, &y) in columns.iter().zip(o).skip(chunks * LANES) {
+    for (x, &y) in tail_columns.iter().zip(o_tail) {
         for r in 0..BLOCK {
             let d = x[r] - y;
             tail[r] += d * d;
@@ -196,7 +199,7 @@ mod tests {
     fn ties_go_to_the_lowest_row_and_overflow_or_nan_never_wins() {
         let dim = 32;
         let o = vec![1.0f32; dim];
-        // Rows 3, 11 and 19 (three blocks) differ from `o` in coordinate 0 only, so their
+        // Rows 3, 19 and 35 (three blocks) differ from `o` in coordinate 0 only, so their
         // partial sum at the early exit is already their whole distance: the later two tie
         // the first exactly at the bound, and the lowest is returned.
         let mut near = o.clone();
