@@ -169,7 +169,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(12);
         for case in 0..3000 {
             let dim = [1, 2, 7, 8, 9, 16, 31, 32, 33, 40][case % 10];
-            let count = rng.random_range(1..60);
+            let count = rng.random_range(1..100);
             // Values on a coarse grid make equal distances (ties) and equal rows common; a
             // wide scale makes the rounding of every addition matter.
             let scale = [1.0f32, 1e-3, 1e4][case % 3];
