@@ -26,9 +26,27 @@ pub fn quantile_sorted(sorted: &[f64], p: f64) -> Option<f64> {
 
 /// The `p` quantile (type 7) of unsorted values; NaNs sort last.
 pub fn quantile(values: &[f64], p: f64) -> Option<f64> {
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    quantile_sorted(&sorted, p)
+    quantile_in_place(&mut values.to_vec(), p)
+}
+
+/// [`quantile`] of `values`, reordering them: by selection instead of a sort (the bootstrap
+/// takes a median and a p90 of every resample). `select_nth_unstable_by` with `total_cmp` puts
+/// at `floor h` the value a sort by `total_cmp` would, and the smallest of the values after it
+/// is the sorted one at `floor h + 1`; `total_cmp` is a total order under which equal values
+/// have equal bits, so the result is the same bits as [`quantile_sorted`] of the sorted values.
+pub fn quantile_in_place(values: &mut [f64], p: f64) -> Option<f64> {
+    if values.is_empty() || !(0.0..=1.0).contains(&p) {
+        return None;
+    }
+    let h = (values.len() - 1) as f64 * p;
+    let lo = h.floor() as usize;
+    let (_, &mut at_lo, above) = values.select_nth_unstable_by(lo, f64::total_cmp);
+    let at_hi = above
+        .iter()
+        .copied()
+        .min_by(f64::total_cmp)
+        .unwrap_or(at_lo);
+    Some(at_lo + (h - lo as f64) * (at_hi - at_lo))
 }
 
 /// The median (0.5 quantile).
@@ -139,6 +157,43 @@ mod tests {
         assert_eq!(rate(&[true, false, true, true]), Some(0.75));
         assert_eq!(rate(&[]), None);
         assert_eq!(indicator(&[true, false]), vec![1.0, 0.0]);
+    }
+
+    #[test]
+    fn quantile_by_selection_is_the_sorted_quantile_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for n in [1, 2, 3, 10, 101, 1549] {
+            // Few distinct values (ties), signed zeros, infinities and NaNs among them.
+            let pool = [
+                -0.0,
+                0.0,
+                0.25,
+                -1.5,
+                3.0,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NAN,
+                -f64::NAN,
+            ];
+            for spread in [pool.len(), 5, 2] {
+                let values: Vec<f64> = (0..n)
+                    .map(|_| {
+                        if rng.random_bool(0.5) {
+                            pool[rng.random_range(0..spread)]
+                        } else {
+                            rng.random_range(-2.0..2.0)
+                        }
+                    })
+                    .collect();
+                let mut sorted = values.clone();
+                sorted.sort_by(f64::total_cmp);
+                for p in [0.0, 0.025, 0.1, 0.5, 0.9, 0.95, 0.975, 1.0] {
+                    let want = quantile_sorted(&sorted, p).map(f64::to_bits);
+                    let got = quantile(&values, p).map(f64::to_bits);
+                    assert_eq!(got, want, "n {n}, spread {spread}, p {p}");
+                }
+            }
+        }
     }
 
     #[test]

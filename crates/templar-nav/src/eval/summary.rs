@@ -4,6 +4,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::harness::{Evaluation, OPTIMAL};
@@ -356,9 +357,10 @@ pub fn summarise(
     stage_seconds: BTreeMap<String, f64>,
 ) -> Summary {
     let avoidable = avoidable_worlds(evaluation);
-    let agents = evaluation
+    // Each row draws from its own stream: the rows are independent, summarised in parallel.
+    let rows: Vec<(String, AgentSummary)> = evaluation
         .agents
-        .iter()
+        .par_iter()
         .map(|name| {
             (
                 name.clone(),
@@ -366,6 +368,7 @@ pub fn summarise(
             )
         })
         .collect();
+    let agents = rows.into_iter().collect();
     let worlds: BTreeSet<usize> = evaluation.episodes.iter().map(|e| e.world_index).collect();
     Summary {
         version: env!("CARGO_PKG_VERSION").to_owned(),
