@@ -11,6 +11,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use templar::library::CapabilityLibrary;
 use templar_nav::agents::registry::{self, RegistryError};
+use templar_nav::episode::EpisodeOptions;
 use templar_nav::eval::{self, AgentEntry, Evaluation, PipelineSummary, Summary, TestWorlds};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::lifelong::{LifelongParams, LifelongTrainer};
@@ -18,6 +19,7 @@ use templar_nav::lifelong::{LifelongParams, LifelongTrainer};
 use super::Env;
 use super::contexts::experiment_spec;
 use super::merge::{Shard, ShardManifest, write_manifest};
+use super::view::ReportViewers;
 use crate::cli::UsageError;
 use crate::figures::bins_page::{self, Viewers};
 use crate::figures::histogram::{BINS_PAGE, bin_members, draw_histogram};
@@ -87,17 +89,27 @@ fn fig4_entry(agents: &[AgentEntry]) -> Option<&AgentEntry> {
 }
 
 /// Fig. 4's panels: `entry`'s episodes (trajectory and obstacle traces) in the first
-/// [`FIG4_WORLDS`] test worlds that generate, with their indices.
+/// [`FIG4_WORLDS`] test worlds that generate, with their indices; the worlds from `worlds` (or
+/// generated when not kept there).
 fn fig4_panels<'a>(
     spec: &ExperimentSpec,
     entry: &'a AgentEntry,
+    worlds: &TestWorlds,
 ) -> (&'a AgentEntry, Vec<(usize, Panel)>) {
+    let options = EpisodeOptions {
+        record_trajectory: true,
+        record_obstacles: true,
+        ..EpisodeOptions::default()
+    };
     let mut panels = Vec::new();
     for index in 0..spec.eval.worlds {
         if panels.len() == FIG4_WORLDS {
             break;
         }
-        if let Ok((world, Some(record))) = eval::sample_episode(spec, entry, index) {
+        let Ok((world, plan)) = worlds.planned(spec, index) else {
+            continue;
+        };
+        if let Ok(Some(record)) = eval::episode_in(spec, entry, &world, &plan, &options) {
             panels.push((index, Panel { world, record }));
         }
     }
@@ -190,12 +202,15 @@ pub struct Extras<'a> {
     pub library: Option<&'a LibraryRef>,
     /// Write the episode viewers the report links (`viewer/`).
     pub viewers: bool,
+    /// The evaluation's test worlds, when it kept them: the figures and viewers replay their
+    /// episodes there instead of generating the worlds again.
+    pub worlds: Option<&'a TestWorlds>,
 }
 
 /// Writes episodes.jsonl, timings.json, summary.json, Fig. 4, Fig. 5 (its bins linked to
 /// fig5-bins.html, the list of each bin's episodes) and report.html into
 /// `dir`, and returns the summary; with `viewers`, also the episode viewers the report links
-/// (`viewer/`, see [`super::view::write_report_viewers`]).
+/// (`viewer/`, see [`ReportViewers`]).
 pub fn write_outputs(
     dir: &Path,
     spec: &ExperimentSpec,
@@ -205,7 +220,13 @@ pub fn write_outputs(
     mut stage_seconds: BTreeMap<String, f64>,
     extras: Extras<'_>,
 ) -> Result<Summary> {
-    let Extras { library, viewers } = extras;
+    let Extras {
+        library,
+        viewers,
+        worlds,
+    } = extras;
+    let generated = TestWorlds::default();
+    let worlds = worlds.unwrap_or(&generated);
     write_atomic(
         &dir.join("episodes.jsonl"),
         evaluation.episodes_jsonl().as_bytes(),
@@ -217,17 +238,20 @@ pub fn write_outputs(
         Overwrite::Allow,
     )?;
     let clock = Instant::now();
-    let summary = eval::summarise(spec, evaluation, pipeline, stage_seconds.clone());
-    let fig4 = fig4_entry(agents).map(|entry| fig4_panels(spec, entry));
+    let fig4 = fig4_entry(agents).map(|entry| fig4_panels(spec, entry, worlds));
     let fig4_worlds: Vec<usize> = fig4
         .as_ref()
         .map(|(_, panels)| panels.iter().map(|(index, _)| *index).collect())
         .unwrap_or_default();
-    let bins = bin_members(&summary, &evaluation.episodes);
-    // The figures are one core's work (resvg renders each picture on one thread); the viewers'
-    // pages, independent of them, keep the other core busy meanwhile.
-    let (figures, pages) = rayon::join(
-        || -> Result<f64> {
+    let mut pages = viewers.then(|| ReportViewers::new(agents, evaluation, &fig4_worlds));
+    let first_pages = pages.as_ref().map_or(0, ReportViewers::len);
+    // The summary (its rows in parallel), then the figures, beside the viewer pages the
+    // evaluation alone decides (Fig. 4's worlds, the worst episodes). Each figure is one core's
+    // work (resvg renders a picture on one thread), and the pages keep the other core busy; the
+    // figures are drawn one after the other, as each one's picture is tens of MB.
+    let (summarised, written) = rayon::join(
+        || -> Result<(Summary, f64)> {
+            let summary = eval::summarise(spec, evaluation, pipeline, stage_seconds.clone());
             write_svg(
                 dir,
                 "fig5-histogram",
@@ -242,29 +266,25 @@ pub fn write_outputs(
                 );
                 write_document(dir, "fig4-worlds", &draw_worlds(&panels, &title))?;
             }
-            Ok(clock.elapsed().as_secs_f64())
+            Ok((summary, clock.elapsed().as_secs_f64()))
         },
-        || -> Result<Option<(Viewers, f64)>> {
-            if !viewers {
-                return Ok(None);
-            }
-            let clock = Instant::now();
-            let pages = super::view::write_report_viewers(
-                dir,
-                spec,
-                agents,
-                evaluation,
-                &fig4_worlds,
-                &bins,
-            )?;
-            Ok(Some((pages, clock.elapsed().as_secs_f64())))
+        || {
+            pages
+                .as_ref()
+                .map(|p| p.write(dir, spec, worlds, 0..first_pages))
+                .transpose()
         },
     );
-    stage_seconds.insert("figures".into(), figures?);
+    let (summary, figures) = summarised?;
+    stage_seconds.insert("figures".into(), figures);
+    let bins = bin_members(&summary, &evaluation.episodes);
     let mut viewer_pages = Viewers::new();
-    if let Some((pages, seconds)) = pages? {
-        viewer_pages = pages;
-        stage_seconds.insert("viewers".into(), seconds);
+    if let (Some(pages), Some(mut written)) = (pages.as_mut(), written?) {
+        // The Fig. 5 bins' samples, once the bins are known.
+        pages.add_bin_samples(&bins);
+        written.extend(pages.write(dir, spec, worlds, first_pages..pages.len())?);
+        viewer_pages = pages.viewers(&written);
+        stage_seconds.insert("viewers".into(), clock.elapsed().as_secs_f64());
     }
     write_atomic(
         &dir.join(BINS_PAGE),
@@ -405,7 +425,7 @@ pub fn run(env: &Env, args: &EvalArgs) -> Result<()> {
         stages,
         Extras {
             library: library_ref.as_ref(),
-            viewers: false,
+            ..Extras::default()
         },
     )?;
     if let Some(shard) = args.shard {

@@ -293,7 +293,7 @@ pub fn run(env: &Env, args: &MergeArgs) -> Result<()> {
         stages,
         super::eval::Extras {
             library: manifest.library.as_ref(),
-            viewers: false,
+            ..super::eval::Extras::default()
         },
     )?;
     if env.global.json {

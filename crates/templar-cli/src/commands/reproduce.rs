@@ -516,6 +516,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
     if args.lifelong {
         agents = super::eval::with_lifelong(agents, spec)?;
     }
+    let mut kept = None;
     let evaluation = match early {
         Some((early, worlds)) => {
             stages.insert("baselines/evaluate".into(), early.seconds);
@@ -531,6 +532,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
                 parts.push(late);
             }
             let order = agents.iter().map(|a| a.display_name.clone()).collect();
+            kept = Some(worlds);
             Evaluation::interleave(order, parts)
         }
         None => {
@@ -564,6 +566,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
         super::eval::Extras {
             library: Some(&library_ref),
             viewers: true,
+            worlds: kept.as_ref(),
         },
     )?;
     summary

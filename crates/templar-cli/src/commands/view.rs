@@ -1,7 +1,9 @@
 //! `templar view`: replay agents' episodes in one world as a self-contained HTML page; and the
-//! viewers `reproduce` links from its report (Fig. 4's worlds, each agent's worst episodes).
+//! viewers `reproduce` links from its report (Fig. 4's worlds, each agent's worst episodes,
+//! the Fig. 5 bins' samples).
 
 use std::collections::BTreeMap;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -10,7 +12,7 @@ use clap::Args;
 use rayon::prelude::*;
 use templar::library::CapabilityLibrary;
 use templar_nav::episode::{EpisodeOptions, EpisodeRecord, WorldPlan, run_episode_with};
-use templar_nav::eval::{self, AgentEntry, EpisodeResult, Evaluation};
+use templar_nav::eval::{self, AgentEntry, EpisodeResult, Evaluation, TestWorlds};
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::world::World;
 
@@ -199,103 +201,142 @@ pub fn bin_samples(bins: &[(&str, Vec<Vec<&EpisodeResult>>)]) -> Vec<(String, us
 /// A page to write: file name, title prefix, its agents, the test world.
 type PageJob<'a> = (String, String, Vec<&'a AgentEntry>, usize);
 
-/// Writes `dir/viewer/`: every agent in each of the Fig. 4 worlds `fig4`, each agent's
-/// [`WORST`] worst episodes on its own, and a sample episode of each Fig. 5 bin of `bins` not
-/// already among those. Pages are independent: they are built in parallel. Returns the viewer
-/// of each (agent, test world) written.
-pub fn write_report_viewers(
-    dir: &Path,
-    spec: &ExperimentSpec,
-    agents: &[AgentEntry],
-    evaluation: &Evaluation,
-    fig4: &[usize],
-    bins: &[(&str, Vec<Vec<&EpisodeResult>>)],
-) -> Result<Viewers> {
-    let out = dir.join("viewer");
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    let runnable: Vec<&AgentEntry> = agents.iter().filter(|a| !a.is_optimal()).collect();
-    let mut pages: Vec<PageJob<'_>> = fig4
-        .iter()
-        .map(|&index| {
-            let name = world_page(index);
-            (
-                name,
-                format!("test world {index}: every agent"),
-                runnable.clone(),
-                index,
-            )
-        })
-        .collect();
-    for entry in &runnable {
-        let worst_episodes = worst(&evaluation.episodes, &entry.display_name, WORST);
-        for (rank, e) in worst_episodes.into_iter().enumerate() {
-            let title = format!(
-                "{}: worst episode {} of {WORST}, test world {}",
-                entry.display_name,
-                rank + 1,
-                e.world_index
-            );
-            let name = worst_page(&entry.display_name, rank + 1, e.world_index);
-            pages.push((name, title, vec![*entry], e.world_index));
+/// The viewer pages the report links (`dir/viewer/`): every agent in each of the Fig. 4 worlds,
+/// each agent's [`WORST`] worst episodes on its own, and a sample episode of each Fig. 5 bin not
+/// already among those. The first two the evaluation alone decides; the bins' samples need the
+/// summary's bins, so they are planned after it ([`ReportViewers::add_bin_samples`]), and the
+/// first pages can be written meanwhile. Pages are independent: each batch is written in
+/// parallel.
+pub struct ReportViewers<'a> {
+    runnable: Vec<&'a AgentEntry>,
+    pages: Vec<PageJob<'a>>,
+}
+
+impl<'a> ReportViewers<'a> {
+    /// The pages of the Fig. 4 worlds `fig4` and of each agent's worst episodes.
+    pub fn new(agents: &'a [AgentEntry], evaluation: &Evaluation, fig4: &[usize]) -> Self {
+        let runnable: Vec<&AgentEntry> = agents.iter().filter(|a| !a.is_optimal()).collect();
+        let mut pages: Vec<PageJob<'_>> = fig4
+            .iter()
+            .map(|&index| {
+                let name = world_page(index);
+                (
+                    name,
+                    format!("test world {index}: every agent"),
+                    runnable.clone(),
+                    index,
+                )
+            })
+            .collect();
+        for entry in &runnable {
+            let worst_episodes = worst(&evaluation.episodes, &entry.display_name, WORST);
+            for (rank, e) in worst_episodes.into_iter().enumerate() {
+                let title = format!(
+                    "{}: worst episode {} of {WORST}, test world {}",
+                    entry.display_name,
+                    rank + 1,
+                    e.world_index
+                );
+                let name = worst_page(&entry.display_name, rank + 1, e.world_index);
+                pages.push((name, title, vec![*entry], e.world_index));
+            }
         }
+        Self { runnable, pages }
     }
-    let covered = |pages: &[PageJob<'_>], agent: &str, index: usize| {
-        pages.iter().any(|(_, _, entries, i)| {
-            *i == index && entries.iter().any(|e| e.display_name == agent)
-        })
-    };
-    for (agent, bin, index) in bin_samples(bins) {
-        let Some(entry) = runnable.iter().find(|e| e.display_name == agent) else {
-            continue;
+
+    /// The pages planned so far.
+    pub fn len(&self) -> usize {
+        self.pages.len()
+    }
+
+    /// Whether no page is planned.
+    pub fn is_empty(&self) -> bool {
+        self.pages.is_empty()
+    }
+
+    /// Adds the sample episode of each Fig. 5 bin of `bins` whose (agent, world) no page shows
+    /// yet.
+    pub fn add_bin_samples(&mut self, bins: &[(&str, Vec<Vec<&EpisodeResult>>)]) {
+        let covered = |pages: &[PageJob<'_>], agent: &str, index: usize| {
+            pages.iter().any(|(_, _, entries, i)| {
+                *i == index && entries.iter().any(|e| e.display_name == agent)
+            })
         };
-        if covered(&pages, &agent, index) {
-            continue;
-        }
-        let title = format!(
-            "{agent}: Fig. 5 bin {} of {}, test world {index}",
-            bin + 1,
-            crate::figures::histogram::BINS
-        );
-        pages.push((bin_page(&agent, bin, index), title, vec![*entry], index));
-    }
-    // Many pages show the same world (Fig. 4's, and worlds several agents do worst in): each
-    // world is generated and planned once for all its pages, not once per page and agent.
-    let mut by_world: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
-    for (page, (_, _, _, index)) in pages.iter().enumerate() {
-        by_world.entry(*index).or_default().push(page);
-    }
-    let per_world = by_world
-        .par_iter()
-        .map(|(&index, members)| {
-            let (world, plan) = eval::test_world(spec, index)?;
-            members
-                .par_iter()
-                .map(|&page| {
-                    let (name, title, entries, _) = &pages[page];
-                    let Some(episodes) = traced(spec, entries, &world, &plan)? else {
-                        return Ok((page, false));
-                    };
-                    let title = format!("{title} (seed {})", world.seed);
-                    let html = render(spec, &world, &episodes, &title)?;
-                    write_atomic(&out.join(name), html.as_bytes(), Overwrite::Allow)?;
-                    Ok((page, true))
-                })
-                .collect::<Result<Vec<_>>>()
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let mut written = vec![false; pages.len()];
-    for (page, done) in per_world.into_iter().flatten() {
-        written[page] = done;
-    }
-    let mut viewers = Viewers::new();
-    for ((name, _, entries, index), _) in pages.iter().zip(written).filter(|(_, w)| *w) {
-        for entry in entries {
-            viewers
-                .entry((entry.display_name.clone(), *index))
-                .or_insert_with(|| name.clone());
+        for (agent, bin, index) in bin_samples(bins) {
+            let Some(entry) = self.runnable.iter().find(|e| e.display_name == agent) else {
+                continue;
+            };
+            if covered(&self.pages, &agent, index) {
+                continue;
+            }
+            let title = format!(
+                "{agent}: Fig. 5 bin {} of {}, test world {index}",
+                bin + 1,
+                crate::figures::histogram::BINS
+            );
+            self.pages
+                .push((bin_page(&agent, bin, index), title, vec![*entry], index));
         }
     }
-    Ok(viewers)
+
+    /// Writes the pages `range` into `dir/viewer/`, each test world from `worlds` (or generated
+    /// when it is not kept there): whether each was written (not when every agent of it is the
+    /// reference row).
+    pub fn write(
+        &self,
+        dir: &Path,
+        spec: &ExperimentSpec,
+        worlds: &TestWorlds,
+        range: Range<usize>,
+    ) -> Result<Vec<bool>> {
+        let out = dir.join("viewer");
+        std::fs::create_dir_all(&out)
+            .with_context(|| format!("cannot create {}", out.display()))?;
+        // Many pages show the same world (Fig. 4's, and worlds several agents do worst in):
+        // each world is planned once for all its pages, not once per page and agent.
+        let mut by_world: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+        for page in range.clone() {
+            by_world.entry(self.pages[page].3).or_default().push(page);
+        }
+        let per_world = by_world
+            .par_iter()
+            .map(|(&index, members)| {
+                let (world, plan) = worlds.planned(spec, index)?;
+                members
+                    .par_iter()
+                    .map(|&page| {
+                        let (name, title, entries, _) = &self.pages[page];
+                        let Some(episodes) = traced(spec, entries, &world, &plan)? else {
+                            return Ok((page, false));
+                        };
+                        let title = format!("{title} (seed {})", world.seed);
+                        let html = render(spec, &world, &episodes, &title)?;
+                        write_atomic(&out.join(name), html.as_bytes(), Overwrite::Allow)?;
+                        Ok((page, true))
+                    })
+                    .collect::<Result<Vec<_>>>()
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let mut written = vec![false; range.len()];
+        for (page, done) in per_world.into_iter().flatten() {
+            written[page - range.start] = done;
+        }
+        Ok(written)
+    }
+
+    /// The viewer of each (agent, test world) among the pages, `written` telling which were
+    /// (one flag per page, in order): the first page showing it.
+    pub fn viewers(&self, written: &[bool]) -> Viewers {
+        let mut viewers = Viewers::new();
+        for ((name, _, entries, index), _) in self.pages.iter().zip(written).filter(|(_, w)| **w) {
+            for entry in entries {
+                viewers
+                    .entry((entry.display_name.clone(), *index))
+                    .or_insert_with(|| name.clone());
+            }
+        }
+        viewers
+    }
 }
 
 #[cfg(test)]

@@ -521,6 +521,32 @@ impl TestWorlds {
     pub fn is_empty(&self) -> bool {
         self.0.is_empty()
     }
+
+    /// Test world `index` and its plan, as [`test_world`] returns them: from the kept world
+    /// (its guidance planned again) when it is here, otherwise generated.
+    pub fn planned(
+        &self,
+        spec: &ExperimentSpec,
+        index: usize,
+    ) -> Result<(World, WorldPlan), EvalError> {
+        let kept = self
+            .0
+            .binary_search_by_key(&index, KeptWorld::index)
+            .ok()
+            .map(|at| &self.0[at]);
+        let Some(KeptWorld::Planned { world, optimal, .. }) = kept else {
+            return test_world(spec, index);
+        };
+        let plan =
+            WorldPlan::with_optimal(&spec.nav(), world, optimal.clone()).map_err(|source| {
+                EvalError::Plan {
+                    index,
+                    seed: world.seed,
+                    source,
+                }
+            })?;
+        Ok((world.clone(), plan))
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -531,6 +557,15 @@ enum KeptWorld {
         optimal: Option<Path>,
     },
     Skipped(SkippedWorld),
+}
+
+impl KeptWorld {
+    fn index(&self) -> usize {
+        match self {
+            KeptWorld::Planned { index, .. } => *index,
+            KeptWorld::Skipped(skipped) => skipped.index,
+        }
+    }
 }
 
 /// Runs every agent on one world, generated and planned.
