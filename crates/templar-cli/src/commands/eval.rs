@@ -139,28 +139,16 @@ pub fn run_evaluation_of(
     Ok(evaluation)
 }
 
-/// [`run_evaluation`], keeping the test worlds for [`run_evaluation_in`] (`reproduce`'s rows
-/// that need no library, beside the training).
-pub fn run_evaluation_keeping(
-    spec: &ExperimentSpec,
-    agents: &[AgentEntry],
-    quiet: bool,
-) -> Result<(Evaluation, TestWorlds)> {
-    let bar = progress(spec.eval.worlds as u64, "baselines", quiet);
-    let out = eval::evaluate_keeping_worlds(spec, agents, 0..spec.eval.worlds, &|| bar.inc(1))
-        .context("evaluation failed")?;
-    bar.finish_and_clear();
-    Ok(out)
-}
-
-/// [`run_evaluation`] on test worlds kept by [`run_evaluation_keeping`].
+/// [`run_evaluation`] on shared test worlds (`reproduce`: the rows that need no library beside
+/// the training, each library's rows once it is trained), its progress bar labelled `label`.
 pub fn run_evaluation_in(
     spec: &ExperimentSpec,
     agents: &[AgentEntry],
     worlds: &TestWorlds,
+    label: &str,
     quiet: bool,
 ) -> Result<Evaluation> {
-    let bar = progress(worlds.len() as u64, "evaluate", quiet);
+    let bar = progress(worlds.len() as u64, label, quiet);
     let evaluation =
         eval::evaluate_in(spec, agents, worlds, &|| bar.inc(1)).context("evaluation failed")?;
     bar.finish_and_clear();

@@ -18,7 +18,7 @@ use templar::train::{instances, train_in_instances};
 use templar_nav::agents::complex::{ComplexParams, PlaceModel};
 use templar_nav::agents::registry::{self, RegistryError};
 use templar_nav::eval::{
-    AgentEntry, Evaluation, PipelineSummary, sample_episode, summary::GngSummary,
+    AgentEntry, Evaluation, PipelineSummary, TestWorlds, sample_episode, summary::GngSummary,
 };
 use templar_nav::experiment::ExperimentSpec;
 use templar_nav::explore::{Observations, collect_observations};
@@ -29,9 +29,7 @@ use templar_nav::training::{Navigation, learn_contact};
 
 use super::Env;
 use super::contexts::{ContextsFile, KIND, SCHEMA_VERSION, experiment_spec};
-use super::eval::{
-    run_evaluation, run_evaluation_in, run_evaluation_keeping, write_outputs, write_svg,
-};
+use super::eval::{run_evaluation_in, write_outputs, write_svg};
 use crate::figures::complex::{draw_complex, draw_plan};
 use crate::figures::landmarks::draw_landmarks;
 use crate::figures::policies::draw_policies;
@@ -319,6 +317,14 @@ fn push_entry(spec: &ExperimentSpec, out: &mut Vec<AgentEntry>, entry: AgentEntr
     }
 }
 
+/// The ablation an ablation row's display name (`capability-<name>`) names.
+fn ablation_of(entry: &AgentEntry) -> &str {
+    entry
+        .display_name
+        .strip_prefix("capability-")
+        .unwrap_or(&entry.display_name)
+}
+
 /// A library's path and bytes, validated now and written at the end of the run.
 fn checked(library: &CapabilityLibrary, path: &Path) -> Result<(PathBuf, Vec<u8>)> {
     library
@@ -356,20 +362,37 @@ pub fn run(env: &Env, args: &ReproduceArgs) -> Result<()> {
     }
 }
 
-/// What the learning half of the pipeline hands the evaluation: the main run's perception and
-/// library, the ablation libraries that trained, the result files (written last) and the stage
-/// times.
+/// The rows evaluated with one library: their entries (those that could be built) and their
+/// evaluation (`None` when there is none).
+struct Rows {
+    entries: Vec<AgentEntry>,
+    evaluation: Option<Evaluation>,
+}
+
+/// Builds and evaluates the rows of a library as soon as it is trained: the ablation's name
+/// (`None` for the main library) and the library.
+type EvaluateRows<'a> = dyn Fn(Option<&str>, &Arc<CapabilityLibrary>) -> Result<Rows> + Sync + 'a;
+
+/// What the learning half of the pipeline hands the outputs: the main run's perception and
+/// library, the rows of each library that trained (the main library's first), the result files
+/// (written last) and the stage times.
 struct Learned {
     perception: Perception,
     library: Arc<CapabilityLibrary>,
-    ablations: Vec<(&'static str, Arc<CapabilityLibrary>)>,
+    rows: Vec<Rows>,
     pending: Vec<(PathBuf, Vec<u8>)>,
     stages: Stages,
 }
 
 /// Explores, perceives and trains the main library and the ablations, writing Fig. 1 and the
-/// library figures into `dir`.
-fn learn_libraries(spec: &ExperimentSpec, quiet: bool, dir: &Path) -> Result<Learned> {
+/// library figures into `dir`, and evaluates each library's rows with `evaluate` as soon as it
+/// is trained.
+fn learn_libraries(
+    spec: &ExperimentSpec,
+    quiet: bool,
+    dir: &Path,
+    evaluate: &EvaluateRows<'_>,
+) -> Result<Learned> {
     let mut stages = Stages::new();
     let clock = Instant::now();
     let worlds = Worlds::generate(spec)?;
@@ -393,7 +416,9 @@ fn learn_libraries(spec: &ExperimentSpec, quiet: bool, dir: &Path) -> Result<Lea
     // The main library and the ablations' train side by side: the ablations need only the main
     // run's contexts (their count, and the network two of them reuse), and each training is
     // deterministic on its own, so the results do not depend on the overlap. It fills the core
-    // a single training leaves idle in its last pairs, its GNG fit and its figures.
+    // a single training leaves idle in its last pairs, its GNG fit and its figures. Each
+    // library's rows are evaluated as soon as it is trained (each episode is deterministic on
+    // its own too): the main library's while the ablations still train.
     let (main, ablations) = rayon::join(
         || -> Result<_> {
             let mut stages = Stages::new();
@@ -410,21 +435,34 @@ fn learn_libraries(spec: &ExperimentSpec, quiet: bool, dir: &Path) -> Result<Lea
             stages.insert("contact".into(), clock.elapsed().as_secs_f64());
             let checked = checked(&library, &dir.join("library.json"))?;
             let library = Arc::new(library);
-            write_library_figures(spec, &library, dir)?;
-            Ok((library, checked, stages))
+            let (figures, rows) = rayon::join(
+                || write_library_figures(spec, &library, dir),
+                || evaluate(None, &library),
+            );
+            figures?;
+            Ok((library, checked, stages, rows?))
         },
         || {
             ABLATIONS
                 .par_iter()
-                .map(|name| learn_ablation(spec, name, quiet, &worlds, &observations, &perception))
+                .map(|name| {
+                    let (learned, stages) =
+                        learn_ablation(spec, name, quiet, &worlds, &observations, &perception);
+                    let learned = learned.map(Arc::new);
+                    let rows = learned
+                        .as_ref()
+                        .ok()
+                        .map(|library| evaluate(Some(name), library));
+                    (learned, stages, rows)
+                })
                 .collect::<Vec<_>>()
         },
     );
-    let (library, main_library, main_stages) = main?;
+    let (library, main_library, main_stages, main_rows) = main?;
     stages.extend(main_stages);
     pending.push(main_library);
-    let mut ablation_libraries = Vec::new();
-    for (name, (learned, ablation_stages)) in ABLATIONS.iter().zip(ablations) {
+    let mut rows = vec![main_rows];
+    for (name, (learned, ablation_stages, ablation_rows)) in ABLATIONS.iter().zip(ablations) {
         stages.extend(ablation_stages);
         match learned {
             Ok(learned) => {
@@ -432,18 +470,20 @@ fn learn_libraries(spec: &ExperimentSpec, quiet: bool, dir: &Path) -> Result<Lea
                     &learned,
                     &dir.join(format!("library-{name}.json")),
                 )?);
-                ablation_libraries.push((*name, Arc::new(learned)));
+                if let Some(ablation_rows) = ablation_rows {
+                    rows.push(ablation_rows?);
+                }
             }
             Err(e) if !quiet => eprintln!("templar: warning: ablation {name} failed: {e:#}"),
             Err(_) => {}
         }
     }
     // The recorded worlds (their obstacle walks and sensors) and the observations are
-    // training's alone: dropped here, before the learned rows' evaluation.
+    // training's alone: dropped here, before the outputs are written.
     Ok(Learned {
         perception,
         library,
-        ablations: ablation_libraries,
+        rows,
         pending,
         stages,
     })
@@ -475,72 +515,83 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
     // The rows that need no library (the reference, the oracle* and the baselines) are most of
     // the evaluation's work and depend on nothing learned: they run on the test worlds beside
     // the whole learning, on the core its sequential parts (the GNG fit, each training's last
-    // pairs) leave idle, and keep the worlds for the learned rows after it. Each episode is
-    // deterministic on its own, so the overlap changes no result.
+    // pairs) leave idle; each library's rows follow on the same worlds as soon as it is trained.
+    // Each episode is deterministic on its own, so the overlap changes no result.
+    let worlds = TestWorlds::new(0..spec.eval.worlds);
+    let evaluate = |ablation: Option<&str>, library: &Arc<CapabilityLibrary>| -> Result<Rows> {
+        let library = Some(Arc::clone(library));
+        let mut entries = Vec::new();
+        match ablation {
+            None => {
+                for name in names.iter().filter(|n| needs_library(n)) {
+                    let entry = AgentEntry::new(name, library.clone());
+                    push_entry(spec, &mut entries, entry, quiet);
+                }
+            }
+            Some(name) => {
+                let display = format!("capability-{name}");
+                let entry = AgentEntry::renamed(&display, "capability", library);
+                push_entry(spec, &mut entries, entry, quiet);
+            }
+        }
+        if args.lifelong {
+            entries = super::eval::with_lifelong(entries, spec)?;
+        }
+        let evaluation = (!entries.is_empty())
+            .then(|| run_evaluation_in(spec, &entries, &worlds, "evaluate", quiet))
+            .transpose()?;
+        Ok(Rows {
+            entries,
+            evaluation,
+        })
+    };
     let (early, learned) = rayon::join(
         || -> Result<_> {
-            if baselines.is_empty() {
-                return Ok(None);
-            }
-            run_evaluation_keeping(spec, &baselines, quiet).map(Some)
+            (!baselines.is_empty())
+                .then(|| run_evaluation_in(spec, &baselines, &worlds, "baselines", quiet))
+                .transpose()
         },
-        || learn_libraries(spec, quiet, dir),
+        || learn_libraries(spec, quiet, dir, &evaluate),
     );
     let Learned {
         perception,
         library,
-        ablations: ablation_libraries,
+        rows,
         pending,
         mut stages,
     } = learned?;
     let early = early?;
 
+    // The rows in the order of `names`, the ablations' last.
     let mut agents = Vec::new();
     for name in &names {
-        if let Some(entry) = baselines.iter().find(|e| e.display_name == *name) {
-            agents.push(entry.clone());
-        } else if needs_library(name) {
-            let entry = AgentEntry::new(name, Some(Arc::clone(&library)));
-            push_entry(spec, &mut agents, entry, quiet);
+        let found = baselines
+            .iter()
+            .chain(&rows[0].entries)
+            .find(|e| e.display_name == *name);
+        agents.extend(found.cloned());
+    }
+    let mut parts = Vec::new();
+    if let Some(early) = early {
+        stages.insert("baselines/evaluate".into(), early.seconds);
+        parts.push(early);
+    }
+    for (at, part) in rows.into_iter().enumerate() {
+        if at > 0 {
+            agents.extend(part.entries.iter().cloned());
+        }
+        if let Some(evaluation) = part.evaluation {
+            // The main library's rows under `evaluate`, each ablation's under its own prefix.
+            let stage = match part.entries.first() {
+                Some(entry) if at > 0 => format!("{}/evaluate", ablation_of(entry)),
+                _ => "evaluate".to_owned(),
+            };
+            stages.insert(stage, evaluation.seconds);
+            parts.push(evaluation);
         }
     }
-    for (name, lib) in &ablation_libraries {
-        let display = format!("capability-{name}");
-        push_entry(
-            spec,
-            &mut agents,
-            AgentEntry::renamed(&display, "capability", Some(Arc::clone(lib))),
-            quiet,
-        );
-    }
-    if args.lifelong {
-        agents = super::eval::with_lifelong(agents, spec)?;
-    }
-    let mut kept = None;
-    let evaluation = match early {
-        Some((early, worlds)) => {
-            stages.insert("baselines/evaluate".into(), early.seconds);
-            let rest: Vec<AgentEntry> = agents
-                .iter()
-                .filter(|a| !early.agents.contains(&a.display_name))
-                .cloned()
-                .collect();
-            let mut parts = vec![early];
-            if !rest.is_empty() {
-                let late = run_evaluation_in(spec, &rest, &worlds, quiet)?;
-                stages.insert("evaluate".into(), late.seconds);
-                parts.push(late);
-            }
-            let order = agents.iter().map(|a| a.display_name.clone()).collect();
-            kept = Some(worlds);
-            Evaluation::interleave(order, parts)
-        }
-        None => {
-            let evaluation = run_evaluation(spec, &agents, quiet)?;
-            stages.insert("evaluate".into(), evaluation.seconds);
-            evaluation
-        }
-    };
+    let order = agents.iter().map(|a| a.display_name.clone()).collect();
+    let evaluation = Evaluation::interleave(order, parts);
     let stats = &perception.stats;
     let pipeline = PipelineSummary {
         gng: Some(GngSummary {
@@ -566,7 +617,7 @@ fn pipeline(env: &Env, args: &ReproduceArgs, spec: &ExperimentSpec, dir: &Path) 
         super::eval::Extras {
             library: Some(&library_ref),
             viewers: true,
-            worlds: kept.as_ref(),
+            worlds: Some(&worlds),
         },
     )?;
     summary
