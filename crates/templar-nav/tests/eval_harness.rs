@@ -96,6 +96,47 @@ fn rows_evaluated_in_two_parts_on_kept_worlds_interleave_to_one_evaluation() {
 }
 
 #[test]
+fn evaluations_sharing_test_worlds_at_the_same_time_equal_one_evaluation() {
+    // Two row sets on the same fresh worlds side by side (as reproduce runs the baselines beside
+    // each library's rows): whichever needs a world first generates it, the other waits for it
+    // or plans only its guidance again; the interleaved result is one evaluation's, bit for bit.
+    let spec = spec(6);
+    let names = ["optimal", "oracle", "dwa", "potential-field", "orca"];
+    let whole = eval::evaluate(&spec, &entries(&names), &|| {}).unwrap();
+    let worlds = eval::TestWorlds::new(0..6);
+    let (first, second) = on_threads(2, || {
+        rayon::join(
+            || {
+                eval::evaluate_in(
+                    &spec,
+                    &entries(&["optimal", "dwa", "orca"]),
+                    &worlds,
+                    &|| {},
+                )
+            },
+            || {
+                eval::evaluate_in(
+                    &spec,
+                    &entries(&["oracle", "potential-field"]),
+                    &worlds,
+                    &|| {},
+                )
+            },
+        )
+    })
+    .unwrap();
+    let order = names.map(String::from).to_vec();
+    let joined = eval::Evaluation::interleave(order, vec![second.unwrap(), first.unwrap()]);
+    assert_eq!(joined.episodes_jsonl(), whole.episodes_jsonl());
+    assert_eq!(joined.skipped, whole.skipped);
+    // The kept worlds serve a later replay as a fresh generation would.
+    let (world, plan) = worlds.planned(&spec, 3).unwrap();
+    let (fresh, fresh_plan) = eval::test_world(&spec, 3).unwrap();
+    assert_eq!(world.seed, fresh.seed);
+    assert_eq!(plan.optimal, fresh_plan.optimal);
+}
+
+#[test]
 fn every_agent_meets_the_same_world_and_optimal_is_the_reference() {
     let spec = spec(3);
     let run = eval::evaluate(&spec, &entries(&["optimal", "dwa", "replan"]), &|| {}).unwrap();
