@@ -83,6 +83,7 @@ mod danger;
 mod places;
 mod safety;
 
+use std::cell::RefCell;
 use std::sync::Arc;
 
 use glam::Vec2;
@@ -92,6 +93,7 @@ use templar::context::Identification;
 use templar::library::CapabilityLibrary;
 use templar::policy::TabularPolicy;
 
+use places::BuildInputs;
 pub use places::{MAX_CELLS_PER_SIDE, Place, PlaceModel, direction_predicates, direction_vector};
 pub use safety::{CLOSING_BRIDGE_STEPS, CLOSING_NOISE, SAFETY_LEVELS, SIDE_MARGIN};
 pub use templar::complex::{TRANSITION_LAPLACE, TransitionWeighting};
@@ -111,6 +113,13 @@ use crate::trace::{Decision, DecisionMemo};
 use crate::wall_risk::WallRisk;
 use crate::world::World;
 use templar::capability::world_action;
+
+thread_local! {
+    /// The last place model built on this thread, with its inputs: the complex rows of one world
+    /// (complex, complex+contact, complex+shield) run one after another on one thread and plan on
+    /// the same static map, so the later ones take a copy instead of building it again.
+    static LAST_MODEL: RefCell<Option<(BuildInputs, PlaceModel)>> = const { RefCell::new(None) };
+}
 
 /// The agent's name in result files.
 pub const NAME: &str = "complex";
@@ -637,12 +646,16 @@ impl Controller for ComplexAgent {
     }
 
     fn reset(&mut self, world: &World, _seed: u64) {
-        self.model = Some(PlaceModel::build(
-            &self.library,
-            &self.spec,
-            world,
-            &self.params,
-        ));
+        let inputs = BuildInputs::new(&self.library, &self.spec, world, &self.params);
+        let model = LAST_MODEL.with_borrow_mut(|last| match last {
+            Some((built, model)) if *built == inputs => model.clone(),
+            _ => {
+                let model = PlaceModel::build(&self.library, &self.spec, world, &self.params);
+                *last = Some((inputs, model.clone()));
+                model
+            }
+        });
+        self.model = Some(model);
         self.last_position = None;
         self.previous_scan.clear();
         self.closing.clear();

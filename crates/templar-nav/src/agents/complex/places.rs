@@ -1,9 +1,11 @@
 //! The abstract model of the complex agent: places over the static map, edges weighted by the
 //! options' success ([`templar::complex::OptionModel`]), and the backward plan from the goal.
 
+use std::sync::{Arc, Weak};
+
 use glam::Vec2;
-use templar::complex::OptionModel;
 use templar::complex::planner::{AbstractGraph, Edge, Planner};
+use templar::complex::{OptionModel, TransitionWeighting};
 use templar::context::Identification;
 use templar::library::CapabilityLibrary;
 use templar::symmetry::SymmetryGroup;
@@ -110,6 +112,54 @@ impl<'a> DirectionSuccesses<'a> {
             };
             self.options.simplex_success(a, b, id.landmark, to)
         }
+    }
+}
+
+/// Everything [`PlaceModel::build`] reads, the numbers by their bits and the library by its
+/// identity: equal inputs build equal models.
+#[derive(Debug, Clone)]
+pub(super) struct BuildInputs {
+    library: Weak<CapabilityLibrary>,
+    transitions: TransitionWeighting,
+    rays: usize,
+    bits: Vec<u32>,
+}
+
+impl BuildInputs {
+    pub(super) fn new(
+        library: &Arc<CapabilityLibrary>,
+        spec: &ExperimentSpec,
+        world: &World,
+        params: &ComplexParams,
+    ) -> Self {
+        let mut bits = vec![
+            spec.agent.radius,
+            spec.agent.step_length,
+            spec.sensors.max_range,
+            params.cell_steps,
+            params.failure_weight,
+            params.simplex_bonus,
+            params.unserved_success,
+            world.goal.x,
+            world.goal.y,
+        ];
+        bits.extend(world.boundary.iter().flat_map(|p| [p.x, p.y]));
+        Self {
+            library: Arc::downgrade(library),
+            transitions: params.transitions,
+            rays: spec.sensors.rays,
+            bits: bits.into_iter().map(f32::to_bits).collect(),
+        }
+    }
+}
+
+impl PartialEq for BuildInputs {
+    fn eq(&self, other: &Self) -> bool {
+        // A live `Weak` keeps its allocation, so equal pointers are the same library.
+        Weak::ptr_eq(&self.library, &other.library)
+            && self.transitions == other.transitions
+            && self.rays == other.rays
+            && self.bits == other.bits
     }
 }
 
@@ -356,7 +406,6 @@ impl PlaceModel {
 #[cfg(test)]
 mod tests {
     use templar::capability::Capability;
-    use templar::complex::TransitionWeighting;
     use templar::context::{ContextSet, Landmark, Member};
     use templar::policy::TabularPolicy;
     use templar::robustness::Robustness;
