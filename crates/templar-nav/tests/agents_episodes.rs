@@ -156,3 +156,65 @@ fn planner_replans_after_an_injected_failure() {
     assert!(after == 0 || after == 2, "replanned to {after}");
     assert!(model.cost_to_go(start) > before);
 }
+
+/// The place model as the agent plans on it: places, goal, and each node's plan.
+fn plan_of(
+    model: &PlaceModel,
+) -> (
+    Vec<templar_nav::agents::complex::Place>,
+    Vec<(Option<usize>, u64)>,
+) {
+    let plan = (0..model.places().len())
+        .map(|n| (model.planned_direction(n), model.cost_to_go(n).to_bits()))
+        .collect();
+    (model.places().to_vec(), plan)
+}
+
+#[test]
+fn agents_reset_one_after_another_plan_as_a_fresh_build_does() {
+    // A reset reuses the thread's last model only when every input of the build is the same:
+    // other goals, walls, cell sizes and libraries between equal ones must each build their own.
+    let spec = ExperimentSpec::default();
+    let library = Arc::new(agents_support::library(spec.sensors.rays, true));
+    let other_library = Arc::new(agents_support::library(spec.sensors.rays, false));
+    let room = |side: f32, goal: Vec2| agents_support::open_room(side, Vec2::new(0.5, 0.5), goal);
+    let coarse = ComplexParams {
+        cell_steps: 3.0,
+        ..ComplexParams::from_spec(&spec)
+    };
+    let cases = [
+        (
+            &library,
+            room(3.0, Vec2::new(2.5, 2.5)),
+            ComplexParams::from_spec(&spec),
+        ),
+        (
+            &library,
+            room(3.0, Vec2::new(2.5, 2.5)),
+            ComplexParams::from_spec(&spec),
+        ),
+        (
+            &library,
+            room(3.0, Vec2::new(2.5, 0.5)),
+            ComplexParams::from_spec(&spec),
+        ),
+        (
+            &library,
+            room(4.0, Vec2::new(2.5, 0.5)),
+            ComplexParams::from_spec(&spec),
+        ),
+        (&library, room(4.0, Vec2::new(2.5, 0.5)), coarse),
+        (&other_library, room(4.0, Vec2::new(2.5, 0.5)), coarse),
+        (
+            &library,
+            room(3.0, Vec2::new(2.5, 2.5)),
+            ComplexParams::from_spec(&spec),
+        ),
+    ];
+    for (i, (library, world, params)) in cases.iter().enumerate() {
+        let mut agent = ComplexAgent::new(Arc::clone(library), &spec, *params).unwrap();
+        agent.reset(world, 0);
+        let fresh = PlaceModel::build(library, &spec, world, params);
+        assert_eq!(plan_of(agent.model().unwrap()), plan_of(&fresh), "case {i}");
+    }
+}
