@@ -30,7 +30,7 @@ use std::sync::{Arc, OnceLock};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use templar::capability::Capability;
-use templar::context::{ContextSet, Identification, Landmark, Member};
+use templar::context::{ContextSet, Identification, Landmark};
 use templar::library::CapabilityLibrary;
 use templar::policy::TabularPolicy;
 use templar::train::{Domain, LandmarkCapabilities, instances};
@@ -419,17 +419,12 @@ impl LifelongLearner {
         let parent = contexts.identify(&prototype).ok()?;
         let mut landmarks: Vec<Landmark> = contexts.landmarks().to_vec();
         let index = landmarks.len();
-        landmarks.push(Landmark {
+        landmarks.push(Landmark::unmerged(
             prototype,
-            fine: fine.clone(),
-            members: vec![Member {
-                units: (0..model.len()).collect(),
-                operator: 0,
-                samples: count,
-            }],
-            stabiliser: vec![0],
-            samples: count,
-        });
+            fine.clone(),
+            (0..model.len()).collect(),
+            count,
+        ));
         let contexts = ContextSet::from_parts(
             contexts.group().clone(),
             landmarks,

@@ -208,6 +208,30 @@ pub struct Landmark {
     pub samples: usize,
 }
 
+impl Landmark {
+    /// A landmark no other was merged into: one member in the canonical frame (operator and
+    /// stabiliser the identity alone) with GNG units `units`, fine units `fine` and `samples`
+    /// training observations.
+    pub fn unmerged(
+        prototype: Vec<f32>,
+        fine: Vec<Vec<f32>>,
+        units: Vec<usize>,
+        samples: usize,
+    ) -> Self {
+        Self {
+            prototype,
+            fine,
+            members: vec![Member {
+                units,
+                operator: 0,
+                samples,
+            }],
+            stabiliser: vec![0],
+            samples,
+        }
+    }
+}
+
 /// The answer of [`ContextSet::identify`] (eq. 2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Identification {

@@ -183,7 +183,7 @@ mod tests {
     use std::sync::Arc;
 
     use templar::capability::Capability;
-    use templar::context::{ContextSet, Landmark, Member};
+    use templar::context::{ContextSet, Landmark};
     use templar::policy::TabularPolicy;
     use templar::robustness::Robustness;
     use templar::symmetry::SymmetryGroup;
@@ -200,17 +200,7 @@ mod tests {
     /// 1-simplex between adjacent predicates and one triangle.
     fn library() -> CapabilityLibrary {
         let group = SymmetryGroup::trivial(32, ACTIONS, PREDICATES);
-        let landmark = Landmark {
-            prototype: vec![1.0; 32],
-            fine: vec![vec![1.0; 32]],
-            members: vec![Member {
-                units: vec![0],
-                operator: 0,
-                samples: 1,
-            }],
-            stabiliser: vec![0],
-            samples: 1,
-        };
+        let landmark = Landmark::unmerged(vec![1.0; 32], vec![vec![1.0; 32]], vec![0], 1);
         let contexts = ContextSet::from_parts(group, vec![landmark], 0.6, None, None).unwrap();
         let names = PREDICATE_NAMES.iter().map(|s| s.to_string()).collect();
         let mut library = CapabilityLibrary::new(serde_json::Value::Null, contexts, names);

@@ -2,7 +2,7 @@
 
 use glam::Vec2;
 use templar::capability::Capability;
-use templar::context::{ContextSet, Landmark, Member};
+use templar::context::{ContextSet, Landmark};
 use templar::library::CapabilityLibrary;
 use templar::policy::TabularPolicy;
 use templar::robustness::Robustness;
@@ -16,17 +16,7 @@ use templar_nav::world::World;
 /// of adjacent predicates is a 1-simplex when `with_simplices`.
 pub fn library(rays: usize, with_simplices: bool) -> CapabilityLibrary {
     let group = SymmetryGroup::trivial(rays, ACTIONS, PREDICATES);
-    let landmark = Landmark {
-        prototype: vec![1.0; rays],
-        fine: vec![vec![1.0; rays]],
-        members: vec![Member {
-            units: vec![0],
-            operator: 0,
-            samples: 10,
-        }],
-        stabiliser: vec![0],
-        samples: 10,
-    };
+    let landmark = Landmark::unmerged(vec![1.0; rays], vec![vec![1.0; rays]], vec![0], 10);
     let contexts = ContextSet::from_parts(group, vec![landmark], 0.6, None, None).unwrap();
     let names = PREDICATE_NAMES.iter().map(|s| s.to_string()).collect();
     let mut library = CapabilityLibrary::new(serde_json::Value::Null, contexts, names);

@@ -406,7 +406,7 @@ impl PlaceModel {
 #[cfg(test)]
 mod tests {
     use templar::capability::Capability;
-    use templar::context::{ContextSet, Landmark, Member};
+    use templar::context::{ContextSet, Landmark};
     use templar::policy::TabularPolicy;
     use templar::robustness::Robustness;
 
@@ -418,16 +418,8 @@ mod tests {
     /// that differ by destination.
     fn library() -> CapabilityLibrary {
         let rays = 8;
-        let landmark = |level: f32| Landmark {
-            prototype: vec![level; rays],
-            fine: vec![vec![level; rays]],
-            members: vec![Member {
-                units: vec![0],
-                operator: 0,
-                samples: 10,
-            }],
-            stabiliser: vec![0],
-            samples: 10,
+        let landmark = |level: f32| {
+            Landmark::unmerged(vec![level; rays], vec![vec![level; rays]], vec![0], 10)
         };
         let group = square_ring(rays).unwrap();
         let contexts =
