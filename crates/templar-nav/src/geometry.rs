@@ -541,27 +541,36 @@ mod tests {
         assert!((d - 1.0).abs() < 1e-6);
     }
 
+    /// The sweep test by definition: the end inside, every wall at least `radius` away.
+    fn exact_sweep_clear(from: Vec2, to: Vec2, radius: f32, polygon: &[Vec2]) -> bool {
+        point_in_polygon(to, polygon)
+            && edges(polygon).all(|(a, b)| segment_segment_distance(from, to, a, b) >= radius)
+    }
+
+    /// A star-shaped polygon of 3 to 12 corners, 1 m to 100 m across: `(scale, corners)`.
+    fn random_star(rng: &mut rand_chacha::ChaCha8Rng) -> (f32, Vec<Vec2>) {
+        use rand::Rng;
+        let scale = rng.random_range(1.0f32..100.0);
+        let sides = rng.random_range(3..13);
+        let polygon = (0..sides)
+            .map(|k| {
+                let angle = k as f32 * std::f32::consts::TAU / sides as f32;
+                Vec2::from_angle(angle) * scale * rng.random_range(0.5f32..1.0)
+            })
+            .collect();
+        (scale, polygon)
+    }
+
     /// The box-gap shortcut gives the exact test's answer: random sweeps in random polygons
     /// from 1 m to 100 m across, with radii at, just below and just above the exact distance to
     /// the nearest wall (where a too-small slack would flip the answer).
     #[test]
     fn swept_disc_shortcut_agrees_with_the_exact_distances() {
         use rand::Rng;
-        let exact = |from: Vec2, to: Vec2, radius: f32, polygon: &[Vec2]| {
-            point_in_polygon(to, polygon)
-                && edges(polygon).all(|(a, b)| segment_segment_distance(from, to, a, b) >= radius)
-        };
         let mut rng = crate::streams::world_stream(12, crate::streams::SWEEP);
         let (mut cases, mut clear) = (0, 0);
         for _ in 0..4000 {
-            let scale = rng.random_range(1.0f32..100.0);
-            let sides = rng.random_range(3..13);
-            let polygon: Vec<Vec2> = (0..sides)
-                .map(|k| {
-                    let angle = k as f32 * std::f32::consts::TAU / sides as f32;
-                    Vec2::from_angle(angle) * scale * rng.random_range(0.5f32..1.0)
-                })
-                .collect();
+            let (scale, polygon) = random_star(&mut rng);
             let from = Vec2::new(rng.random_range(-0.6..0.6), rng.random_range(-0.6..0.6)) * scale;
             let to =
                 from + Vec2::from_angle(rng.random_range(0.0..6.3)) * rng.random_range(0.0..2.0);
@@ -575,7 +584,7 @@ mod tests {
                 nearest * 0.5,
                 rng.random_range(0.0..scale),
             ] {
-                let expected = exact(from, to, radius, &polygon);
+                let expected = exact_sweep_clear(from, to, radius, &polygon);
                 assert_eq!(
                     swept_disc_clear_of_walls(from, to, radius, &polygon),
                     expected,
@@ -599,21 +608,10 @@ mod tests {
     #[test]
     fn a_clearance_certifies_only_sweeps_the_exact_test_clears() {
         use rand::Rng;
-        let exact = |from: Vec2, to: Vec2, radius: f32, polygon: &[Vec2]| {
-            point_in_polygon(to, polygon)
-                && edges(polygon).all(|(a, b)| segment_segment_distance(from, to, a, b) >= radius)
-        };
         let mut rng = crate::streams::world_stream(14, crate::streams::SWEEP);
         let (mut certified, mut clear) = (0, 0);
         for _ in 0..4000 {
-            let scale = rng.random_range(1.0f32..100.0);
-            let sides = rng.random_range(3..13);
-            let polygon: Vec<Vec2> = (0..sides)
-                .map(|k| {
-                    let angle = k as f32 * std::f32::consts::TAU / sides as f32;
-                    Vec2::from_angle(angle) * scale * rng.random_range(0.5f32..1.0)
-                })
-                .collect();
+            let (scale, polygon) = random_star(&mut rng);
             let at = Vec2::new(rng.random_range(-0.6..0.6), rng.random_range(-0.6..0.6)) * scale;
             let clearance = Clearance::new(at, &polygon);
             let near = |rng: &mut rand_chacha::ChaCha8Rng, reach: f32| {
@@ -632,7 +630,7 @@ mod tests {
                 nearest * 0.1,
                 rng.random_range(0.0..scale),
             ] {
-                let expected = exact(from, to, radius, &polygon);
+                let expected = exact_sweep_clear(from, to, radius, &polygon);
                 if clearance.certifies(from, to, radius) {
                     assert!(
                         expected,
